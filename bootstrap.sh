@@ -160,7 +160,7 @@ case "$cmd" in
     test)
         # pytest directly (not `colcon test`, which exits 0 when tests fail), over every package.
         export PYTHONDONTWRITEBYTECODE=1
-        exec python -m pytest -p no:cacheprovider "$@"
+        exec pytest -p no:cacheprovider "$@"
         ;;
     run)
         exec "$@"

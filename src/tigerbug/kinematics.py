@@ -1,0 +1,136 @@
+"""Forward and inverse kinematics of TigerBug's six 3-DOF legs, in base_link, SI units.
+
+Angles ``q`` are servo joint angles (hip, knee, ankle), 0 = servo centre; the DH variables of
+Table 2 are ``q + model.offsets``. Arrays of all six legs have shape (6, 3); leg k is row k-1.
+
+Three ways to get joint angles for foot positions:
+  * ``inverse_kinematics``: exact closed form for this leg, vectorised over the six legs;
+  * ``differential_ik_step``: the thesis' method (3.2.4), Eq. 8 dq = J^-1 dp from the current
+    angles, which accumulates error over repeated motions (3.3) unless the legs are re-homed.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import LEG_COUNT, TIGERBUG, RobotModel
+
+
+class KinematicsError(ValueError):
+    """A target the legs cannot reach, or a singular Jacobian."""
+
+
+def dh_matrix(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
+    """Eq. 2: A = Rot(z, theta) Trans(0, 0, d) Trans(a, 0, 0) Rot(x, alpha)."""
+    ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
+    return np.array([[ct, -st * ca, st * sa, a * ct],
+                     [st, ct * ca, -ct * sa, a * st],
+                     [0.0, sa, ca, d],
+                     [0.0, 0.0, 0.0, 1.0]])
+
+
+def leg_transform(leg: int, q, model: RobotModel = TIGERBUG) -> np.ndarray:
+    """Eq. A1: body centre to foot frame of ``leg`` as the product of the Table 2 A-matrices."""
+    t = np.eye(4)
+    for row in model.dh_table(leg, q):
+        t = t @ dh_matrix(*row)
+    return t
+
+
+def foot_positions(q: np.ndarray, model: RobotModel = TIGERBUG) -> np.ndarray:
+    """Eq. A2 for all legs at once: foot tip of each leg in base_link, shape (6, 3)."""
+    q = np.asarray(q, dtype=float)
+    t1 = q[..., 0] + model.offsets[0]
+    t2 = q[..., 1] + model.offsets[1]
+    t23 = t2 - (q[..., 2] + model.offsets[2])           # c23 = cos(theta2 - theta3)
+    reach = model.coxa + model.femur * np.cos(t2) + model.tibia * np.cos(t23)
+    heading = model.leg_angles + t1
+    out = np.empty(q.shape)
+    out[..., 0] = model.hip_positions[:, 0] + reach * np.cos(heading)
+    out[..., 1] = model.hip_positions[:, 1] + reach * np.sin(heading)
+    out[..., 2] = model.femur * np.sin(t2) + model.tibia * np.sin(t23)
+    return out
+
+
+def jacobian(leg: int, q, model: RobotModel = TIGERBUG) -> np.ndarray:
+    """Eq. 6: J = d(foot position)/d(servo angles) of one leg, 3x3 (partials of Eq. A2)."""
+    t1 = q[0] + model.offsets[0]
+    t2 = q[1] + model.offsets[1]
+    t23 = t2 - (q[2] + model.offsets[2])
+    h = model.leg_angles[leg - 1] + t1
+    ch, sh = math.cos(h), math.sin(h)
+    reach = model.coxa + model.femur * math.cos(t2) + model.tibia * math.cos(t23)
+    dr2 = -model.femur * math.sin(t2) - model.tibia * math.sin(t23)     # d reach / d theta2
+    dr3 = model.tibia * math.sin(t23)                                    # d reach / d theta3
+    dz2 = model.femur * math.cos(t2) + model.tibia * math.cos(t23)
+    dz3 = -model.tibia * math.cos(t23)
+    return np.array([[-reach * sh, dr2 * ch, dr3 * ch],
+                     [reach * ch, dr2 * sh, dr3 * sh],
+                     [0.0, dz2, dz3]])
+
+
+def jacobians(q: np.ndarray, model: RobotModel = TIGERBUG) -> np.ndarray:
+    """Eq. 6 for all legs: shape (6, 3, 3)."""
+    return np.stack([jacobian(k + 1, q[k], model) for k in range(LEG_COUNT)])
+
+
+@dataclass
+class IKResult:
+    angles: np.ndarray          # (6, 3) servo angles, always inside the Table 1 limits
+    reachable: np.ndarray       # (6,) bool: the exact target was reached within the limits
+    error: np.ndarray           # (6,) m: distance from the target to the foot at ``angles``
+
+
+def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
+                       strict: bool = False, tol: float = 1e-6) -> IKResult:
+    """Closed-form IK for all six legs.
+
+    For a foot at horizontal distance rho from the hip axis and height z below the hip plane,
+    with r = rho - L1: cos(theta3) = (r^2 + z^2 - L2^2 - L3^2) / (2 L2 L3); theta3 lies in
+    [0.785, 2.356] inside the limits, so it is the arccos (one solution). Then
+    theta2 = atan2(z, r) + atan2(L3 sin theta3, L2 + L3 cos theta3), theta1 = heading - leg angle.
+    An unreachable target gives the nearest pose inside the limits (``reachable`` False), or a
+    KinematicsError when ``strict``. Non-finite targets always raise.
+    """
+    feet = np.asarray(feet, dtype=float)
+    if not np.all(np.isfinite(feet)):
+        raise KinematicsError('foot target is not finite (NaN or inf)')
+    rel = feet - model.hip_positions
+    heading = np.arctan2(rel[:, 1], rel[:, 0])
+    t1 = (heading - model.leg_angles + math.pi) % (2 * math.pi) - math.pi
+    rho = np.hypot(rel[:, 0], rel[:, 1])
+    r = rho - model.coxa
+    z = rel[:, 2]
+    l2, l3 = model.femur, model.tibia
+    c3 = (r * r + z * z - l2 * l2 - l3 * l3) / (2 * l2 * l3)
+    t3 = np.arccos(np.clip(c3, -1.0, 1.0))
+    t2 = np.arctan2(z, r) + np.arctan2(l3 * np.sin(t3), l2 + l3 * np.cos(t3))
+    raw = np.stack([t1, t2, t3], axis=1) - model.offsets
+    angles = model.clamp_joints(raw)
+    error = np.linalg.norm(foot_positions(angles, model) - feet, axis=1)
+    reachable = error <= tol
+    if strict and not np.all(reachable):
+        bad = [f'leg {k + 1} ({error[k] * 1000:.1f} mm off)' for k in np.flatnonzero(~reachable)]
+        raise KinematicsError('unreachable foot target: ' + ', '.join(bad))
+    return IKResult(angles, reachable, error)
+
+
+def differential_ik_step(leg: int, q, dp, model: RobotModel = TIGERBUG,
+                         min_det: float = 1e-9) -> np.ndarray:
+    """Eq. 8: one step of the thesis' differential IK, q + J^-1 dp, clamped to the limits.
+
+    Raises KinematicsError on a (near-)singular Jacobian (3.3), never returns NaN.
+    """
+    q = np.asarray(q, dtype=float)
+    j = jacobian(leg, q, model)
+    if abs(np.linalg.det(j)) < min_det:
+        raise KinematicsError(f'leg {leg}: Jacobian is singular at {np.round(q, 4).tolist()}')
+    dq = np.linalg.solve(j, np.asarray(dp, dtype=float))
+    return model.clamp_joints(q + dq)
+
+
+def differential_ik(q: np.ndarray, dp: np.ndarray, model: RobotModel = TIGERBUG) -> np.ndarray:
+    """Eq. 8 for all six legs: move each foot by dp (6, 3) from the angles q (6, 3)."""
+    return np.stack([differential_ik_step(k + 1, q[k], dp[k], model) for k in range(LEG_COUNT)])

@@ -1,0 +1,137 @@
+"""Declared, described, validated ROS parameters.
+
+    PARAMS = [
+        Param('rate_hz', 50.0, 'control rate', min=1.0, max=200.0),
+        Param('gait', 'tripod', 'gait', choices=('tripod', 'ripple', 'wave', 'free')),
+    ]
+    self.params = ParameterSet(self, PARAMS, on_change=self._apply)
+    self.params.rate_hz            # always a float, even after `-p rate_hz:=20`
+
+A float parameter accepts an integer (users type `-p rate_hz:=20`). Values out of range or of the
+wrong type are refused with a reason: at run time the set request fails with that reason; at
+start-up the node logs an error and keeps the default instead of crashing.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.parameter import Parameter
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    default: Any
+    description: str
+    min: float | None = None
+    max: float | None = None
+    choices: Sequence[str] | None = None
+    read_only: bool = False
+    validator: Callable[[Any], str | None] | None = None   # returns a reason to refuse, or None
+
+    @property
+    def kind(self) -> type:
+        return type(self.default)
+
+    def coerce(self, value: Any) -> Any:
+        """The value as this parameter's type, or raise ValueError with a reason."""
+        kind = self.kind
+        if kind is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f'{self.name} must be a number, got {value!r}')
+            value = float(value)
+            if not math.isfinite(value):
+                raise ValueError(f'{self.name} must be finite, got {value}')
+        elif kind is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f'{self.name} must be an integer, got {value!r}')
+        elif kind is bool:
+            if not isinstance(value, bool):
+                raise ValueError(f'{self.name} must be true or false, got {value!r}')
+        elif kind is str:
+            if not isinstance(value, str):
+                raise ValueError(f'{self.name} must be a string, got {value!r}')
+        elif kind in (list, tuple):
+            value = list(value)
+        if self.min is not None and value < self.min:
+            raise ValueError(f'{self.name} = {value} is below its minimum {self.min}')
+        if self.max is not None and value > self.max:
+            raise ValueError(f'{self.name} = {value} is above its maximum {self.max}')
+        if self.choices is not None and value not in self.choices:
+            raise ValueError(f"{self.name} = {value!r} is not one of {', '.join(self.choices)}")
+        if self.validator is not None:
+            reason = self.validator(value)
+            if reason:
+                raise ValueError(f'{self.name}: {reason}')
+        return value
+
+    def descriptor(self) -> ParameterDescriptor:
+        d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
+        constraints = []
+        if self.kind is float:
+            d.type = Parameter.Type.DOUBLE.value
+            d.dynamic_typing = True          # so that an integer value is accepted, then coerced
+            if self.min is not None or self.max is not None:
+                constraints.append(f'[{self.min}, {self.max}]')
+                d.floating_point_range = [FloatingPointRange(
+                    from_value=float(self.min if self.min is not None else -1e300),
+                    to_value=float(self.max if self.max is not None else 1e300))]
+        elif self.kind is int and (self.min is not None or self.max is not None):
+            d.integer_range = [IntegerRange(from_value=int(self.min if self.min is not None else -2**62),
+                                            to_value=int(self.max if self.max is not None else 2**62),
+                                            step=0)]
+        if self.choices:
+            constraints.append('one of: ' + ', '.join(self.choices))
+        d.additional_constraints = '; '.join(constraints)
+        return d
+
+
+class ParameterSet:
+    """The node's declared parameters; attribute access gives the current (coerced) values."""
+
+    def __init__(self, node, params: Sequence[Param],
+                 on_change: Callable[[dict[str, Any]], str | None] | None = None):
+        self._node = node
+        self._params = {p.name: p for p in params}
+        self._values: dict[str, Any] = {}
+        self._on_change = on_change
+        for p in params:
+            declared = node.declare_parameter(p.name, p.default, p.descriptor())
+            try:
+                self._values[p.name] = p.coerce(declared.value)
+            except ValueError as exc:
+                node.get_logger().error(f'{exc}; using the default {p.default!r}')
+                self._values[p.name] = p.default
+        node.add_on_set_parameters_callback(self._on_set)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self.__dict__['_values'][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self._values)
+
+    def _on_set(self, parameters: list[Parameter]) -> SetParametersResult:
+        changes: dict[str, Any] = {}
+        for prm in parameters:
+            spec = self._params.get(prm.name)
+            if spec is None:
+                continue
+            if spec.read_only:
+                return SetParametersResult(successful=False, reason=f'{prm.name} is read-only')
+            try:
+                changes[prm.name] = spec.coerce(prm.value)
+            except ValueError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        if self._on_change is not None and changes:
+            reason = self._on_change({**self._values, **changes})
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        self._values.update(changes)
+        return SetParametersResult(successful=True)

@@ -1,0 +1,238 @@
+"""Helpers for the test suites of the TigerBug packages (and the demo's process isolation).
+
+ROS-free at import time; rclpy is imported inside the fixtures that need it. Package test suites
+import the fixtures into their conftest.py:
+
+    from tigerbug.testing import ros_domain, ros_probe  # noqa: F401
+
+Isolation: every test that uses DDS leases a ROS_DOMAIN_ID no other process on this machine holds
+(an flock'ed file per id), and discovery is limited to localhost, so two runs of the suite in
+parallel on one machine never see each other's topics.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Callable, Iterable
+
+import pytest
+
+from .ament import find_executable
+
+DOMAIN_LOCK_DIR = Path(os.environ.get('TIGERBUG_DOMAIN_LOCK_DIR', '/tmp/tigerbug-ros-domains'))
+DOMAIN_RANGE = range(1, 102)     # 0..101 are safe domain ids on Linux; 0 is everybody's default
+
+
+class DomainLease:
+    """A ROS_DOMAIN_ID held exclusively by this process until ``release``."""
+
+    def __init__(self, domain_id: int, fd: int):
+        self.id = domain_id
+        self._fd = fd
+
+    @classmethod
+    def acquire(cls, timeout: float = 60.0) -> 'DomainLease':
+        DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        deadline = time.monotonic() + timeout
+        start = (os.getpid() * 7) % len(DOMAIN_RANGE)
+        ids = list(DOMAIN_RANGE)
+        ids = ids[start:] + ids[:start]
+        while True:
+            for domain_id in ids:
+                fd = os.open(DOMAIN_LOCK_DIR / f'{domain_id}.lock', os.O_CREAT | os.O_RDWR, 0o666)
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    os.close(fd)
+                    continue
+                return cls(domain_id, fd)
+            if time.monotonic() > deadline:
+                raise RuntimeError('no free ROS_DOMAIN_ID on this machine')
+            time.sleep(0.2)
+
+    def release(self) -> None:
+        if self._fd >= 0:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            os.close(self._fd)
+            self._fd = -1
+
+    def env(self, base: dict | None = None) -> dict:
+        env = dict(os.environ if base is None else base)
+        env['ROS_DOMAIN_ID'] = str(self.id)
+        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        env.setdefault('PYTHONUNBUFFERED', '1')
+        return env
+
+
+class NodeProcess:
+    """A node (or any command) in its own process, its output collected line by line."""
+
+    def __init__(self, cmd: list[str], env: dict | None = None, name: str | None = None,
+                 stdin=subprocess.DEVNULL, cwd: str | None = None):
+        self.name = name or Path(cmd[0]).name
+        self.cmd = cmd
+        self.lines: list[str] = []
+        self._cond = threading.Condition()
+        self.proc = subprocess.Popen(cmd, env=env, stdin=stdin, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, bufsize=1, cwd=cwd,
+                                     start_new_session=True)
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    @classmethod
+    def ros_run(cls, package: str, executable: str, args: Iterable[str] = (), env: dict | None = None,
+                **kw) -> 'NodeProcess':
+        """Start ``<prefix>/lib/<package>/<executable>`` exactly as `ros2 run` would."""
+        path = find_executable(package, executable)
+        return cls([str(path), *args], env=env, name=executable, **kw)
+
+    def _read(self):
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            with self._cond:
+                self.lines.append(line.rstrip('\n'))
+                self._cond.notify_all()
+        with self._cond:
+            self._cond.notify_all()
+
+    @property
+    def output(self) -> str:
+        with self._cond:
+            return '\n'.join(self.lines)
+
+    def wait_for_output(self, pattern: str, timeout: float = 20.0) -> re.Match:
+        """Block until a line matches ``pattern`` (regex); AssertionError with the output if not."""
+        rx = re.compile(pattern)
+        deadline = time.monotonic() + timeout
+        seen = 0
+        with self._cond:
+            while True:
+                for line in self.lines[seen:]:
+                    m = rx.search(line)
+                    if m:
+                        return m
+                seen = len(self.lines)
+                left = deadline - time.monotonic()
+                if left <= 0 or (self.proc.poll() is not None and not self._reader.is_alive()):
+                    raise AssertionError(
+                        f'{self.name}: no output matching {pattern!r} within {timeout} s '
+                        f'(exit code {self.proc.poll()}); output:\n{self.output}')
+                self._cond.wait(min(left, 0.2))
+
+    def send_signal(self, sig: int) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 10.0) -> int:
+        """Send ``sig`` and wait; SIGKILL the process group if it does not exit in time.
+        Returns the exit code (negative: killed by a signal)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(5)
+        self._reader.join(5)
+        return self.proc.returncode
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def wait_until(predicate: Callable[[], bool], timeout: float, spin: Callable[[], None] | None = None,
+               interval: float = 0.02) -> bool:
+    """Poll ``predicate`` (calling ``spin`` between polls) until true or ``timeout`` s pass."""
+    deadline = time.monotonic() + timeout
+    while True:
+        if predicate():
+            return True
+        if time.monotonic() > deadline:
+            return False
+        if spin is not None:
+            spin()
+        else:
+            time.sleep(interval)
+
+
+class RosProbe:
+    """An rclpy node inside the test process on the leased domain: subscribe, publish, call."""
+
+    def __init__(self, domain_id: int, name: str = 'test_probe'):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self._rclpy = rclpy
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.received: dict[str, list] = {}
+
+    def subscribe(self, msg_type, topic: str, qos=10) -> list:
+        """Collect every message on ``topic`` into the returned list."""
+        bucket = self.received.setdefault(topic, [])
+        self.node.create_subscription(msg_type, topic, bucket.append, qos)
+        return bucket
+
+    def publisher(self, msg_type, topic: str, qos=10):
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def spin_once(self, timeout: float = 0.02) -> None:
+        self.executor.spin_once(timeout_sec=timeout)
+
+    def spin_for(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.spin_once(min(0.05, max(0.0, deadline - time.monotonic())))
+
+    def wait_for(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
+        return wait_until(predicate, timeout, spin=self.spin_once)
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        """Call a service and return its response; AssertionError on timeout."""
+        client = self.node.create_client(srv_type, name)
+        try:
+            assert self.wait_for(client.service_is_ready, timeout), f'service {name} not available'
+            future = client.call_async(request)
+            assert self.wait_for(future.done, timeout), f'service {name} did not answer'
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.shutdown(context=self.context)
+
+
+@pytest.fixture
+def ros_domain(monkeypatch):
+    """A leased ROS_DOMAIN_ID, also set (with localhost discovery) in os.environ for the test."""
+    lease = DomainLease.acquire()
+    for k, v in lease.env({}).items():
+        monkeypatch.setenv(k, v)
+    yield lease
+    lease.release()
+
+
+@pytest.fixture
+def ros_probe(ros_domain):
+    """A RosProbe on the test's leased domain."""
+    probe = RosProbe(ros_domain.id)
+    yield probe
+    probe.close()
+
+
+def python_executable() -> str:
+    return sys.executable
