@@ -48,6 +48,17 @@ class BodyStep:
 
 
 @dataclass
+class GaitParams:
+    """Gait parameters (node parameters of the same names); may change between cycles."""
+    step_length: float = 0.006          # m per algorithm cycle: cap of the stance motion ("differential leg motion")
+    stride_length: float = 0.05         # m: fixed gaits' stance stroke through the workspace centre
+    swing_distance: float = 0.06        # m: free gait's swing length (sets omega of Eq. 14)
+    foot_height: float = 0.03           # m: swing apex above the ground (amp of Eq. 14)
+    max_restrictedness: float = 0.9     # free gait: R at which a stance leg wants to swing (4.4.3)
+    smoothing: float = 0.1              # Eq. 12: the value inside ln(); 0.1 in the thesis
+
+
+@dataclass
 class GaitOutput:
     """One cycle of a gait."""
     feet: np.ndarray                        # (6, 3) foot targets, neutral body frame, m
