@@ -95,13 +95,15 @@ PYFIX
 }
 
 underlay() {
-    if [ "${ROS_DISTRO:-}" = "jazzy" ] && [ -n "${AMENT_PREFIX_PATH:-}" ] && [ ! -x "$VENV/bin/python" ]; then
+    # The PyPI underlay sets no ROS_DISTRO: ROS_DISTRO=jazzy means a sourced system ROS 2 Jazzy.
+    if [ "${ROS_DISTRO:-}" = "jazzy" ] && [ -n "${AMENT_PREFIX_PATH:-}" ]; then
         say "using the sourced system ROS 2 $ROS_DISTRO"
         command -v colcon >/dev/null 2>&1 ||
             die "colcon is not installed." "Fix: sudo apt-get install python3-colcon-common-extensions"
-        python3 -c "import serial, numpy, yaml" 2>/dev/null ||
-            die "python3-serial, python3-numpy or python3-yaml is missing." \
-                "Fix: sudo apt-get install python3-serial python3-numpy python3-yaml (or rosdep install --from-paths . -y)"
+        python3 -c "import serial, numpy, yaml, rosbags, matplotlib" 2>/dev/null ||
+            die "a Python dependency is missing (pyserial, numpy, PyYAML, rosbags, matplotlib)." \
+                "Fix: sudo apt-get install python3-serial python3-numpy python3-yaml python3-matplotlib" \
+                "     and pip install rosbags (not packaged by Debian/ROS)"
         TIGERBUG_UNDERLAY=system
     else
         setup_venv
@@ -160,6 +162,8 @@ case "$cmd" in
     test)
         # pytest directly (not `colcon test`, which exits 0 when tests fail), over every package.
         export PYTHONDONTWRITEBYTECODE=1
+        python3 -c "import pytest, hypothesis, pytest_timeout" 2>/dev/null ||
+            die "the test tools are missing." "Fix: pip install pytest hypothesis pytest-timeout  (or: sudo apt-get install python3-pytest python3-hypothesis python3-pytest-timeout)"
         exec pytest -p no:cacheprovider "$@"
         ;;
     run)
