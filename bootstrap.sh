@@ -144,8 +144,13 @@ activate_workspace() {
     fi
 }
 
+# Two runs at once in one checkout (e.g. the suite twice in parallel) set up one after the other.
+exec 9>"$ROOT/.bootstrap.lock"
+flock 9
 underlay
 build
+flock -u 9
+exec 9>&-
 activate_workspace
 
 cmd="${1:-setup}"
