@@ -1,7 +1,143 @@
-"""The `tigerbug` command (skeleton; sub-commands grow as the nodes land)."""
+"""The `tigerbug` command: start the node graph, run one node, record, report, demo.
+
+    tigerbug up [--sim | --port /dev/ttyUSB0] [--gait tripod|ripple|wave|free] [--teleop]
+                [--params FILE] [--namespace NS] [--record DIR] [-p [NODE:]NAME:=VALUE ...]
+    tigerbug run PKG EXE [args ...]
+    tigerbug record DIR [topics ...] [--storage mcap|sqlite3]
+    tigerbug report BAG [-o DIR]
+    tigerbug demo [--short] [-o DIR]
+
+Thin: argument parsing only; the work is in tigerbug.supervisor, .record, .report and .demo.
+"""
+from __future__ import annotations
+
+import argparse
+import os
 import sys
 
+from .ament import ExecutableNotFound, find_executable
 
-def main(argv=None):
-    print('tigerbug: no sub-command yet', file=sys.stderr)
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='tigerbug', description='Run the TigerBug hexapod node graph.')
+    sub = p.add_subparsers(dest='command', metavar='COMMAND', required=True)
+
+    up = sub.add_parser('up', help='start the node graph (each node its own process, as `ros2 run` starts it)',
+                        description='Start gait_controller, posture_controller and ssc32_driver '
+                                    '(and virtual_tigerbug with --sim); Ctrl-C stops them all cleanly.')
+    where = up.add_mutually_exclusive_group()
+    where.add_argument('--sim', action='store_true', help='drive the virtual TigerBug (started too)')
+    where.add_argument('--port', metavar='DEV', help='serial port of the SSC-32 (ssc32_driver `port`)')
+    up.add_argument('--gait', choices=('tripod', 'ripple', 'wave', 'free'),
+                    help='gait_controller `gait` (default: the node\'s, tripod)')
+    up.add_argument('--teleop', action='store_true',
+                    help='run teleop_keyboard in this terminal (the other nodes in the background)')
+    up.add_argument('--params', metavar='FILE', help='ROS parameter file passed to every node (--params-file)')
+    up.add_argument('--namespace', metavar='NS', help='namespace of every node and topic (-r __ns:=/NS)')
+    up.add_argument('--record', metavar='DIR', help='also record the graph\'s topics to the bag DIR')
+    up.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap', help='bag storage of --record')
+    up.add_argument('-p', '--param', action='append', default=[], metavar='[NODE:]NAME:=VALUE',
+                    help='a node parameter (every node without NODE:), e.g. -p gait_controller:rate_hz:=50')
+    up.add_argument('--max-restarts', type=int, default=5, metavar='N',
+                    help='give up on a node after N quick crashes in a row (default 5)')
+    up.add_argument('--grace', type=float, default=5.0, metavar='S',
+                    help='seconds a node has to exit after Ctrl-C before SIGTERM, then SIGKILL (default 5)')
+    up.add_argument('--dry-run', action='store_true', help='print the commands instead of running them')
+
+    run = sub.add_parser('run', help='run one executable the way `ros2 run PKG EXE` does')
+    run.add_argument('package')
+    run.add_argument('executable')
+    run.add_argument('args', nargs=argparse.REMAINDER, help='arguments, e.g. --ros-args -p gait:=wave')
+
+    rec = sub.add_parser('record', help='record topics to a rosbag2 bag (mcap or sqlite3)')
+    rec.add_argument('bag', metavar='DIR', help='the bag directory to create (must not exist)')
+    rec.add_argument('topics', nargs='*', metavar='TOPIC',
+                     help='topics (NAME or NAME:pkg/msg/Type); default: every topic of INTERFACE.md')
+    rec.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    rec.add_argument('--namespace', metavar='NS', help='resolve relative topic names in NS')
+    rec.add_argument('--duration', type=float, metavar='S', help='stop after S seconds')
+
+    rep = sub.add_parser('report', help='plots and a summary of a recorded walk')
+    rep.add_argument('bag', metavar='BAG')
+    rep.add_argument('-o', '--output', metavar='DIR', help='output directory (default: BAG-report)')
+
+    demo = sub.add_parser('demo', help='walk the virtual TigerBug over a scripted course, record, report')
+    demo.add_argument('-o', '--output', metavar='DIR', help='where the bag and the report go '
+                                                              '(default: ./tigerbug-demo-<time>)')
+    demo.add_argument('--short', action='store_true', help='a shortened course (for the test suite)')
+    demo.add_argument('--gait', choices=('tripod', 'ripple', 'wave', 'free'), default='free')
+    demo.add_argument('--quiet', action='store_true', help='no progress line')
+    return p
+
+
+def _split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
+    if '--ros-args' in argv:
+        i = argv.index('--ros-args')
+        return argv[:i], argv[i:]
+    return argv, []
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # `tigerbug run` passes everything after EXE through untouched (--ros-args included).
+    if argv[:1] == ['run'] and len(argv) >= 3:
+        return cmd_run(argv[1], argv[2], argv[3:])
+    ros_args: list[str] = []
+    if argv[:1] == ['record']:
+        argv, ros_args = _split_ros_args(argv)
+    args = _parser().parse_args(argv)
+    if args.command == 'up':
+        return cmd_up(args)
+    if args.command == 'run':
+        return cmd_run(args.package, args.executable, args.args)
+    if args.command == 'record':
+        from .record import main as record_main
+        return record_main(args.bag, args.topics, storage=args.storage, namespace=args.namespace,
+                           duration=args.duration, ros_args=ros_args)
+    if args.command == 'report':
+        from .report import main as report_main
+        return report_main(args.bag, args.output)
+    if args.command == 'demo':
+        from .demo import main as demo_main
+        return demo_main(output=args.output, short=args.short, gait=args.gait, progress=not args.quiet)
     return 2
+
+
+def cmd_up(args) -> int:
+    from .supervisor import Supervisor, tigerbug_graph
+    try:
+        specs = tigerbug_graph(sim=args.sim, port=args.port, gait=args.gait, teleop=args.teleop,
+                               params_file=args.params, namespace=args.namespace, record=args.record,
+                               params=args.param, record_storage=args.storage)
+    except (ExecutableNotFound, ValueError) as exc:
+        print(f'tigerbug up: {exc}', file=sys.stderr)
+        return 1
+    if args.params and not os.path.isfile(args.params):
+        print(f'tigerbug up: no parameter file {args.params}', file=sys.stderr)
+        return 1
+    if args.record and os.path.exists(args.record):
+        print(f'tigerbug up: {args.record} exists already; a bag needs a new directory', file=sys.stderr)
+        return 1
+    if args.dry_run:
+        import shlex
+        for spec in specs:
+            print(f'{spec.name}: {shlex.join(spec.command)}')
+        return 0
+    return Supervisor(specs, max_restarts=args.max_restarts, grace=args.grace).run()
+
+
+def cmd_run(package: str, executable: str, args: list[str]) -> int:
+    """Like `ros2 run`: find ``<prefix>/lib/PKG/EXE`` on AMENT_PREFIX_PATH and exec it."""
+    try:
+        path = find_executable(package, executable)
+    except ExecutableNotFound as exc:
+        print(f'tigerbug run: {exc}', file=sys.stderr)
+        return 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.execv(str(path), [str(path), *args])
+    return 0  # pragma: no cover - execv does not return
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,155 @@
+"""`tigerbug up` and `tigerbug run` as command lines, against a stand-in ament prefix.
+
+The prefix holds small Python scripts at ``lib/<pkg>/<exe>`` (as colcon installs the real nodes),
+registered in the ament index, so this tests how the command resolves executables, builds the
+``--ros-args`` of each node, waits for the virtual robot's port, and stops the graph on SIGINT --
+without ROS. The real graph: tigerbug_driver/test/test_driver_cli_up.py.
+"""
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+import tigerbug
+from tigerbug.supervisor import parse_node_param, tigerbug_graph
+
+STANDIN = textwrap.dedent('''\
+    #!{python}
+    import os, signal, sys, time
+    name = os.path.basename(sys.argv[0])
+    with open(os.environ['STANDIN_LOG'], 'a') as f:
+        f.write(name + ' ' + repr(sys.argv[1:]) + '\\n')
+    args = sys.argv[1:]
+    if name == 'virtual_tigerbug':
+        link = [a.split(':=', 1)[1] for a in args if a.startswith('port_link:=')][0]
+        time.sleep(0.3)
+        os.symlink('/dev/null', link)
+    print(name, 'up', flush=True)
+    def bye(*_):
+        print(name, 'shutting down', flush=True)
+        sys.exit(0)
+    signal.signal(signal.SIGINT, bye)
+    while True:
+        time.sleep(0.05)
+''')
+
+EXECUTABLES = {'tigerbug_driver': ['ssc32_driver', 'virtual_tigerbug'],
+               'tigerbug_control': ['gait_controller', 'posture_controller'],
+               'tigerbug_teleop': ['teleop_keyboard']}
+
+
+@pytest.fixture
+def prefix(tmp_path):
+    root = tmp_path / 'prefix'
+    for pkg, exes in EXECUTABLES.items():
+        index = root / 'share' / 'ament_index' / 'resource_index' / 'packages'
+        index.mkdir(parents=True, exist_ok=True)
+        (index / pkg).write_text('')
+        (root / 'lib' / pkg).mkdir(parents=True)
+        for exe in exes:
+            path = root / 'lib' / pkg / exe
+            path.write_text(STANDIN.format(python=sys.executable))
+            path.chmod(0o755)
+    return root
+
+
+def cli_env(prefix, tmp_path):
+    env = dict(os.environ)
+    env['AMENT_PREFIX_PATH'] = str(prefix)
+    env['PYTHONPATH'] = os.pathsep.join([str(Path(tigerbug.__file__).parent.parent), env.get('PYTHONPATH', '')])
+    env['STANDIN_LOG'] = str(tmp_path / 'argv.log')
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def tigerbug_cmd(*args):
+    return [sys.executable, '-m', 'tigerbug.cli', *args]
+
+
+def test_dry_run_shows_ros2_run_command_lines_with_ros_args(prefix, tmp_path):
+    params = tmp_path / 'p.yaml'
+    params.write_text('/**:\n  ros__parameters: {}\n')
+    out = subprocess.run(tigerbug_cmd('up', '--sim', '--gait', 'free', '--namespace', 'bug1', '--params', str(params),
+                                      '-p', 'gait_controller:rate_hz:=40', '-p', 'use_sim_time:=false', '--dry-run'),
+                         env=cli_env(prefix, tmp_path), capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    cmds = {line.split(': ', 1)[0]: shlex.split(line.split(': ', 1)[1]) for line in out.stdout.splitlines()}
+    assert list(cmds) == ['virtual_tigerbug', 'ssc32_driver', 'posture_controller', 'gait_controller']
+    gait = cmds['gait_controller']
+    assert gait[0] == str(prefix / 'lib' / 'tigerbug_control' / 'gait_controller')
+    assert gait[1] == '--ros-args'
+    ros = gait[2:]
+    assert ['-r', '__ns:=/bug1'] == ros[0:2]
+    assert ['--params-file', str(params)] == ros[2:4]
+    assert {'gait:=free', 'rate_hz:=40', 'use_sim_time:=false'} == {ros[i + 1] for i in range(4, len(ros), 2)}
+    link = [a for a in cmds['virtual_tigerbug'] if a.startswith('port_link:=')][0].split(':=')[1]
+    assert f'port:={link}' in cmds['ssc32_driver']
+    assert 'rate_hz:=40' not in cmds['ssc32_driver']          # a per-node parameter stays on its node
+
+
+def test_port_goes_to_the_driver_and_teleop_is_in_the_foreground(prefix):
+    specs = tigerbug_graph(port='/dev/ttyACM3', teleop=True, ament_prefix_path=str(prefix))
+    by_name = {s.name: s for s in specs}
+    assert 'virtual_tigerbug' not in by_name
+    assert by_name['ssc32_driver'].command[-2:] == ['-p', 'port:=/dev/ttyACM3']
+    assert by_name['teleop_keyboard'].foreground and not by_name['gait_controller'].foreground
+    assert by_name['teleop_keyboard'].stage < by_name['gait_controller'].stage < by_name['ssc32_driver'].stage
+
+
+def test_bad_arguments_are_refused(prefix):
+    with pytest.raises(ValueError):
+        tigerbug_graph(sim=True, port='/dev/ttyUSB0', ament_prefix_path=str(prefix))
+    with pytest.raises(ValueError, match='unknown node'):
+        tigerbug_graph(params=['gait_controler:rate_hz:=5'], ament_prefix_path=str(prefix))
+    with pytest.raises(ValueError):
+        parse_node_param('rate_hz=5')
+    assert parse_node_param('gait_controller:gait:=free') == ('gait_controller', 'gait', 'free')
+    assert parse_node_param('port:=/dev/tty:X') == (None, 'port', '/dev/tty:X')
+
+
+def test_up_sim_starts_the_graph_waits_for_the_port_and_stops_on_sigint(prefix, tmp_path):
+    env = cli_env(prefix, tmp_path)
+    proc = subprocess.Popen(tigerbug_cmd('up', '--sim', '--gait', 'wave'), env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    lines = []
+    threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True).start()
+    deadline = time.monotonic() + 30
+    while sum(line.rstrip().endswith(' up') for line in lines) < 4 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(30) == 0, ''.join(lines)
+    text = ''.join(lines)
+    for name in ('virtual_tigerbug', 'ssc32_driver', 'posture_controller', 'gait_controller'):
+        assert f'[{name}]' in text and f'{name} shutting down' in text
+    started = [line.split()[0] for line in (tmp_path / 'argv.log').read_text().splitlines()]
+    assert started[0] == 'virtual_tigerbug'          # the driver only starts once the port exists
+    assert 'all 4 running nodes stopped cleanly' in text
+
+
+def test_up_exits_non_zero_when_a_node_is_missing(prefix, tmp_path):
+    (prefix / 'lib' / 'tigerbug_teleop' / 'teleop_keyboard').unlink()
+    out = subprocess.run(tigerbug_cmd('up', '--sim', '--teleop'), env=cli_env(prefix, tmp_path),
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1
+    assert "no executable 'teleop_keyboard' in package 'tigerbug_teleop'" in out.stderr
+
+
+def test_run_resolves_and_execs_like_ros2_run(prefix, tmp_path):
+    env = cli_env(prefix, tmp_path)
+    proc = subprocess.Popen(tigerbug_cmd('run', 'tigerbug_control', 'gait_controller', '--ros-args', '-p', 'gait:=wave'),
+                            env=env, stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == 'gait_controller up'
+    proc.send_signal(signal.SIGINT)          # the same process: exec, not a child
+    assert proc.wait(20) == 0
+    assert (tmp_path / 'argv.log').read_text().split(maxsplit=1) == [
+        'gait_controller', "['--ros-args', '-p', 'gait:=wave']\n"]
+    missing = subprocess.run(tigerbug_cmd('run', 'tigerbug_control', 'nope'), env=env, capture_output=True,
+                             text=True, timeout=30)
+    assert missing.returncode == 1 and "no executable 'nope'" in missing.stderr

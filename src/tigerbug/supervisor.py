@@ -1,0 +1,504 @@
+"""A process supervisor for the TigerBug node graph (what `tigerbug up` runs instead of a launch file).
+
+Every node is its own process, started exactly as `ros2 run PKG EXE --ros-args ...` starts it
+(``<prefix>/lib/PKG/EXE`` from the ament index). The supervisor
+
+- prefixes every output line of a background node with the node's name;
+- runs at most one node in the foreground, on the real terminal (the keyboard teleop);
+- restarts a node that exits on its own, with back-off (0.5, 1, 2, 4, 8 s), and says so; after
+  ``max_restarts`` quick failures in a row it gives up: the node "could not start", the graph is
+  shut down and the supervisor's exit status is 1;
+- on Ctrl-C / SIGTERM stops the graph in stages (``NodeSpec.stage``, low first: the teleop and the
+  controllers before the driver, the driver before the virtual robot whose serial port it writes its
+  last commands to, the recorder last): SIGINT to every process of the stage, wait ``grace`` s, then
+  SIGTERM, then SIGKILL. Exit status 0 only if every node exited with 0.
+
+ROS-free (only subprocess and signals), so it is tested with small stand-in children.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Iterable, Mapping, Sequence
+
+from .ament import find_executable
+
+BACKOFF = (0.5, 1.0, 2.0, 4.0, 8.0)     # s before restart 1, 2, 3, ... (the last one repeats)
+SUPERVISOR = 'tigerbug'                 # the prefix of the supervisor's own lines
+
+_COLOURS = ('36', '33', '32', '35', '34', '31', '96', '93', '92', '95')
+
+
+@dataclass
+class NodeSpec:
+    """One process of the graph."""
+    name: str                               # shown as the line prefix; the node name for ROS nodes
+    command: list[str]                      # argv, executable first
+    foreground: bool = False                # on the real terminal (stdin/stdout inherited)
+    stage: int = 1                          # shutdown order: lower stages are stopped first
+    restart: bool = True                    # restart when it exits on its own
+    wait_for_path: str | None = None        # start later nodes only once this path exists
+    env: Mapping[str, str] | None = None    # extra environment for this node
+
+
+def format_param(value) -> str:
+    """A Python value as the YAML of ``-p name:=value``."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(format_param(v) for v in value) + ']'
+    return str(value)
+
+
+def normalize_namespace(namespace: str | None) -> str | None:
+    if not namespace:
+        return None
+    namespace = '/' + namespace.strip('/')
+    return None if namespace == '/' else namespace
+
+
+def ros_arguments(namespace: str | None = None, params_file: str | None = None,
+                  params: Mapping[str, object] | None = None, remaps: Iterable[str] = (),
+                  extra: Sequence[str] = ()) -> list[str]:
+    """The ``--ros-args`` part of a `ros2 run` command line (empty if nothing to pass)."""
+    args: list[str] = []
+    ns = normalize_namespace(namespace)
+    if ns:
+        args += ['-r', f'__ns:={ns}']
+    for remap in remaps:
+        args += ['-r', remap]
+    if params_file:
+        args += ['--params-file', str(params_file)]
+    for name, value in (params or {}).items():
+        args += ['-p', f'{name}:={format_param(value)}']
+    args += list(extra)
+    return ['--ros-args', *args] if args else []
+
+
+def ros_node(package: str, executable: str, *, args: Sequence[str] = (), namespace: str | None = None,
+             params_file: str | None = None, params: Mapping[str, object] | None = None,
+             remaps: Iterable[str] = (), ros_args: Sequence[str] = (),
+             ament_prefix_path: str | None = None, **spec) -> NodeSpec:
+    """A NodeSpec that runs ``PKG EXE`` as `ros2 run` does. Raises ExecutableNotFound."""
+    path = find_executable(package, executable, ament_prefix_path)
+    command = [str(path), *args, *ros_arguments(namespace, params_file, params, remaps, ros_args)]
+    return NodeSpec(name=spec.pop('name', executable), command=command, **spec)
+
+
+def describe_exit(code: int | None) -> str:
+    if code is None:
+        return 'still running'
+    if code < 0:
+        try:
+            return f'killed by {signal.Signals(-code).name}'
+        except ValueError:
+            return f'killed by signal {-code}'
+    return f'exit status {code}'
+
+
+def _die_with_parent() -> None:     # pragma: no cover - runs in the child between fork and exec
+    """If the supervisor dies (even by SIGKILL), its nodes get SIGTERM instead of running on."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
+    except Exception:   # noqa: BLE001 - not Linux: no such guarantee
+        pass
+
+
+class _Child:
+    def __init__(self, spec: NodeSpec):
+        self.spec = spec
+        self.proc: subprocess.Popen | None = None
+        self.reader: threading.Thread | None = None
+        self.started_at = 0.0
+        self.starts = 0
+        self.failures = 0                    # quick failures in a row
+        self.restart_at: float | None = None # pending restart (monotonic time)
+        self.exit_codes: list[int] = []
+        self.final_code: int | None = None
+        self.stop_signal_sent: str | None = None
+
+    @property
+    def alive(self) -> bool:
+        return self.proc is not None and self.proc.poll() is None
+
+
+class Supervisor:
+    """Start, watch, restart and stop a set of node processes.
+
+    ``run()`` does it all for a command line (signal handlers, loop, exit status). Programs that
+    drive the graph themselves (the demo, tests) call ``start()``, then ``poll()`` regularly, then
+    ``shutdown()``.
+    """
+
+    def __init__(self, specs: Sequence[NodeSpec], env: Mapping[str, str] | None = None,
+                 out: IO[str] | None = None, backoff: Sequence[float] = BACKOFF,
+                 max_restarts: int = 5, stable_after: float = 10.0, grace: float = 5.0,
+                 start_timeout: float = 30.0, colour: bool | None = None):
+        names = [s.name for s in specs]
+        if len(set(names)) != len(names):
+            raise ValueError(f'node names must be unique: {names}')
+        if sum(s.foreground for s in specs) > 1:
+            raise ValueError('at most one node can run in the foreground')
+        self.children = [_Child(s) for s in specs]
+        self.env = dict(os.environ if env is None else env)
+        self.env.setdefault('PYTHONUNBUFFERED', '1')
+        self.out = out if out is not None else sys.stdout
+        self.backoff = tuple(backoff)
+        self.max_restarts = max_restarts
+        self.stable_after = stable_after
+        self.grace = grace
+        self.start_timeout = start_timeout
+        if colour is None:
+            colour = hasattr(self.out, 'isatty') and self.out.isatty() and not os.environ.get('NO_COLOR')
+        self.colour = colour
+        self.width = max([len(SUPERVISOR), *map(len, names)])
+        self._lock = threading.Lock()
+        self._stop_requested = False
+        self._stop_reason = ''
+        self._force = False
+        self._exit_status: int | None = None     # set when the graph must end (foreground done, gave up)
+        self._tty_state = None
+
+    # ---- output ---------------------------------------------------------------------------
+    def _prefix(self, name: str) -> str:
+        label = f'[{name}]'.ljust(self.width + 2)
+        if not self.colour:
+            return label
+        if name == SUPERVISOR:
+            return f'\033[1m{label}\033[0m'
+        idx = [c.spec.name for c in self.children].index(name) if name in self.names else 0
+        return f'\033[{_COLOURS[idx % len(_COLOURS)]}m{label}\033[0m'
+
+    @property
+    def names(self) -> list[str]:
+        return [c.spec.name for c in self.children]
+
+    def emit(self, name: str, line: str) -> None:
+        with self._lock:
+            try:
+                self.out.write(f'{self._prefix(name)} {line}\n')
+                self.out.flush()
+            except (ValueError, OSError):     # output closed under us (e.g. a broken pipe)
+                pass
+
+    def say(self, message: str) -> None:
+        self.emit(SUPERVISOR, message)
+
+    def _pump(self, child: _Child, stream) -> None:
+        for raw in iter(stream.readline, b''):
+            self.emit(child.spec.name, raw.decode('utf-8', 'replace').rstrip('\r\n'))
+        stream.close()
+
+    # ---- starting -------------------------------------------------------------------------
+    def _spawn(self, child: _Child) -> None:
+        spec = child.spec
+        env = dict(self.env)
+        if spec.env:
+            env.update(spec.env)
+        if spec.foreground:
+            if self._tty_state is None and sys.stdin.isatty():
+                import termios
+                self._tty_state = termios.tcgetattr(sys.stdin.fileno())
+            # Same process group as the supervisor: it owns the terminal (reads keys, gets Ctrl-C).
+            child.proc = subprocess.Popen(spec.command, env=env, preexec_fn=_die_with_parent)
+        else:
+            # Own session: the terminal's Ctrl-C reaches only the supervisor, which forwards it once.
+            child.proc = subprocess.Popen(spec.command, env=env, stdin=subprocess.DEVNULL,
+                                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                          start_new_session=True, preexec_fn=_die_with_parent)
+            child.reader = threading.Thread(target=self._pump, args=(child, child.proc.stdout),
+                                            name=f'out-{spec.name}', daemon=True)
+            child.reader.start()
+        child.started_at = time.monotonic()
+        child.starts += 1
+        child.restart_at = None
+
+    def start(self) -> None:
+        """Start every node in order, waiting for ``wait_for_path`` where given.
+        Raises StartError (after stopping what was started) if a node cannot be started."""
+        for child in self.children:
+            if self._stop_requested:
+                return
+            try:
+                self._spawn(child)
+            except OSError as exc:
+                self.say(f'cannot start {child.spec.name}: {exc}')
+                self.shutdown()
+                raise StartError(f'{child.spec.name}: {exc}') from exc
+            self.say(f'started {child.spec.name} (pid {child.proc.pid}): {" ".join(child.spec.command)}')
+            if child.spec.wait_for_path:
+                if not self._wait_for_path(child):
+                    self.shutdown()
+                    raise StartError(f'{child.spec.name} did not create {child.spec.wait_for_path}')
+
+    def _wait_for_path(self, child: _Child) -> bool:
+        path = Path(child.spec.wait_for_path)
+        deadline = time.monotonic() + self.start_timeout
+        while not path.exists():
+            if self._stop_requested:
+                return True
+            if not child.alive:
+                self.say(f'{child.spec.name} exited ({describe_exit(child.proc.poll())}) before creating {path}')
+                return False
+            if time.monotonic() > deadline:
+                self.say(f'{child.spec.name} did not create {path} within {self.start_timeout:.0f} s')
+                return False
+            time.sleep(0.05)
+        return True
+
+    # ---- watching -------------------------------------------------------------------------
+    def poll(self) -> int | None:
+        """One round of watching: notice exits, restart with back-off.
+        Returns an exit status once the graph should end (the foreground node finished, or a node
+        could not be started), else None."""
+        now = time.monotonic()
+        for child in self.children:
+            if self._stop_requested or self._exit_status is not None:
+                break
+            if child.proc is None:
+                continue
+            code = child.proc.poll()
+            if code is None:
+                if child.failures and now - child.started_at > self.stable_after:
+                    child.failures = 0        # it ran long enough: back-off starts over
+                continue
+            if child.restart_at is not None:
+                if now >= child.restart_at:
+                    self._restart(child)
+                continue
+            # It has just exited on its own.
+            if child.reader is not None:
+                child.reader.join(1.0)
+            child.exit_codes.append(code)
+            ran = now - child.started_at
+            if child.spec.foreground:
+                self.say(f'{child.spec.name} finished ({describe_exit(code)}); stopping the graph')
+                self._restore_tty()
+                child.final_code = code
+                self._exit_status = 0 if code == 0 else 1
+                break
+            if not child.spec.restart:
+                self.say(f'{child.spec.name} exited ({describe_exit(code)}); not restarted')
+                child.final_code = code
+                continue
+            child.failures = child.failures + 1 if ran < self.stable_after else 1
+            if child.failures > self.max_restarts:
+                self.say(f'{child.spec.name} exited ({describe_exit(code)}) {child.failures} times in a row '
+                         f'within {self.stable_after:.0f} s of starting: it could not start; giving up')
+                child.final_code = code
+                self._exit_status = 1
+                break
+            delay = self.backoff[min(child.failures - 1, len(self.backoff) - 1)]
+            child.restart_at = now + delay
+            self.say(f'{child.spec.name} exited ({describe_exit(code)}) after {ran:.1f} s; '
+                     f'restarting in {delay:g} s (restart {child.failures} of at most {self.max_restarts} in a row)')
+        return self._exit_status
+
+    def _restart(self, child: _Child) -> None:
+        try:
+            self._spawn(child)
+        except OSError as exc:
+            self.say(f'cannot restart {child.spec.name}: {exc}')
+            child.final_code = 127
+            self._exit_status = 1
+            return
+        self.say(f'restarted {child.spec.name} (pid {child.proc.pid})')
+
+    # ---- stopping -------------------------------------------------------------------------
+    def request_stop(self, reason: str = 'stop requested') -> None:
+        """Ask ``run()`` to stop the graph (safe to call from a signal handler); a second call
+        while stopping shortens the grace periods."""
+        if self._stop_requested:
+            self._force = True
+        self._stop_requested = True
+        self._stop_reason = reason
+
+    def _signal(self, child: _Child, sig: int) -> None:
+        if not child.alive:
+            return
+        try:
+            if child.spec.foreground:
+                child.proc.send_signal(sig)
+            else:
+                os.killpg(child.proc.pid, sig)     # the node and anything it started
+        except ProcessLookupError:
+            pass
+
+    def shutdown(self) -> int:
+        """Stop every node, stage by stage. Returns 0 if every node exited with status 0."""
+        self._stop_requested = True
+        for child in self.children:
+            child.restart_at = None
+        for stage in sorted({c.spec.stage for c in self.children}):
+            group = [c for c in self.children if c.spec.stage == stage and c.alive]
+            if not group:
+                continue
+            for child in group:
+                if child.spec.foreground and self._stop_reason == 'SIGINT':
+                    # The terminal sent Ctrl-C to the foreground node as well: give it a moment
+                    # to finish by itself before forwarding another one.
+                    if self._wait([child], 1.0):
+                        continue
+                child.stop_signal_sent = 'SIGINT'
+                self._signal(child, signal.SIGINT)
+            for sig, wait in ((signal.SIGTERM, self.grace), (signal.SIGKILL, 2.0)):
+                left = self._wait(group, 0.5 if self._force else wait)
+                if left:
+                    break
+                for child in group:
+                    if child.alive:
+                        self.say(f'{child.spec.name} still running {wait:g} s after '
+                                 f'{child.stop_signal_sent}; sending {sig.name}')
+                        child.stop_signal_sent = sig.name
+                        self._signal(child, sig)
+            self._wait(group, 5.0)
+        clean = True
+        for child in self.children:
+            if child.proc is None:
+                continue
+            if child.reader is not None:
+                child.reader.join(2.0)
+            code = child.proc.poll()
+            if child.final_code is None or child.stop_signal_sent:
+                child.final_code = code
+            if child.stop_signal_sent:
+                if code == 0:
+                    continue
+                clean = False
+                self.say(f'{child.spec.name} did not stop cleanly ({describe_exit(code)} after '
+                         f'{child.stop_signal_sent})')
+            elif child.final_code not in (0, None):
+                clean = False
+        self._restore_tty()
+        running = [c for c in self.children if c.stop_signal_sent]
+        if clean:
+            self.say(f'all {len(running)} running nodes stopped cleanly' if running else 'nothing to stop')
+        return 0 if clean else 1
+
+    def _wait(self, group: Sequence[_Child], timeout: float) -> bool:
+        """Wait until every process in ``group`` exited; True if they all did within ``timeout``."""
+        deadline = time.monotonic() + timeout
+        while any(c.alive for c in group):
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.02)
+        return True
+
+    def _restore_tty(self) -> None:
+        if self._tty_state is not None:
+            import termios
+            try:
+                termios.tcsetattr(sys.stdin.fileno(), termios.TCSADRAIN, self._tty_state)
+            except (termios.error, OSError):
+                pass
+
+    # ---- all of it ------------------------------------------------------------------------
+    def run(self) -> int:
+        """Start the graph, watch it until Ctrl-C / SIGTERM / the foreground node ends, stop it.
+        Returns the exit status for the command line."""
+        handlers = {}
+
+        def on_signal(signum, _frame):
+            name = signal.Signals(signum).name
+            if self._stop_requested:
+                self.say(f'{name} again: stopping faster')
+            self.request_stop(name)
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            handlers[sig] = signal.signal(sig, on_signal)
+        try:
+            try:
+                self.start()
+            except StartError as exc:
+                self.say(f'could not start the graph: {exc}')
+                return 1
+            status = None
+            while not self._stop_requested:
+                status = self.poll()
+                if status is not None:
+                    break
+                time.sleep(0.1)
+            if self._stop_requested:
+                self.say(f'{self._stop_reason}: stopping {len(self.children)} nodes')
+            clean = self.shutdown()
+            return status if status is not None and status != 0 else clean
+        finally:
+            for sig, handler in handlers.items():
+                signal.signal(sig, handler)
+
+    def pids(self) -> dict[str, int | None]:
+        return {c.spec.name: (c.proc.pid if c.alive else None) for c in self.children}
+
+
+class StartError(RuntimeError):
+    """A node of the graph could not be started."""
+
+
+# ---- the TigerBug graph ---------------------------------------------------------------------------
+GAITS = ('tripod', 'ripple', 'wave', 'free')
+
+
+def parse_node_param(text: str) -> tuple[str | None, str, str]:
+    """``[NODE:]NAME:=VALUE`` -> (node or None for every node, name, value as YAML text)."""
+    left, sep, value = text.partition(':=')
+    if not sep or not left:
+        raise ValueError(f'parameter {text!r} is not [NODE:]NAME:=VALUE')
+    node, _, name = left.rpartition(':')
+    return (node or None), name, value
+
+
+def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | None = None,
+                   teleop: bool = False, params_file: str | None = None, namespace: str | None = None,
+                   record: str | None = None, params: Sequence[str] = (), workdir: str | None = None,
+                   record_storage: str = 'mcap', ament_prefix_path: str | None = None) -> list[NodeSpec]:
+    """The NodeSpecs of `tigerbug up`, in start order. Raises ExecutableNotFound / ValueError.
+
+    With ``sim`` the virtual TigerBug creates its SSC-32 pseudo-terminal at ``<workdir>/ssc32``
+    and the driver is pointed at it; otherwise the driver opens ``port`` (its default if None)."""
+    if sim and port:
+        raise ValueError('--sim and --port exclude each other: the simulated robot has its own port')
+    if gait is not None and gait not in GAITS:
+        raise ValueError(f"unknown gait {gait!r} (one of {', '.join(GAITS)})")
+    per_node: dict[str | None, dict[str, str]] = {}
+    for text in params:
+        node, name, value = parse_node_param(text)
+        per_node.setdefault(node, {})[name] = value
+
+    def node(package, executable, own: Mapping[str, object], **spec) -> NodeSpec:
+        merged = {**per_node.get(None, {}), **own, **per_node.get(executable, {})}
+        return ros_node(package, executable, namespace=namespace, params_file=params_file,
+                        params=merged, ament_prefix_path=ament_prefix_path, **spec)
+
+    specs: list[NodeSpec] = []
+    driver_params: dict[str, object] = {}
+    if sim:
+        if workdir is None:
+            import tempfile
+            workdir = tempfile.mkdtemp(prefix='tigerbug-')
+        link = str(Path(workdir) / 'ssc32')
+        specs.append(node('tigerbug_driver', 'virtual_tigerbug', {'port_link': link},
+                          stage=3, wait_for_path=link))
+        driver_params['port'] = link
+    elif port:
+        driver_params['port'] = port
+    if record:
+        command = [sys.executable, '-m', 'tigerbug.cli', 'record', str(record), '--storage', record_storage]
+        if normalize_namespace(namespace):
+            command += ['--namespace', normalize_namespace(namespace)]
+        specs.append(NodeSpec('recorder', command, stage=4, restart=False))
+    specs.append(node('tigerbug_driver', 'ssc32_driver', driver_params, stage=2))
+    specs.append(node('tigerbug_control', 'posture_controller', {}, stage=1))
+    specs.append(node('tigerbug_control', 'gait_controller', {'gait': gait} if gait else {}, stage=1))
+    if teleop:
+        specs.append(node('tigerbug_teleop', 'teleop_keyboard', {}, stage=0, foreground=True, restart=False))
+    known = {s.name for s in specs}
+    unknown = sorted(set(per_node) - {None} - known)
+    if unknown:
+        raise ValueError(f"--param for unknown node(s) {', '.join(unknown)} (nodes: {', '.join(sorted(known))})")
+    return specs
