@@ -1,0 +1,302 @@
+"""The virtual body: from the 18 joint angles of each step to the body's pose in the world.
+
+Quasi-static model (no dynamics; the legs are massless, the centre of mass is a fixed point of the
+body, ``com``): each step the feet are computed in base_link by forward kinematics (Eq. A2), and
+the body is moved so that the support points in contact stay where they are on the ground: a
+weighted least-squares rigid fit (Kabsch/Umeyama, no scale) of the contact points in base_link onto
+their ground anchors. Support points are the six feet and six belly points (the body plate's
+underside below the hips) on which the body rests when the legs are limp or cannot carry it.
+
+Per step: contacts the legs raised above the plane (seen from the old pose) lift off; then, until
+settled (bounded): fit; release the contact the fit leaves highest above the plane (beyond
+``ContactTolerances.lift``: the body rocked off it); add points that touch or are pushed into the
+plane; then check static stability. If the centre of mass projection (along gravity onto the plane) is outside the
+support polygon, the body falls: it tips about the polygon edge it crossed until the next point
+touches the ground (a fall is counted and reported, the body ends where it lands). What the contact
+points cannot follow rigidly (the legs moved the feet relative to each other) shows as slip: the
+in-plane residual of each contact, after which the foot's anchor moves to where the foot is.
+
+Frames: the world is ``odom`` (gravity-aligned, z up, origin on the ground under the start
+position); the pose is base_link in it. ``SimState.attitude`` (roll, pitch) is what an inclinometer
+on the body reads.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..body import BodyPose, rotation_rpy, rpy_from_rotation
+from ..kinematics import foot_positions
+from ..model import LEG_COUNT, TIGERBUG, RobotModel
+from .contact import ContactTolerances, support_facet, touching, worst_lifted
+from .ground import GRAVITY, Ground
+from .support import edge_distances, stability_margin, support_polygon
+
+_DOWN = GRAVITY / np.linalg.norm(GRAVITY)
+
+
+def rigid_fit(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Kabsch/Umeyama without scale: R, t minimising sum w_i |R src_i + t - dst_i|^2."""
+    if weights is None:
+        cs, cd = src.mean(axis=0), dst.mean(axis=0)
+        h = (src - cs).T @ (dst - cd)
+    else:
+        w = weights / weights.sum()
+        cs, cd = w @ src, w @ dst
+        h = ((src - cs) * w[:, None]).T @ (dst - cd)
+    u, _, vt = np.linalg.svd(h)
+    d = 1.0 if np.linalg.det(vt.T @ u.T) >= 0.0 else -1.0
+    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return r, cd - r @ cs
+
+
+def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues: rotation by ``angle`` about the unit vector ``axis``."""
+    x, y, z = axis
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+
+
+def rotation_vector(r: np.ndarray) -> np.ndarray:
+    """Log map of a rotation matrix: axis * angle (rad)."""
+    c = max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0))
+    angle = math.acos(c)
+    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    if angle < 1e-9:
+        return v / 2.0
+    s = math.sin(angle)
+    if s < 1e-6:                                   # near pi: axis from the symmetric part
+        axis = np.sqrt(np.maximum((np.diag(r) + 1.0) / 2.0, 0.0))
+        axis *= np.sign(v) + (v == 0)
+        return axis / np.linalg.norm(axis) * angle
+    return v * (angle / (2.0 * s))
+
+
+@dataclass
+class SimState:
+    """The virtual body after one step."""
+    time: float
+    position: np.ndarray                # (3,) base_link origin in odom, m
+    rotation: np.ndarray                # (3, 3) base_link -> odom
+    linear_velocity: np.ndarray         # (3,) m/s, odom frame
+    angular_velocity: np.ndarray        # (3,) rad/s, base_link frame
+    contacts: np.ndarray                # (6,) bool, foot k-1 touches the ground
+    belly_contact: bool                 # the body plate rests on the ground
+    margin: float                       # m, static stability margin of the support the legs gave
+    slip: np.ndarray                    # (6,) m, in-plane slide of each contact foot this step
+    slip_total: np.ndarray              # (6,) m, accumulated since reset
+    fell: bool                          # the body tipped over this step
+    falls: int                          # fall events since reset
+    powered: np.ndarray                 # (6,) bool, leg k-1 has all three servos driven
+    feet: np.ndarray = field(repr=False, default=None)     # (6, 3) feet in odom
+
+    @property
+    def rpy(self) -> tuple[float, float, float]:
+        return rpy_from_rotation(self.rotation)
+
+    @property
+    def attitude(self) -> tuple[float, float]:
+        """(roll, pitch) of the body w.r.t. gravity: the inclinometer's reading."""
+        roll, pitch, _ = rpy_from_rotation(self.rotation)
+        return roll, pitch
+
+    @property
+    def pose(self) -> BodyPose:
+        roll, pitch, yaw = rpy_from_rotation(self.rotation)
+        x, y, z = (float(v) for v in self.position)
+        return BodyPose(x, y, z, roll, pitch, yaw)
+
+    @property
+    def lying(self) -> bool:
+        """No leg is carrying the body: it lies on its belly."""
+        return self.belly_contact and not self.contacts.any()
+
+    @property
+    def slipping(self) -> np.ndarray:
+        return self.slip > 0.0
+
+
+class VirtualBody:
+    """Takes the 18 joint angles each step and returns where the body is (``SimState``).
+
+    ``angles``: (18,) in ``JOINT_NAMES`` order or (6, 3), servo angles in rad; NaN = that servo is
+    off: its leg is limp and carries nothing. Until the first pose the body lies on the ground.
+    """
+
+    def __init__(self, model: RobotModel = TIGERBUG, ground: Ground | None = None,
+                 tolerances: ContactTolerances = ContactTolerances(), belly_height: float = 0.03,
+                 com=(0.0, 0.0, 0.0), max_settle: int = 32):
+        self.model = model
+        self.ground = ground if ground is not None else Ground()
+        self.tol = tolerances
+        self.belly_height = belly_height
+        self.com = np.asarray(com, dtype=float)
+        self.max_settle = max_settle
+        self._belly = np.column_stack([model.hip_positions[:, :2], np.full(LEG_COUNT, -belly_height)])
+        # Regularisation points of the fit when the contacts do not fix the pose (collinear).
+        self._ref = np.array([[0.0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]])
+        self.reset()
+
+    # ---- state ----
+    def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> None:
+        """Body lying on its belly at plane coordinates (x, y), heading ``yaw`` in the plane."""
+        g = self.ground
+        self._R = g.rotation @ rotation_rpy(0.0, 0.0, yaw)
+        self._t = g.rotation @ np.array([x, y, 0.0]) + g.normal * self.belly_height
+        self._contact = np.zeros(2 * LEG_COUNT, dtype=bool)
+        self._contact[LEG_COUNT:] = True
+        self._anchors = np.zeros((2 * LEG_COUNT, 3))
+        self._anchors[LEG_COUNT:] = g.project(self._belly @ self._R.T + self._t)
+        self.time = 0.0
+        self.falls = 0
+        self._falling = False
+        self.slip_total = np.zeros(LEG_COUNT)
+        self.state = self._make_state(np.zeros(3), np.zeros(3), math.nan, np.zeros(LEG_COUNT), False,
+                                      np.zeros(LEG_COUNT, dtype=bool),
+                                      self._belly[:0], )
+
+    def _make_state(self, v, w, margin, slip, fell, powered, feet) -> SimState:
+        return SimState(self.time, self._t.copy(), self._R.copy(), v, w,
+                        self._contact[:LEG_COUNT].copy(), bool(self._contact[LEG_COUNT:].any()),
+                        margin, slip, self.slip_total.copy(), fell, self.falls, powered,
+                        feet if len(feet) else None)
+
+    # ---- one step ----
+    def step(self, angles, dt: float) -> SimState:
+        q = np.asarray(angles, dtype=float).reshape(LEG_COUNT, 3)
+        powered = np.isfinite(q).all(axis=1)
+        feet = foot_positions(np.where(powered[:, None], q, 0.0), self.model)
+        pts = np.vstack([feet, self._belly])                      # support points in base_link
+        active = np.concatenate([powered, np.ones(LEG_COUNT, dtype=bool)])
+        anchors = self._anchors.copy()
+        r_old, t_old = self._R, self._t
+        r, t = r_old, t_old
+        g = self.ground
+        n = g.normal
+        # Which contacts the legs raised: heights at the old pose against the support facet
+        # under the centre of mass (a body that turned or sank is linear in x, y: no lift).
+        old_world = pts @ r_old.T + t_old
+        h_old = old_world @ n
+        contact = self._contact & active
+        com_xy = g.to_plane(g.project_along_gravity(r_old @ self.com + t_old))
+        margin = None
+        fell = False
+        idx = np.flatnonzero(contact)
+        if len(idx):
+            xy = g.to_plane(old_world[idx])
+            facet = support_facet(xy, h_old[idx], com_xy)
+            low = h_old[idx] <= h_old[idx].min() + self.tol.fall
+            if facet is None:
+                keep = h_old[idx] <= h_old[idx].min() + self.tol.lift
+            else:
+                res = h_old[idx] - (facet[0] + xy @ facet[1:])
+                keep = res <= self.tol.lift
+                if not keep.all() and np.any(keep & ~low):
+                    # the body would tip onto feet the legs had raised: what carries it is the
+                    # lowest ones (their support fails the stability check below: a fall)
+                    keep &= low
+            contact[idx[~keep]] = False
+        for _ in range(self.max_settle):
+            idx = np.flatnonzero(contact)
+            hull = support_polygon(g.to_plane(anchors[idx])) if len(idx) else np.zeros((0, 2))
+            if len(idx):
+                if len(hull) >= 3:
+                    r, t = rigid_fit(pts[idx], anchors[idx])
+                else:                       # contacts on a line: keep the rest of the old pose
+                    src = np.vstack([pts[idx], self._ref])
+                    dst = np.vstack([anchors[idx], self._ref @ r.T + t])
+                    w = np.concatenate([np.ones(len(idx)), np.full(len(self._ref), 1e-4)])
+                    r, t = rigid_fit(src, dst, w)
+            world = pts @ r.T + t
+            h = world @ n
+            i = worst_lifted(h, contact, self.tol.lift)
+            if i >= 0:
+                contact[i] = False
+                continue
+            new = touching(h, contact, active, self.tol.touch)
+            if new.any():
+                anchors[new] = g.project(world[new])
+                contact |= new
+                continue
+            com_w = r @ self.com + t
+            p = g.to_plane(g.project_along_gravity(com_w))
+            m = stability_margin(hull, p)
+            if margin is None:
+                margin = m
+            if m >= 0.0:
+                break
+            fell = True
+            r, t, contact = self._tip(world, h, active, contact, anchors, hull, p, com_w, r, t)
+        # slip: where the contacts could not stay put
+        world = pts @ r.T + t
+        keep = contact & self._contact & active
+        res = world - anchors
+        res -= np.outer(res @ n, n)
+        slide = np.where(keep, np.linalg.norm(res, axis=1), 0.0)[:LEG_COUNT]
+        slide = np.where(slide > self.tol.slip, slide, 0.0)
+        self.slip_total += slide
+        anchors[contact] = g.project(world[contact])
+        # commit
+        if fell and not self._falling:
+            self.falls += 1
+        self._falling = fell
+        self._contact, self._anchors, self._R, self._t = contact, anchors, r, t
+        self.time += dt
+        v = (t - t_old) / dt if dt > 0 else np.zeros(3)
+        w = rotation_vector(r_old.T @ r) / dt if dt > 0 else np.zeros(3)
+        self.state = self._make_state(v, w, math.nan if margin is None else float(margin), slide,
+                                      fell, powered, world[:LEG_COUNT])
+        return self.state
+
+    def _tip(self, world, h, active, contact, anchors, hull, p, com_w, r, t):
+        """Tip the body about the support edge the centre of mass crossed until the next support
+        point touches the ground. Returns the new pose and the contacts left on the pivot."""
+        g = self.ground
+        n = g.normal
+        if len(hull) == 0:                       # nothing touches: drop until something does
+            lowest = np.min(np.where(active, h, np.inf))
+            return r, t - n * lowest, contact
+        to3d = lambda q2: g.rotation @ np.array([q2[0], q2[1], 0.0])   # noqa: E731
+        if len(hull) == 1:
+            a = to3d(hull[0])
+            u = np.cross(com_w - a, _DOWN)
+            if np.linalg.norm(u) < 1e-12:
+                u = np.cross(n, r[:, 0])
+            u /= np.linalg.norm(u)
+            pivot = [a]
+        else:
+            if len(hull) == 2:
+                i = 0
+            else:
+                i = int(np.argmin(edge_distances(hull, p)))
+            a, b = to3d(hull[i]), to3d(hull[(i + 1) % len(hull)])
+            u = (b - a) / np.linalg.norm(b - a)
+            if u @ np.cross(com_w - a, _DOWN) < 0.0:
+                u = -u
+            pivot = [a, b]
+        # contacts not on the pivot line lift off as the body turns
+        on_line = np.zeros_like(contact)
+        for k in np.flatnonzero(contact):
+            d = anchors[k] - a
+            on_line[k] = np.linalg.norm(d - u * (d @ u)) < 1e-6
+        best = math.pi / 2
+        for k in np.flatnonzero(active & ~on_line):
+            v = world[k] - a
+            v_par = u * (u @ v)
+            v_perp = v - v_par
+            cc, aa, bb = n @ v_par, n @ v_perp, n @ np.cross(u, v_perp)
+            rad = math.hypot(aa, bb)
+            if rad < 1e-12 or abs(cc) > rad:
+                continue
+            phi = math.atan2(bb, aa)
+            delta = math.acos(max(-1.0, min(1.0, -cc / rad)))
+            for th in (phi + delta, phi - delta):
+                th %= 2 * math.pi
+                if 1e-9 < th < best:
+                    best = th
+        rot = axis_angle(u, best)
+        del pivot
+        return rot @ r, a + rot @ (t - a), on_line

@@ -1,0 +1,74 @@
+"""Which support points touch the ground.
+
+Heights are signed distances above the ground plane of the support points (the six feet, then the
+belly points) with the body at a candidate pose. A point joins the contact set when it is at or
+below the plane within ``touch`` (it touched down or is pushed into the ground); a point in contact
+leaves it when the best rigid fit of the contacts leaves it more than ``lift`` above the plane (the
+leg lifted it, or the body rocked off it). ``lift`` > ``touch`` is a hysteresis so that a foot
+resting on the plane does not chatter in and out of contact.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from itertools import combinations
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ContactTolerances:
+    touch: float = 0.0005       # m: at most this far above the plane counts as touching
+    lift: float = 0.001         # m: a contact more than this above the plane has lifted
+    slip: float = 0.0005        # m per step: a contact point sliding further than this is slipping
+    fall: float = 0.003         # m: tipping onto a point this much higher than the lowest is a fall
+
+
+def worst_lifted(heights: np.ndarray, contact: np.ndarray, lift: float) -> int:
+    """Index of the contact point highest above the plane if it is beyond ``lift``, else -1."""
+    if not contact.any():
+        return -1
+    h = np.where(contact, heights, -np.inf)
+    i = int(np.argmax(h))
+    return i if h[i] > lift else -1
+
+
+def touching(heights: np.ndarray, contact: np.ndarray, active: np.ndarray, touch: float) -> np.ndarray:
+    """Mask of active points not yet in contact that touch (or are pushed into) the ground."""
+    return active & ~contact & (heights <= touch)
+
+
+@lru_cache(maxsize=None)
+def _triples(n: int) -> np.ndarray:
+    return np.array(list(combinations(range(n), 3)), dtype=int).reshape(-1, 3)
+
+
+def support_facet(xy: np.ndarray, h: np.ndarray, com_xy) -> np.ndarray | None:
+    """The facet of the lower convex hull of the points (x, y, h) that lies under the centre of
+    mass: the plane h = a + b x + c y below every point, highest at ``com_xy`` (the support the
+    body settles on; rotations and height changes of the body are linear in x, y to first order,
+    so a foot the legs raised shows as a point above this plane). Returns (a, b, c), or None when
+    the centre of mass is outside the points' hull (nothing can carry the body)."""
+    n = len(h)
+    if n < 3:
+        return None
+    tri = _triples(n)
+    a = np.ones((len(tri), 3, 3))
+    a[:, :, 1:] = xy[tri]
+    det = np.linalg.det(a)
+    ok = np.abs(det) > 1e-10
+    if not ok.any():
+        return None
+    tri, a = tri[ok], a[ok]
+    coef = np.linalg.solve(a, h[tri][:, :, None])[:, :, 0]                  # (m, 3)
+    res = h[None, :] - (coef[:, :1] + xy[None, :, 0] * coef[:, 1:2] + xy[None, :, 1] * coef[:, 2:3])
+    below = np.all(res >= -1e-9, axis=1)
+    # the centre of mass inside the triangle: barycentric coordinates >= 0
+    bary = np.linalg.solve(np.transpose(a, (0, 2, 1)), np.array([1.0, com_xy[0], com_xy[1]])[None, :, None])
+    inside = np.all(bary[:, :, 0] >= -1e-9, axis=1)
+    good = below & inside
+    if not good.any():
+        return None
+    value = coef[:, 0] + coef[:, 1] * com_xy[0] + coef[:, 2] * com_xy[1]
+    value = np.where(good, value, -np.inf)
+    return coef[int(np.argmax(value))]

@@ -1,0 +1,67 @@
+"""Support polygon and static stability margin (2-D, in the ground plane's coordinates).
+
+The support polygon is the convex hull of the contact points; the static stability margin is the
+distance from the centre of mass projection to the nearest polygon edge: positive inside, negative
+outside (minus the distance to the polygon), 0 on an edge. With one or two contact points the
+polygon is a point or a segment and the margin is minus the distance to it (never positive).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _cross(o, a, b) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def support_polygon(points: np.ndarray, eps: float = 1e-9) -> np.ndarray:
+    """Convex hull (Andrew's monotone chain) of 2-D points (n, 2), counter-clockwise, (m, 2)."""
+    pts = sorted(set(map(tuple, np.asarray(points, dtype=float)[:, :2].tolist())))
+    if len(pts) <= 2:
+        return np.array(pts, dtype=float).reshape(-1, 2)
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= eps:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= eps:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def _segment_distance(p, a, b) -> float:
+    ax, ay = b[0] - a[0], b[1] - a[1]
+    ll = ax * ax + ay * ay
+    s = 0.0 if ll == 0.0 else max(0.0, min(1.0, ((p[0] - a[0]) * ax + (p[1] - a[1]) * ay) / ll))
+    return math.hypot(p[0] - a[0] - s * ax, p[1] - a[1] - s * ay)
+
+
+def edge_distances(polygon: np.ndarray, p) -> list[float]:
+    """Signed distance of ``p`` to each edge line (i -> i+1) of a ccw polygon, positive inside."""
+    out = []
+    m = len(polygon)
+    for i in range(m):
+        a, b = polygon[i], polygon[(i + 1) % m]
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        out.append((ex * (p[1] - a[1]) - ey * (p[0] - a[0])) / math.hypot(ex, ey))
+    return out
+
+
+def stability_margin(polygon: np.ndarray, p) -> float:
+    """Static stability margin of the point ``p`` (2,) over the ccw ``polygon`` (m, 2), metres."""
+    m = len(polygon)
+    if m == 0:
+        return -math.inf
+    if m == 1:
+        return -math.hypot(p[0] - polygon[0][0], p[1] - polygon[0][1])
+    if m == 2:
+        return -_segment_distance(p, polygon[0], polygon[1])
+    d = edge_distances(polygon, p)
+    if min(d) >= 0.0:
+        return min(d)
+    return -min(_segment_distance(p, polygon[i], polygon[(i + 1) % m]) for i in range(m))
