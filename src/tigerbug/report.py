@@ -1,0 +1,389 @@
+"""`tigerbug report BAG`: the analysis the thesis did in MATLAB, from a recorded walk.
+
+Reads the bag with rosbags (the message definitions embedded in it; no ROS needed) and writes,
+with matplotlib (Agg):
+
+- ``gait_diagram.png``   legs x algorithm cycles, stance black / swing white (as Figure 11), the
+                         convergence onset marked
+- ``restrictedness.png`` total restrictedness R of each leg per cycle (Eq. 13) against the
+                         maximum restrictedness
+- ``path.png``           the body's path in odom (x, y), with its heading
+- ``speed.png``          body speed from odom and the commanded speed from gait_state over time
+- ``stability.png``      static stability margin per cycle (negative: statically unstable)
+- ``report.md``          a one-page summary with the figures, and ``summary.json`` (the numbers)
+
+Convergence follows the thesis (5.4.1): the legs' support sequence must repeat a periodic gait
+at least four times in a row (``tigerbug.convergence``). Cycles are counted from the first cycle in
+which the robot walked.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .model import LEG_COUNT
+
+STANCE, SWING = 0, 1
+
+
+@dataclass
+class Walk:
+    """The series of a recorded walk (times in s from the first message of the bag)."""
+    gait_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    cycle: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    modes: np.ndarray = field(default_factory=lambda: np.zeros((0, LEG_COUNT), dtype=np.uint8))
+    restrictedness: np.ndarray = field(default_factory=lambda: np.zeros((0, LEG_COUNT)))
+    margin: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    gait: list = field(default_factory=list)
+    pattern: list = field(default_factory=list)
+    state: list = field(default_factory=list)
+    converged_cycle: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    cmd: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))           # vx, vy, wz applied
+    odom_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    odom_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    odom_yaw: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    odom_z: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    odom_twist: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))    # vx, vy (base_link), wz
+    falls: int | None = None            # from the virtual robot's diagnostics, if it reports them
+    topics: dict = field(default_factory=dict)                                 # topic -> message count
+    duration: float = 0.0
+    max_restrictedness: float | None = None
+
+
+def _yaw(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _get(msg, name, default=None):
+    return getattr(msg, name, default)
+
+
+def load(bag: str | Path, namespace_suffix: bool = True) -> Walk:
+    """Read gait_state, odom and diagnostics of ``bag`` (any namespace: matched by the last name)."""
+    from rosbags.highlevel import AnyReader
+    w = Walk()
+    gait_rows, odom_rows = [], []
+    falls = []
+    with AnyReader([Path(bag)]) as reader:
+        w.topics = {}
+        for c in reader.connections:
+            w.topics[c.topic] = w.topics.get(c.topic, 0) + c.msgcount
+        start = reader.start_time
+        w.duration = max(0.0, (reader.end_time - reader.start_time) * 1e-9) if reader.message_count else 0.0
+        wanted = [c for c in reader.connections
+                  if c.topic.rsplit('/', 1)[-1] in ('gait_state', 'odom', 'diagnostics')]
+        for conn, stamp, raw in reader.messages(connections=wanted):
+            t = (stamp - start) * 1e-9
+            name = conn.topic.rsplit('/', 1)[-1]
+            msg = reader.deserialize(raw, conn.msgtype)
+            if name == 'gait_state':
+                gait_rows.append((t, msg))
+            elif name == 'odom':
+                odom_rows.append((t, msg))
+            elif name == 'diagnostics':
+                for status in msg.status:
+                    for kv in status.values:
+                        if kv.key == 'falls':
+                            try:
+                                falls.append(int(float(kv.value)))
+                            except ValueError:
+                                pass
+                        elif kv.key == 'max_restrictedness' and w.max_restrictedness is None:
+                            try:
+                                w.max_restrictedness = float(kv.value)
+                            except ValueError:
+                                pass
+    if gait_rows:
+        gait_rows.sort(key=lambda r: (r[1].cycle, r[0]))
+        w.gait_t = np.array([t for t, _ in gait_rows])
+        w.cycle = np.array([m.cycle for _, m in gait_rows], dtype=np.int64)
+        w.modes = np.array([list(m.leg_mode) for _, m in gait_rows], dtype=np.uint8).reshape(-1, LEG_COUNT)
+        w.restrictedness = np.array([list(m.restrictedness) for _, m in gait_rows], dtype=float).reshape(-1, LEG_COUNT)
+        w.margin = np.array([m.stability_margin for _, m in gait_rows], dtype=float)
+        w.gait = [m.gait for _, m in gait_rows]
+        w.pattern = [m.pattern for _, m in gait_rows]
+        w.state = [_get(m, 'state', '') for _, m in gait_rows]
+        w.converged_cycle = np.array([_get(m, 'converged_cycle', 0) for _, m in gait_rows], dtype=np.int64)
+        w.cmd = np.array([[_get(m, 'vx', 0.0), _get(m, 'vy', 0.0), _get(m, 'wz', 0.0)] for _, m in gait_rows])
+    if odom_rows:
+        w.odom_t = np.array([t for t, _ in odom_rows])
+        w.odom_xy = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m in odom_rows])
+        w.odom_z = np.array([m.pose.pose.position.z for _, m in odom_rows])
+        w.odom_yaw = np.array([_yaw(m.pose.pose.orientation) for _, m in odom_rows])
+        w.odom_twist = np.array([[m.twist.twist.linear.x, m.twist.twist.linear.y, m.twist.twist.angular.z]
+                                 for _, m in odom_rows])
+    if falls:
+        # the robot's fall counter: every rise counts (a restarted robot starts again from 0)
+        w.falls = falls[0] + sum(max(0, b - a) for a, b in zip(falls, falls[1:]))
+    return w
+
+
+# ---- analysis (pure numpy) ------------------------------------------------------------------------
+def walking_mask(w: Walk) -> np.ndarray:
+    """Cycles in which the robot walked: the controller said so, or a leg was in swing."""
+    if not len(w.cycle):
+        return np.zeros(0, dtype=bool)
+    by_state = np.array([s == 'walking' for s in w.state], dtype=bool)
+    return by_state | (w.modes == SWING).any(axis=1)
+
+
+def path_length(xy: np.ndarray) -> float:
+    if len(xy) < 2:
+        return 0.0
+    return float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum())
+
+
+def turned(yaw: np.ndarray) -> float:
+    """Total signed rotation (rad), unwrapped."""
+    if len(yaw) < 2:
+        return 0.0
+    return float(np.unwrap(yaw)[-1] - np.unwrap(yaw)[0])
+
+
+def speed_series(w: Walk) -> tuple[np.ndarray, np.ndarray]:
+    """Body speed over time (m/s) from the odom positions (robust to a missing twist)."""
+    if len(w.odom_t) < 2:
+        return np.zeros(0), np.zeros(0)
+    dt = np.diff(w.odom_t)
+    ok = dt > 1e-6
+    v = np.linalg.norm(np.diff(w.odom_xy, axis=0), axis=1)[ok] / dt[ok]
+    return w.odom_t[1:][ok], v
+
+
+def convergence(w: Walk) -> dict:
+    """When the free gait's legs settled into a periodic gait (thesis 5.4.1)."""
+    from .convergence import ConvergenceDetector
+    out = {'pattern': '', 'onset_cycle': None, 'detected_cycle': None, 'cycles_to_converge': None,
+           'controller_pattern': '', 'controller_converged_cycle': None, 'period_cycles': None}
+    walking = walking_mask(w)
+    if not walking.any():
+        return out
+    first = int(np.argmax(walking))
+    start_cycle = int(w.cycle[first])
+    det = ConvergenceDetector(start_cycle=start_cycle)
+    for i in range(first, len(w.cycle)):
+        det.cycle = int(w.cycle[i])
+        pattern = det.update(w.modes[i])
+        if pattern is not None:
+            out.update(pattern=pattern.name, onset_cycle=pattern.onset, detected_cycle=pattern.detected_at,
+                       cycles_to_converge=pattern.detected_at - start_cycle, period_cycles=pattern.cycles,
+                       description=pattern.describe())
+            break
+    reported = [(int(c), p) for c, p in zip(w.converged_cycle, w.pattern) if c > 0 and p]
+    if reported:
+        out['controller_converged_cycle'], out['controller_pattern'] = reported[0]
+    return out
+
+
+def duty_factors(w: Walk) -> list[float]:
+    """Fraction of the walking cycles each leg spent in stance (beta)."""
+    walking = walking_mask(w)
+    if not walking.any():
+        return [float('nan')] * LEG_COUNT
+    return [float(v) for v in (w.modes[walking] == STANCE).mean(axis=0)]
+
+
+def summarize(w: Walk) -> dict:
+    walking = walking_mask(w)
+    t_speed, v = speed_series(w)
+    margins = w.margin[walking] if walking.any() else w.margin
+    s = {
+        'duration_s': round(w.duration, 3),
+        'topics': w.topics,
+        'gaits': sorted(set(w.gait)),
+        'cycles': int(w.cycle[-1] - w.cycle[0] + 1) if len(w.cycle) else 0,
+        'walking_cycles': int(walking.sum()),
+        'distance_m': path_length(w.odom_xy),
+        'displacement_m': float(np.linalg.norm(w.odom_xy[-1] - w.odom_xy[0])) if len(w.odom_xy) else 0.0,
+        'turned_rad': turned(w.odom_yaw),
+        'mean_speed_m_s': None, 'max_speed_m_s': None,
+        'duty_factor': duty_factors(w),
+        'stability_margin_min_m': float(np.min(margins)) if len(margins) else None,
+        'stability_margin_mean_m': float(np.mean(margins)) if len(margins) else None,
+        'unstable_cycles': int((margins < 0).sum()) if len(margins) else 0,
+        'falls': w.falls,
+        'convergence': convergence(w),
+    }
+    if len(v):
+        moving_t = w.gait_t[walking] if walking.any() else w.gait_t
+        span = (moving_t[-1] - moving_t[0]) if len(moving_t) > 1 else w.duration
+        s['mean_speed_m_s'] = s['distance_m'] / span if span > 0 else None
+        s['max_speed_m_s'] = float(np.percentile(v, 95))       # 95th percentile: robust to jitter
+    return s
+
+
+# ---- figures --------------------------------------------------------------------------------------
+def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """(start index, length) of the runs of True in ``flags``."""
+    f = np.concatenate([[False], flags.astype(bool), [False]])
+    d = np.flatnonzero(np.diff(f.astype(np.int8)))
+    return [(int(a), int(b - a)) for a, b in zip(d[::2], d[1::2])]
+
+
+def plot(w: Walk, summary: dict, outdir: Path) -> list[str]:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    outdir.mkdir(parents=True, exist_ok=True)
+    written = []
+    conv = summary['convergence']
+
+    def save(fig, name):
+        fig.tight_layout()
+        fig.savefig(outdir / name, dpi=110)
+        plt.close(fig)
+        written.append(name)
+
+    if len(w.cycle):
+        cycles = w.cycle
+        fig, ax = plt.subplots(figsize=(10, 3.2))
+        for leg in range(LEG_COUNT):
+            stance = w.modes[:, leg] == STANCE
+            bars = [(int(cycles[a]), int(cycles[min(a + n, len(cycles) - 1)] - cycles[a]) or 1)
+                    for a, n in _runs(stance)]
+            ax.broken_barh(bars, (leg + 0.6, 0.8), facecolors='black')
+        ax.set_yticks(range(1, LEG_COUNT + 1), [f'leg {k}' for k in range(1, LEG_COUNT + 1)])
+        ax.set_ylim(0.4, LEG_COUNT + 0.6)
+        ax.invert_yaxis()
+        ax.set_xlabel('algorithm cycle')
+        title = 'Gait diagram (black: stance, white: swing)'
+        if conv.get('onset_cycle') is not None:
+            ax.axvline(conv['onset_cycle'], color='tab:red', lw=1.5)
+            ax.axvline(conv['detected_cycle'], color='tab:red', lw=1.0, ls='--')
+            title += f" -- converged to {conv['pattern']} (red: onset, dashed: 4 repetitions)"
+        ax.set_title(title)
+        save(fig, 'gait_diagram.png')
+
+        fig, axes = plt.subplots(LEG_COUNT, 1, figsize=(10, 7), sharex=True)
+        for leg, ax in enumerate(axes):
+            ax.plot(cycles, w.restrictedness[:, leg], lw=0.9, color=f'C{leg}')
+            swing = w.modes[:, leg] == SWING
+            for a, n in _runs(swing):
+                ax.axvspan(cycles[a], cycles[min(a + n, len(cycles) - 1)], color='0.88', lw=0)
+            if w.max_restrictedness is not None:
+                ax.axhline(w.max_restrictedness, color='tab:red', lw=0.8, ls='--')
+            ax.set_ylabel(f'R{leg + 1}', rotation=0, labelpad=14)
+        axes[0].set_title('Restrictedness of each leg (Eq. 13; grey: swing)')
+        axes[-1].set_xlabel('algorithm cycle')
+        save(fig, 'restrictedness.png')
+
+        fig, ax = plt.subplots(figsize=(10, 3))
+        ax.plot(cycles, w.margin * 1000.0, lw=0.9)
+        ax.axhline(0.0, color='tab:red', lw=0.8)
+        ax.set_xlabel('algorithm cycle')
+        ax.set_ylabel('margin (mm)')
+        ax.set_title('Static stability margin (centre of mass to the support polygon edge)')
+        save(fig, 'stability.png')
+
+    if len(w.odom_xy):
+        fig, ax = plt.subplots(figsize=(6, 6))
+        xy = w.odom_xy
+        ax.plot(xy[:, 0], xy[:, 1], lw=1.2)
+        ax.plot(*xy[0], 'go', label='start')
+        ax.plot(*xy[-1], 'rs', label='end')
+        step = max(1, len(xy) // 15)
+        ax.quiver(xy[::step, 0], xy[::step, 1], np.cos(w.odom_yaw[::step]), np.sin(w.odom_yaw[::step]),
+                  angles='xy', scale=25, width=0.004, color='0.4')
+        ax.set_aspect('equal', adjustable='datalim')
+        ax.set_xlabel('x (m)')
+        ax.set_ylabel('y (m)')
+        ax.set_title(f"Body path in odom: {summary['distance_m']:.3f} m")
+        ax.legend(loc='best')
+        ax.grid(True, lw=0.3)
+        save(fig, 'path.png')
+
+    t_speed, v = speed_series(w)
+    if len(v) or len(w.cycle):
+        fig, ax = plt.subplots(figsize=(10, 3))
+        if len(v):
+            k = max(1, min(25, len(v) // 10))
+            ax.plot(t_speed, np.convolve(v, np.ones(k) / k, mode='same') * 1000.0, label='body speed (odom)')
+        if len(w.cycle):
+            ax.plot(w.gait_t, np.hypot(w.cmd[:, 0], w.cmd[:, 1]) * 1000.0, lw=0.9, ls='--',
+                    label='commanded |v| (gait_state)')
+        ax.set_xlabel('time (s)')
+        ax.set_ylabel('speed (mm/s)')
+        ax.set_title('Speed')
+        ax.legend(loc='best')
+        save(fig, 'speed.png')
+    return written
+
+
+def _fmt(value, unit='', digits=3) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return 'n/a'
+    return f'{value:.{digits}f}{unit}'
+
+
+def convergence_text(conv: dict) -> str:
+    if conv.get('cycles_to_converge') is None:
+        return 'did not converge to a periodic gait'
+    return (f"{conv['pattern']} after {conv['cycles_to_converge']} cycles (pattern from cycle "
+            f"{conv['onset_cycle']}, repeated 4 times by cycle {conv['detected_cycle']})")
+
+
+def markdown(summary: dict, figures: list[str], bag: str) -> str:
+    conv = summary['convergence']
+    lines = [
+        '# TigerBug walk report', '',
+        f'Bag: `{bag}` -- {summary["duration_s"]:.1f} s, gait(s): {", ".join(summary["gaits"]) or "n/a"}.', '',
+        '| figure | value |', '|---|---|',
+        f'| algorithm cycles (walking) | {summary["cycles"]} ({summary["walking_cycles"]}) |',
+        f'| distance walked (odom path) | {_fmt(summary["distance_m"], " m")} |',
+        f'| net displacement | {_fmt(summary["displacement_m"], " m")} |',
+        f'| turned | {_fmt(math.degrees(summary["turned_rad"]), " deg", 1)} |',
+        f'| mean / 95% speed | {_fmt(summary["mean_speed_m_s"] and summary["mean_speed_m_s"] * 1000, " mm/s", 1)}'
+        f' / {_fmt(summary["max_speed_m_s"] and summary["max_speed_m_s"] * 1000, " mm/s", 1)} |',
+        f'| convergence (5.4.1) | {convergence_text(conv)} |',
+    ]
+    if conv.get('controller_pattern'):
+        lines.append(f'| controller reported | {conv["controller_pattern"]} at cycle {conv["controller_converged_cycle"]} |')
+    lines += [
+        f'| duty factor legs 1-6 | {" ".join(_fmt(b, "", 2) for b in summary["duty_factor"])} |',
+        f'| stability margin min / mean | {_fmt(summary["stability_margin_min_m"] and summary["stability_margin_min_m"] * 1000, " mm", 1)}'
+        f' / {_fmt(summary["stability_margin_mean_m"] and summary["stability_margin_mean_m"] * 1000, " mm", 1)} |',
+        f'| statically unstable cycles | {summary["unstable_cycles"]} |',
+        f'| falls | {"n/a" if summary["falls"] is None else summary["falls"]} |',
+        '', '## Figures', '',
+    ]
+    for name in figures:
+        lines += [f'![{name[:-4]}]({name})', '']
+    lines += ['## Topics', '', '| topic | messages |', '|---|---|']
+    lines += [f'| `{t}` | {n} |' for t, n in sorted(summary['topics'].items())]
+    return '\n'.join(lines) + '\n'
+
+
+def report(bag: str | Path, output: str | Path | None = None) -> tuple[Path, dict]:
+    """Write the figures and the summary of ``bag`` to ``output``; returns (dir, summary)."""
+    bag = Path(bag)
+    outdir = Path(output) if output else bag.with_name(bag.name + '-report')
+    w = load(bag)
+    summary = summarize(w)
+    figures = plot(w, summary, outdir)
+    summary['figures'] = figures
+    (outdir / 'report.md').write_text(markdown(summary, figures, str(bag)))
+    (outdir / 'summary.json').write_text(json.dumps(summary, indent=2, default=float) + '\n')
+    return outdir, summary
+
+
+def main(bag: str, output: str | None = None) -> int:
+    try:
+        outdir, summary = report(bag, output)
+    except FileNotFoundError as exc:
+        print(f'tigerbug report: {exc}', file=sys.stderr)
+        return 1
+    except Exception as exc:  # noqa: BLE001 - a bag rosbags cannot read
+        print(f'tigerbug report: cannot read {bag}: {type(exc).__name__}: {exc}', file=sys.stderr)
+        return 1
+    print(f'{outdir}/report.md: {len(summary["figures"])} figures; distance {summary["distance_m"]:.3f} m, '
+          f'convergence: {convergence_text(summary["convergence"])}, falls: '
+          f'{"n/a" if summary["falls"] is None else summary["falls"]}')
+    return 0
+
+
+__all__ = ['Walk', 'load', 'summarize', 'plot', 'markdown', 'report', 'main', 'asdict']
