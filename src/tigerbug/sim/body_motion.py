@@ -41,16 +41,23 @@ def rigid_fit(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = Non
               ) -> tuple[np.ndarray, np.ndarray]:
     """Kabsch/Umeyama without scale: R, t minimising sum w_i |R src_i + t - dst_i|^2."""
     if weights is None:
-        cs, cd = src.mean(axis=0), dst.mean(axis=0)
+        cs, cd = src.sum(axis=0) / len(src), dst.sum(axis=0) / len(dst)
         h = (src - cs).T @ (dst - cd)
     else:
         w = weights / weights.sum()
         cs, cd = w @ src, w @ dst
         h = ((src - cs) * w[:, None]).T @ (dst - cd)
     u, _, vt = np.linalg.svd(h)
-    d = 1.0 if np.linalg.det(vt.T @ u.T) >= 0.0 else -1.0
-    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    r = vt.T @ u.T
+    if _det3(r) < 0.0:                      # a reflection: flip the weakest axis
+        vt[2] *= -1.0
+        r = vt.T @ u.T
     return r, cd - r @ cs
+
+
+def _det3(m: np.ndarray) -> float:
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
 def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -185,7 +192,9 @@ class VirtualBody:
         margin = None
         fell = False
         idx = np.flatnonzero(contact)
-        if len(idx):
+        hi = h_old[idx]
+        # (three contacts or fewer, or all at one height: nothing to tell apart)
+        if len(idx) > 3 and hi.max() - hi.min() > self.tol.lift:
             xy = g.to_plane(old_world[idx])
             facet = support_facet(xy, h_old[idx], com_xy)
             low = h_old[idx] <= h_old[idx].min() + self.tol.fall

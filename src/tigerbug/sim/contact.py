@@ -18,8 +18,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ContactTolerances:
-    touch: float = 0.0005       # m: at most this far above the plane counts as touching
-    lift: float = 0.001         # m: a contact more than this above the plane has lifted
+    touch: float = 0.0001       # m: at most this far above the plane counts as touching
+    lift: float = 0.0002        # m: a contact more than this above the plane has lifted
     slip: float = 0.0005        # m per step: a contact point sliding further than this is slipping
     fall: float = 0.003         # m: tipping onto a point this much higher than the lowest is a fall
 
