@@ -1,0 +1,10 @@
+"""The Lynxmotion SSC-32 servo controller (thesis 2.2.2, Appendix B): protocol, calibration, link.
+
+- ``protocol``    the board's ASCII commands (group moves, queries, power-down) and its replies
+- ``calibration`` joint angle <-> pulse width (Equation B1, Tables B1/B2, Table 1 limits), YAML
+- ``link``        one serial connection: connect sequence, VER check, timed writes, queries
+- ``driver``      the driver's serial thread: newest targets -> group moves, read-back, faults
+- ``emulator``    a software SSC-32 behind a pseudo-terminal (for tests and the virtual robot)
+
+Reference: ../shared/SSC32.md (section numbers in comments refer to it). No ROS imports here.
+"""

@@ -1,0 +1,381 @@
+"""Joint angle <-> SSC-32 pulse width: Equation B1, Tables B1/B2 and the Table 1 joint limits.
+
+    pulse_us = centre_us + offset_us + direction * pwm_per_rad * angle      (Eq. B1, plus trim)
+
+with ``angle`` first clamped to the joint's limits (Table 1) and the pulse then clamped to the
+servo's min..max (Table B2). ``direction`` (+1/-1) and ``offset_us`` are for re-calibration (a servo
+mounted the other way, a horn a few degrees off); the thesis values are +1 and 0.
+
+The calibration lives in a YAML file (the shipped default: tigerbug_driver/config/calibration.yaml):
+
+    pwm_per_rad: 286.48                # Eq. B1 slope, us/rad (a joint may override it)
+    joints:
+      leg1_hip: {channel: 0, centre_us: 1500, min_us: 1050, max_us: 1950, direction: 1, offset_us: 0}
+      ...                              # all 18 joints; optional per joint: min_rad, max_rad, pwm_per_rad
+
+A broken file is refused with ``CalibrationError`` naming the file, the line and the problem.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Iterable, Mapping
+
+import numpy as np
+import yaml
+
+from ..model import JOINT_NAMES, JOINTS, TIGERBUG, RobotModel
+from .protocol import CHANNELS, PULSE_HIGH, PULSE_MAX_US, PULSE_MIN_US, PULSE_OFF
+
+
+class CalibrationError(ValueError):
+    """A calibration that must not drive servos; ``line`` is 1-based (None if not from a file)."""
+
+    def __init__(self, problem: str, source: str | None = None, line: int | None = None):
+        self.problem = problem
+        self.source = source
+        self.line = line
+        where = ''
+        if source is not None:
+            where = f'{source}:{line}: ' if line is not None else f'{source}: '
+        elif line is not None:
+            where = f'line {line}: '
+        super().__init__(where + problem)
+
+
+@dataclass(frozen=True)
+class JointCalibration:
+    """One joint's servo: SSC-32 pin (Table B1), pulse widths (Table B2), limits (Table 1)."""
+    name: str
+    channel: int
+    centre_us: int
+    min_us: int
+    max_us: int
+    lower_rad: float
+    upper_rad: float
+    pwm_per_rad: float
+    direction: int = 1
+    offset_us: float = 0.0
+
+    def to_pulse(self, angle: float) -> int:
+        """Eq. B1 with trim, clamped to the joint limits and then to min_us..max_us."""
+        a = min(max(float(angle), self.lower_rad), self.upper_rad)
+        pw = self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * a
+        pw = math.floor(pw + 0.5)                     # round half up, to whole microseconds
+        return int(min(max(pw, self.min_us), self.max_us))
+
+    def to_angle(self, pulse_us: float) -> float:
+        """Inverse of Eq. B1: the angle a pulse width stands for (NaN for 0 = off or held high)."""
+        if pulse_us == PULSE_OFF or pulse_us >= PULSE_HIGH or not math.isfinite(pulse_us):
+            return math.nan
+        return (pulse_us - self.centre_us - self.offset_us) / (self.direction * self.pwm_per_rad)
+
+    def clamps(self, angle: float) -> bool:
+        """True when ``to_pulse(angle)`` is not Eq. B1 of ``angle`` itself (a limit bit)."""
+        exact = self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * angle
+        return (not self.lower_rad <= angle <= self.upper_rad) or not self.min_us <= exact <= self.max_us
+
+
+# ----------------------------------------------------------------------------------------------
+# validation shared by the YAML loader (which adds line numbers) and the constructor
+
+_REQUIRED = ('channel', 'centre_us', 'min_us', 'max_us')
+_OPTIONAL = ('direction', 'offset_us', 'min_rad', 'max_rad', 'pwm_per_rad')
+_TOP_KEYS = ('pwm_per_rad', 'joints')
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v) -> bool:
+    return (isinstance(v, (int, float)) and not isinstance(v, bool)) and math.isfinite(v)
+
+
+def _field_problems(fields: Mapping[str, object]) -> list[tuple[str, str]]:
+    """(key, problem) for each bad value of one joint's fields (types and ranges, not cross-joint)."""
+    out = []
+    ch = fields.get('channel')
+    if ch is not None and not (_is_int(ch) and 0 <= ch < CHANNELS):
+        out.append(('channel', f'channel must be an integer 0..{CHANNELS - 1}, got {ch!r}'))
+    for key in ('centre_us', 'min_us', 'max_us'):
+        v = fields.get(key)
+        if v is not None and not (_is_int(v) and PULSE_MIN_US <= v <= PULSE_MAX_US):
+            out.append((key, f'{key} must be an integer {PULSE_MIN_US}..{PULSE_MAX_US} us, got {v!r}'))
+    lo, hi, c = fields.get('min_us'), fields.get('max_us'), fields.get('centre_us')
+    if not out and _is_int(lo) and _is_int(hi) and lo >= hi:
+        out.append(('max_us', f'max_us {hi} must be above min_us {lo}'))
+    if not out and _is_int(lo) and _is_int(hi) and _is_int(c) and not lo <= c <= hi:
+        out.append(('centre_us', f'centre_us {c} is outside min_us..max_us ({lo}..{hi})'))
+    d = fields.get('direction')
+    if d is not None and not (_is_int(d) and d in (1, -1)):
+        out.append(('direction', f'direction must be 1 or -1, got {d!r}'))
+    off = fields.get('offset_us')
+    if off is not None and not _is_number(off):
+        out.append(('offset_us', f'offset_us must be a number of microseconds, got {off!r}'))
+    elif not out and off is not None and _is_int(lo) and _is_int(hi) and _is_int(c) \
+            and not lo <= c + off <= hi:
+        out.append(('offset_us', f'centre_us + offset_us = {c + off} is outside min_us..max_us ({lo}..{hi})'))
+    for key in ('min_rad', 'max_rad'):
+        v = fields.get(key)
+        if v is not None and not _is_number(v):
+            out.append((key, f'{key} must be a number of radians, got {v!r}'))
+    a, b = fields.get('min_rad'), fields.get('max_rad')
+    if _is_number(a) and _is_number(b) and a >= b:
+        out.append(('max_rad', f'max_rad {b} must be above min_rad {a}'))
+    k = fields.get('pwm_per_rad')
+    if k is not None and not (_is_number(k) and k > 0):
+        out.append(('pwm_per_rad', f'pwm_per_rad must be a positive number, got {k!r}'))
+    return out
+
+
+def _table1_limits(name: str, model: RobotModel) -> tuple[float, float]:
+    lim = model.joint_limits[JOINTS.index(name.split('_', 1)[1])]
+    return lim.lower, lim.upper
+
+
+class Calibration:
+    """The 18 joints' servo calibration. ``names`` is always in ``JOINT_NAMES`` order."""
+
+    def __init__(self, joints: Iterable[JointCalibration], pwm_per_rad: float = TIGERBUG.pwm_per_rad,
+                 source: str | None = None):
+        self.pwm_per_rad = float(pwm_per_rad)
+        self.source = source
+        by_name: dict[str, JointCalibration] = {}
+        by_channel: dict[int, str] = {}
+        for j in joints:
+            if j.name not in JOINT_NAMES:
+                raise CalibrationError(f'unknown joint {j.name!r}', source)
+            if j.name in by_name:
+                raise CalibrationError(f'joint {j.name} given twice', source)
+            fields = dict(channel=j.channel, centre_us=j.centre_us, min_us=j.min_us, max_us=j.max_us,
+                          direction=j.direction, offset_us=j.offset_us, min_rad=j.lower_rad,
+                          max_rad=j.upper_rad, pwm_per_rad=j.pwm_per_rad)
+            for _, problem in _field_problems(fields):
+                raise CalibrationError(f'{j.name}: {problem}', source)
+            if j.channel in by_channel:
+                raise CalibrationError(
+                    f'{j.name}: channel {j.channel} is already used by {by_channel[j.channel]}', source)
+            by_name[j.name] = j
+            by_channel[j.channel] = j.name
+        missing = [n for n in JOINT_NAMES if n not in by_name]
+        if missing:
+            raise CalibrationError('missing joint(s): ' + ', '.join(missing), source)
+        self._joints = {n: by_name[n] for n in JOINT_NAMES}
+        self._index = {n: i for i, n in enumerate(JOINT_NAMES)}
+        self.channels = tuple(self._joints[n].channel for n in JOINT_NAMES)   # JOINT_NAMES order
+        self._joint_of_channel = {j.channel: j for j in self._joints.values()}
+
+    # ---- construction ----
+    @classmethod
+    def from_model(cls, model: RobotModel = TIGERBUG) -> 'Calibration':
+        """The thesis' values: Table B1 pins, Table B2 widths, Eq. B1 slope, Table 1 limits."""
+        joints = []
+        for leg, servos in model.servos.items():
+            for jname, servo, lim in zip(JOINTS, servos, model.joint_limits):
+                joints.append(JointCalibration(
+                    name=f'leg{leg}_{jname}', channel=servo.channel, centre_us=servo.centre_us,
+                    min_us=servo.min_us, max_us=servo.max_us, lower_rad=lim.lower, upper_rad=lim.upper,
+                    pwm_per_rad=model.pwm_per_rad, direction=servo.direction,
+                    offset_us=servo.offset_us))
+        return cls(joints, model.pwm_per_rad, source='thesis Tables B1/B2, Eq. B1')
+
+    @classmethod
+    def default(cls) -> 'Calibration':
+        return cls.from_model(TIGERBUG)
+
+    @classmethod
+    def load(cls, path: str | Path) -> 'Calibration':
+        path = Path(path)
+        try:
+            text = path.read_text(encoding='utf-8')
+        except (OSError, UnicodeDecodeError) as exc:
+            raise CalibrationError(f'cannot read the calibration file: {exc}', str(path)) from exc
+        return cls.loads(text, source=str(path))
+
+    @classmethod
+    def loads(cls, text: str, source: str = '<string>') -> 'Calibration':
+        return _YamlReader(text, source).read()
+
+    # ---- queries ----
+    @property
+    def names(self) -> tuple[str, ...]:
+        return JOINT_NAMES
+
+    def joint(self, name: str) -> JointCalibration:
+        try:
+            return self._joints[name]
+        except KeyError:
+            raise KeyError(f'unknown joint {name!r}') from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._joints
+
+    def index(self, name: str) -> int:
+        """Position of ``name`` in JOINT_NAMES."""
+        return self._index[name]
+
+    def channel(self, name: str) -> int:
+        return self.joint(name).channel
+
+    def joint_on_channel(self, channel: int) -> JointCalibration | None:
+        return self._joint_of_channel.get(channel)
+
+    def to_pulse(self, name: str, angle: float) -> int:
+        """Eq. B1: centre + offset + direction * pwm_per_rad * angle, clamped to the joint limits
+        (Table 1) and to min_us..max_us (Table B2)."""
+        return self.joint(name).to_pulse(angle)
+
+    def to_angle(self, name: str, pulse_us: float) -> float:
+        """Inverse of Eq. B1 (NaN for 0 = off)."""
+        return self.joint(name).to_angle(pulse_us)
+
+    def pulses(self, angles: Iterable[float]) -> np.ndarray:
+        """(18,) angles in JOINT_NAMES order -> (18,) integer pulse widths."""
+        return np.array([j.to_pulse(a) for j, a in zip(self._joints.values(), angles)], dtype=int)
+
+    def angles_from_widths(self, widths) -> np.ndarray:
+        """(32,) pulse widths per channel (0 = off) -> (18,) angles in JOINT_NAMES order (NaN = off)."""
+        w = np.asarray(widths, dtype=float)
+        if w.shape != (CHANNELS,):
+            raise ValueError(f'expected {CHANNELS} channel widths, got shape {w.shape}')
+        return np.array([j.to_angle(w[j.channel]) for j in self._joints.values()])
+
+    def with_joint(self, name: str, **changes) -> 'Calibration':
+        """A copy with one joint's fields changed (e.g. ``offset_us=12``), validated."""
+        joints = [replace(j, **changes) if j.name == name else j for j in self._joints.values()]
+        return Calibration(joints, self.pwm_per_rad, self.source)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Calibration) and self._joints == other._joints
+
+    def __repr__(self) -> str:
+        return f'Calibration({self.source or "custom"})'
+
+    def to_yaml(self) -> str:
+        """The calibration as a YAML file ``load`` reads back (one joint per line)."""
+        lines = ['# TigerBug SSC-32 calibration (thesis Appendix B).',
+                 '# Eq. B1: pulse_us = centre_us + offset_us + direction * pwm_per_rad * angle_rad,',
+                 '# angle clamped to the joint limits (Table 1; override per joint with min_rad/max_rad),',
+                 '# pulse clamped to min_us..max_us (Table B2). channel = SSC-32 pin (Table B1).',
+                 f'pwm_per_rad: {self.pwm_per_rad:g}',
+                 'joints:']
+        for j in self._joints.values():
+            extra = ''
+            lo, hi = _table1_limits(j.name, TIGERBUG)
+            if (j.lower_rad, j.upper_rad) != (lo, hi):
+                extra += f', min_rad: {j.lower_rad:g}, max_rad: {j.upper_rad:g}'
+            if j.pwm_per_rad != self.pwm_per_rad:
+                extra += f', pwm_per_rad: {j.pwm_per_rad:g}'
+            offset = int(j.offset_us) if float(j.offset_us).is_integer() else j.offset_us
+            lines.append(f'  {j.name + ":":12s} {{channel: {j.channel:2d}, centre_us: {j.centre_us}, '
+                         f'min_us: {j.min_us}, max_us: {j.max_us}, direction: {j.direction:2d}, '
+                         f'offset_us: {offset}{extra}}}')
+        return '\n'.join(lines) + '\n'
+
+
+class _YamlReader:
+    """Reads the YAML through PyYAML's node API, so every problem can name its line."""
+
+    def __init__(self, text: str, source: str):
+        self.text = text
+        self.source = source
+
+    def fail(self, problem: str, node=None, line: int | None = None):
+        if node is not None:
+            line = node.start_mark.line + 1
+        raise CalibrationError(problem, self.source, line)
+
+    def read(self) -> Calibration:
+        loader = yaml.SafeLoader(self.text)
+        try:
+            try:
+                root = loader.get_single_node()
+            except yaml.MarkedYAMLError as exc:
+                mark = exc.problem_mark or exc.context_mark
+                self.fail(f'not valid YAML: {exc.problem or exc.context}',
+                          line=mark.line + 1 if mark else None)
+            except yaml.YAMLError as exc:
+                self.fail(f'not valid YAML: {exc}')
+            self.loader = loader
+            return self._read_root(root)
+        finally:
+            loader.dispose()
+
+    def value(self, node):
+        if not isinstance(node, yaml.ScalarNode):
+            self.fail('expected a single value here, got a ' +
+                      ('mapping' if isinstance(node, yaml.MappingNode) else 'list'), node)
+        try:
+            return self.loader.construct_object(node, deep=True)
+        except yaml.YAMLError as exc:
+            self.fail(f'bad value: {exc}', node)
+
+    def mapping(self, node, what: str) -> list[tuple[str, object, object]]:
+        """[(key, key_node, value_node)] of a mapping node; duplicate keys are an error."""
+        if not isinstance(node, yaml.MappingNode):
+            self.fail(f'{what} must be a mapping (key: value)', node)
+        out, seen = [], {}
+        for knode, vnode in node.value:
+            key = self.value(knode)
+            if not isinstance(key, str):
+                self.fail(f'{what}: key {key!r} must be a name', knode)
+            if key in seen:
+                self.fail(f'{what}: {key} given twice (first on line {seen[key]})', knode)
+            seen[key] = knode.start_mark.line + 1
+            out.append((key, knode, vnode))
+        return out
+
+    def _read_root(self, root) -> Calibration:
+        if root is None:
+            self.fail('the file is empty', line=1)
+        top = self.mapping(root, 'the top level')
+        keys = {k: (kn, vn) for k, kn, vn in top}
+        for k, kn, _ in top:
+            if k not in _TOP_KEYS:
+                self.fail(f"unknown key '{k}' (expected: {', '.join(_TOP_KEYS)})", kn)
+        pwm_per_rad = TIGERBUG.pwm_per_rad
+        if 'pwm_per_rad' in keys:
+            kn, vn = keys['pwm_per_rad']
+            pwm_per_rad = self.value(vn)
+            if not (_is_number(pwm_per_rad) and pwm_per_rad > 0):
+                self.fail(f'pwm_per_rad must be a positive number, got {pwm_per_rad!r}', vn)
+            pwm_per_rad = float(pwm_per_rad)
+        if 'joints' not in keys:
+            self.fail("missing key 'joints' (the 18 joints' servos)", root)
+        jkey, jnode = keys['joints']
+        joints: list[JointCalibration] = []
+        channel_user: dict[int, tuple[str, int]] = {}
+        for name, knode, vnode in self.mapping(jnode, 'joints'):
+            if name not in JOINT_NAMES:
+                self.fail(f"unknown joint '{name}' (joints are leg1_hip .. leg6_ankle)", knode)
+            fields, lines = {}, {}
+            for key, fk, fv in self.mapping(vnode, name):
+                if key not in _REQUIRED + _OPTIONAL:
+                    self.fail(f"{name}: unknown key '{key}' (expected: {', '.join(_REQUIRED + _OPTIONAL)})", fk)
+                fields[key] = self.value(fv)
+                lines[key] = fv.start_mark.line + 1
+            for key in _REQUIRED:
+                if key not in fields:
+                    self.fail(f"{name}: missing key '{key}'", vnode)
+            for key, problem in _field_problems(fields):
+                self.fail(f'{name}: {problem}', line=lines.get(key, vnode.start_mark.line + 1))
+            ch = fields['channel']
+            if ch in channel_user:
+                other, other_line = channel_user[ch]
+                self.fail(f'{name}: duplicate channel {ch}, already used by {other} (line {other_line})',
+                          line=lines['channel'])
+            channel_user[ch] = (name, lines['channel'])
+            lo, hi = _table1_limits(name, TIGERBUG)
+            joints.append(JointCalibration(
+                name=name, channel=ch, centre_us=fields['centre_us'], min_us=fields['min_us'],
+                max_us=fields['max_us'], lower_rad=float(fields.get('min_rad', lo)),
+                upper_rad=float(fields.get('max_rad', hi)),
+                pwm_per_rad=float(fields.get('pwm_per_rad', pwm_per_rad)),
+                direction=fields.get('direction', 1), offset_us=float(fields.get('offset_us', 0.0))))
+        named = {j.name for j in joints}
+        missing = [n for n in JOINT_NAMES if n not in named]
+        if missing:
+            self.fail('joints: missing ' + ', '.join(missing), jkey)
+        return Calibration(joints, pwm_per_rad, source=self.source)

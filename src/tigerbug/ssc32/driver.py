@@ -1,0 +1,429 @@
+"""The SSC-32 driver's serial thread: newest joint targets -> group moves, read-back, faults.
+
+ROS-free; the ``ssc32_driver`` node feeds it JointState targets and publishes what it reports.
+All serial I/O happens in one thread (SSC32.md 5.6 / 6). Behaviour:
+
+- Targets: the newest angle per joint is kept (partial messages update only their joints); nothing
+  is queued. When the line is free (the previous group has left at 10 bits per byte) the thread
+  sends one group with every servo whose pulse (Eq. B1, clamped) changed since it was last sent.
+- The first command of a servo after connect, a board reset or relax goes without S/T (the board
+  ignores them then and snaps, 1.2); the other servos get ``T<move_time_ms>``.
+- Read-back: at ``readback_hz`` it sends ``QP`` for the 18 channels and reads 18 raw bytes. A 0
+  on a servo it has driven (confirmed by a second query) means the board reset (brown-out, 5.1):
+  the pose is re-sent without S/T. Implausible bytes or short replies count as errors; three in a
+  row close the link.
+- Faults (port missing or vanished, write timeout, no/garbled VER): the link is closed and opened
+  again with exponential back-off; targets that arrived meanwhile are sent on reconnect.
+"""
+from __future__ import annotations
+
+import collections
+import math
+import threading
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable, Sequence
+
+import numpy as np
+
+from . import protocol as p
+from .calibration import Calibration
+from .link import LinkError, Ssc32Link
+
+EXIT_ACTIONS = ('hold', 'relax')
+
+
+@dataclass(frozen=True)
+class DriverConfig:
+    port: str = '/dev/ttyUSB0'
+    baud: int = 115200
+    move_time_ms: int = 20            # T of each group; 0 = no T (jump at the next frame)
+    readback_hz: float = 2.0          # QP read-back rate; 0 = off
+    max_rate_hz: float = 0.0          # cap on group moves per second; 0 = as fast as the line allows
+    require_version: bool = True      # refuse a port whose VER reply does not start with SSC32
+    write_timeout_s: float = 0.5
+    reconnect_min_s: float = 0.25
+    reconnect_max_s: float = 2.0
+    error_hold_s: float = 5.0         # an error keeps the status at ERROR this long
+
+
+def check_targets(names: Sequence[str], positions: Sequence[float], calibration: Calibration) -> str | None:
+    """Why a JointState target must be rejected, or None if it is fine."""
+    if len(names) != len(positions):
+        return f'{len(names)} names but {len(positions)} positions'
+    seen = set()
+    for name, pos in zip(names, positions):
+        if name not in calibration:
+            return f"unknown joint '{name}'"
+        if name in seen:
+            return f'joint {name} given twice'
+        seen.add(name)
+        if not math.isfinite(pos):
+            return f'{name}: position {pos} is not finite'
+    return None
+
+
+@dataclass
+class _Stats:
+    groups: int = 0
+    bytes: int = 0
+    rejected: int = 0
+    clamped: int = 0
+    errors: int = 0
+    last_error: str = ''
+    last_error_t: float = -math.inf
+    board_resets: int = 0
+    last_reset_t: float = -math.inf
+    readbacks: int = 0
+    connects: int = 0
+    connected_t: float = -math.inf
+    send_times: collections.deque = field(default_factory=lambda: collections.deque(maxlen=512))
+
+
+class Ssc32Driver:
+    """Owns the serial thread. Thread-safe API: ``set_targets``, ``relax``, ``configure``, ``status``."""
+
+    def __init__(self, calibration: Calibration, config: DriverConfig = DriverConfig(),
+                 on_command: Callable[[list[str], list[float]], None] | None = None,
+                 on_readback: Callable[[list[str], list[float]], None] | None = None,
+                 on_event: Callable[[str, str], None] | None = None):
+        self.cal = calibration
+        self.config = config
+        self.on_command = on_command
+        self.on_readback = on_readback
+        self.on_event = on_event
+        self._cond = threading.Condition()
+        self._target = np.full(len(calibration.names), np.nan)
+        self._target_seq = 0
+        self._relax_req: list | None = None
+        self._stopping = False
+        self._exit_action = 'hold'
+        self._state = 'disconnected'
+        self._version = ''
+        self.stats = _Stats()
+        # serial-thread state
+        self._link = Ssc32Link(config.port, config.baud, config.write_timeout_s, config.require_version)
+        self._sent = np.zeros(len(calibration.names), dtype=int)   # last pulse sent per joint, 0 = off
+        self._sent_seq = 0
+        self._last_group_t = -math.inf
+        self._next_readback = 0.0
+        self._readback_failures = 0
+        self._channels = np.array(calibration.channels)
+        self._joints = [calibration.joint(n) for n in calibration.names]
+        self._byte_log: collections.deque = collections.deque(maxlen=1024)   # (time, bytes) written
+        self._thread: threading.Thread | None = None
+
+    # ------------------------------------------------------------------ API (any thread)
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name='ssc32-serial', daemon=True)
+        self._thread.start()
+
+    def stop(self, exit_action: str = 'hold', timeout: float = 3.0) -> None:
+        """End the thread; ``relax`` powers the servos down first, ``hold`` leaves them driven."""
+        if exit_action not in EXIT_ACTIONS:
+            raise ValueError(f'exit action must be one of {EXIT_ACTIONS}')
+        with self._cond:
+            self._exit_action = exit_action
+            self._stopping = True
+            self._cond.notify_all()
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    def configure(self, **changes) -> None:
+        """Change move_time_ms, readback_hz, max_rate_hz while running."""
+        allowed = {'move_time_ms', 'readback_hz', 'max_rate_hz'}
+        bad = set(changes) - allowed
+        if bad:
+            raise ValueError(f'cannot change {", ".join(sorted(bad))} while running')
+        with self._cond:
+            self.config = replace(self.config, **changes)
+            self._cond.notify_all()
+
+    def set_targets(self, names: Sequence[str], positions: Sequence[float]) -> str | None:
+        """Take a target (any subset of the joints, any order). Returns why it was rejected, or
+        None. A rejected message changes nothing."""
+        positions = list(positions)
+        reason = check_targets(names, positions, self.cal)
+        if reason is not None:
+            with self._cond:
+                self.stats.rejected += 1
+            return reason
+        if not names:
+            return None
+        idx = [self.cal.index(n) for n in names]
+        with self._cond:
+            self._target[idx] = positions
+            self._target_seq += 1
+            self.stats.clamped += sum(self._joints[i].clamps(a) for i, a in zip(idx, positions))
+            self._cond.notify_all()
+        return None
+
+    def relax(self, timeout: float = 2.0) -> tuple[bool, str]:
+        """Power all servos down (``#<ch>P0`` for the 18 channels in one line)."""
+        req = [threading.Event(), False, '']
+        with self._cond:
+            self._relax_req = req
+            self._cond.notify_all()
+        if not req[0].wait(timeout):
+            return False, 'the serial thread did not answer'
+        return req[1], req[2]
+
+    def status(self) -> dict:
+        now = time.monotonic()
+        with self._cond:
+            s = self.stats
+            recent = [t for t in s.send_times if now - t <= 2.0]
+            window = min(2.0, now - s.connected_t) if s.connected_t > -math.inf else 2.0
+            rate = len(recent) / window if window > 0.2 else 0.0
+            return {
+                'link': self._state, 'port': self.config.port, 'baud': self.config.baud,
+                'version': self._version, 'command_rate_hz': rate,
+                'line_utilisation': (self._line_bytes(now) / (self.config.baud / p.BITS_PER_BYTE)),
+                'groups_sent': s.groups, 'bytes_sent': s.bytes, 'rejected_messages': s.rejected,
+                'clamped_targets': s.clamped, 'errors': s.errors, 'last_error': s.last_error,
+                'last_error_age_s': now - s.last_error_t, 'board_resets': s.board_resets,
+                'last_reset_age_s': now - s.last_reset_t, 'readbacks': s.readbacks,
+                'connects': s.connects, 'move_time_ms': self.config.move_time_ms,
+                'readback_hz': self.config.readback_hz, 'error_hold_s': self.config.error_hold_s,
+            }
+
+    # ------------------------------------------------------------------ serial thread
+    def _line_bytes(self, now: float) -> float:
+        """Bytes per second written over the last 2 s (call with the lock held)."""
+        return sum(n for t, n in self._byte_log if now - t <= 2.0) / 2.0
+
+    def _event(self, level: str, message: str) -> None:
+        if self.on_event is not None:
+            try:
+                self.on_event(level, message)
+            except Exception:  # noqa: BLE001 - a logging hook must not kill the serial thread
+                pass
+
+    def _error(self, message: str) -> None:
+        with self._cond:
+            self.stats.errors += 1
+            self.stats.last_error = message
+            self.stats.last_error_t = time.monotonic()
+
+    def _set_state(self, state: str) -> None:
+        with self._cond:
+            self._state = state
+
+    def _run(self) -> None:
+        backoff = self.config.reconnect_min_s
+        last_failure = ''
+        while True:
+            with self._cond:
+                if self._stopping:
+                    break
+            if not self._link.is_open:
+                self._set_state('connecting')
+                try:
+                    version = self._link.open()
+                except LinkError as exc:
+                    msg = str(exc)
+                    self._error(msg)
+                    self._set_state('disconnected')
+                    if msg != last_failure:
+                        self._event('error', f'{msg}; retrying (back-off up to {self.config.reconnect_max_s} s)')
+                        last_failure = msg
+                    self._fail_relax('not connected to the SSC-32: ' + msg)
+                    with self._cond:
+                        if not self._stopping:
+                            self._cond.wait(backoff)
+                    backoff = min(backoff * 2, self.config.reconnect_max_s)
+                    continue
+                backoff = self.config.reconnect_min_s
+                last_failure = ''
+                self._on_connected(version)
+            try:
+                self._serve()
+            except LinkError as exc:
+                self._error(str(exc))
+                self._link.close()
+                self._set_state('disconnected')
+                self._event('error', f'link lost: {exc}; reconnecting')
+        self._exit()
+
+    def _on_connected(self, version: str) -> None:
+        self._sent[:] = 0                 # board state unknown: first moves go without S/T
+        self._readback_failures = 0
+        self._next_readback = time.monotonic() + 0.1
+        with self._cond:
+            self._version = version
+            self._state = 'connected'
+            self.stats.connects += 1
+            self.stats.connected_t = time.monotonic()
+            self._sent_seq = self._target_seq - 1 if np.isfinite(self._target).any() else self._target_seq
+        self._event('info', f'connected to {version} on {self.config.port} at {self.config.baud} baud')
+
+    def _fail_relax(self, message: str) -> None:
+        with self._cond:
+            req, self._relax_req = self._relax_req, None
+        if req is not None:
+            req[1], req[2] = False, message
+            req[0].set()
+
+    def _serve(self) -> None:
+        """One pass: wait for work, then send the newest targets / relax / read back."""
+        cfg = self.config
+        now = time.monotonic()
+        with self._cond:
+            pending = self._target_seq != self._sent_seq
+            relax = self._relax_req is not None
+            readback_due = cfg.readback_hz > 0 and now >= self._next_readback
+            if not (pending or relax or readback_due or self._stopping):
+                timeout = 0.25
+                if cfg.readback_hz > 0:
+                    timeout = min(timeout, max(0.0, self._next_readback - now))
+                self._cond.wait(timeout)
+                return
+            if self._stopping:
+                return
+        if self._link.vanished():
+            raise LinkError(f'{cfg.port} went away (unplugged, or the device was replaced)')
+        # Never write ahead of the line: wait until the previous bytes have left.
+        free_at = self._link.line_free_at
+        if cfg.max_rate_hz > 0 and pending and not relax:
+            free_at = max(free_at, self._last_group_t + 1.0 / cfg.max_rate_hz)
+        if free_at > now:
+            with self._cond:
+                if not self._stopping:
+                    self._cond.wait(free_at - now)
+            return
+        # A read-back overdue by 100 ms goes first, so that streaming cannot starve it.
+        overdue = readback_due and now - self._next_readback > 0.1
+        if relax:
+            self._do_relax()
+        elif pending and not overdue:
+            self._send_targets()
+        elif readback_due:
+            self._readback()
+
+    def _send_targets(self) -> None:
+        with self._cond:
+            target = self._target.copy()
+            seq = self._target_seq
+            move_time = self.config.move_time_ms
+        want = np.isfinite(target)
+        pulses = np.array([j.to_pulse(a) if w else 0 for j, a, w in zip(self._joints, target, want)])
+        changed = want & (pulses != self._sent)
+        if changed.any():
+            fresh = changed & (self._sent == 0)          # powered from off: no S/T (SSC32.md 1.2)
+            moving = changed & ~fresh
+            data = b''
+            for mask, t in ((fresh, None), (moving, move_time or None)):
+                if mask.any():
+                    order = np.argsort(self._channels[mask], kind='stable')
+                    chans = self._channels[mask][order]
+                    pws = pulses[mask][order]
+                    data += p.group_move(list(zip(chans.tolist(), pws.tolist())), time_ms=t)
+            self._link.write(data)
+            self._sent[changed] = pulses[changed]
+            now = time.monotonic()
+            self._last_group_t = now
+            with self._cond:
+                self.stats.groups += 1
+                self.stats.bytes += len(data)
+                self.stats.send_times.append(now)
+                self._byte_log.append((now, len(data)))
+        with self._cond:
+            self._sent_seq = seq
+        self._report_command()
+
+    def _report_command(self) -> None:
+        if self.on_command is None:
+            return
+        driven = np.nonzero(self._sent)[0]
+        names = [self.cal.names[i] for i in driven]
+        angles = [self._joints[i].to_angle(self._sent[i]) for i in driven]
+        try:
+            self.on_command(names, angles)
+        except Exception as exc:  # noqa: BLE001
+            self._event('warn', f'publishing joint_states failed: {exc}')
+
+    def _do_relax(self) -> None:
+        with self._cond:
+            req, self._relax_req = self._relax_req, None
+        try:
+            self._power_off()
+        except LinkError as exc:
+            req[1], req[2] = False, f'relax failed: {exc}'
+            req[0].set()
+            raise
+        req[1], req[2] = True, f'powered down {len(self._channels)} servos'
+        req[0].set()
+        self._event('info', 'relaxed: all servos powered down')
+
+    def _power_off(self) -> None:
+        self._link.write(p.power_off(sorted(self._channels.tolist())))
+        self._sent[:] = 0
+        with self._cond:
+            self._target[:] = np.nan        # a later partial target re-energises only its joints
+            self._sent_seq = self._target_seq
+        self._report_command()
+
+    def _query_widths(self) -> np.ndarray | None:
+        chans = self._channels.tolist()
+        reply = self._link.query(p.query_pulse_widths(chans), len(chans))
+        if len(reply) != len(chans):
+            self._readback_problem(f'QP read-back: {len(reply)} of {len(chans)} bytes'
+                                   + (' (no reply)' if not reply else ''))
+            return None
+        if not all(p.plausible_qp_byte(b) for b in reply):
+            self._readback_problem(f'QP read-back: garbage from the board {reply!r}')
+            return None
+        self._readback_failures = 0
+        return np.array(p.decode_pulse_widths(reply), dtype=float)
+
+    def _readback_problem(self, message: str) -> None:
+        self._error(message)
+        self._readback_failures += 1
+        self._event('warn', message)
+        if self._readback_failures >= 3:
+            raise LinkError(f'{message}, {self._readback_failures} times in a row')
+
+    def _readback(self) -> None:
+        cfg = self.config
+        self._next_readback = time.monotonic() + 1.0 / cfg.readback_hz
+        widths = self._query_widths()
+        if widths is None:
+            return
+        lost = (self._sent != 0) & (widths == 0)
+        if lost.any():
+            widths2 = self._query_widths()            # confirm: a garbled byte is no reset
+            if widths2 is None:
+                return
+            widths = widths2
+            lost = (self._sent != 0) & (widths == 0)
+        with self._cond:
+            self.stats.readbacks += 1
+        if lost.any():
+            names = [self.cal.names[i] for i in np.nonzero(lost)[0]]
+            with self._cond:
+                self.stats.board_resets += 1
+                self.stats.last_reset_t = time.monotonic()
+                # re-send the whole pose; _sent = 0 makes it go without S/T
+                self._sent_seq = self._target_seq - 1
+            self._sent[:] = 0
+            self._event('warn', f'board reset detected (QP reads 0 on driven {", ".join(names[:3])}'
+                        f'{"..." if len(names) > 3 else ""}): re-sending the pose without S/T')
+        if self.on_readback is not None:
+            angles = [j.to_angle(w) for j, w in zip(self._joints, widths)]
+            try:
+                self.on_readback(list(self.cal.names), angles)
+            except Exception as exc:  # noqa: BLE001
+                self._event('warn', f'publishing the read-back failed: {exc}')
+
+    def _exit(self) -> None:
+        self._fail_relax('the driver is shutting down')
+        if self._link.is_open and self._exit_action == 'relax':
+            try:
+                self._power_off()
+                # let the line carry the bytes before the port closes
+                time.sleep(max(0.0, self._link.line_free_at - time.monotonic()) + 0.005)
+                self._event('info', 'on exit: servos powered down')
+            except LinkError as exc:
+                self._event('error', f'on exit: could not power the servos down: {exc}')
+        self._link.close()
+        self._set_state('stopped')
