@@ -123,6 +123,8 @@ class _Child:
         self.exit_codes: list[int] = []
         self.final_code: int | None = None
         self.stop_signal_sent: str | None = None
+        self.stop_sent_at: float | None = None
+        self.exited_at: float | None = None
 
     @property
     def alive(self) -> bool:
@@ -217,6 +219,7 @@ class Supervisor:
                                             name=f'out-{spec.name}', daemon=True)
             child.reader.start()
         child.started_at = time.monotonic()
+        child.exited_at = None
         child.starts += 1
         child.restart_at = None
 
@@ -347,6 +350,7 @@ class Supervisor:
                     if self._wait([child], 1.0):
                         continue
                 child.stop_signal_sent = 'SIGINT'
+                child.stop_sent_at = time.monotonic()
                 self._signal(child, signal.SIGINT)
             for sig, wait in ((signal.SIGTERM, self.grace), (signal.SIGKILL, 2.0)):
                 left = self._wait(group, 0.5 if self._force else wait)
@@ -359,6 +363,10 @@ class Supervisor:
                         child.stop_signal_sent = sig.name
                         self._signal(child, sig)
             self._wait(group, 5.0)
+            for child in group:
+                if child.stop_sent_at is not None and child.proc.poll() is not None:
+                    self.say(f'{child.spec.name} stopped: {describe_exit(child.proc.returncode)}, '
+                             f'{child.exited_at - child.stop_sent_at:.1f} s after SIGINT')
         clean = True
         for child in self.children:
             if child.proc is None:
@@ -385,11 +393,16 @@ class Supervisor:
     def _wait(self, group: Sequence[_Child], timeout: float) -> bool:
         """Wait until every process in ``group`` exited; True if they all did within ``timeout``."""
         deadline = time.monotonic() + timeout
-        while any(c.alive for c in group):
-            if time.monotonic() > deadline:
+        while True:
+            now = time.monotonic()
+            for c in group:
+                if c.exited_at is None and c.proc is not None and c.proc.poll() is not None:
+                    c.exited_at = now
+            if not any(c.alive for c in group):
+                return True
+            if now > deadline:
                 return False
             time.sleep(0.02)
-        return True
 
     def _restore_tty(self) -> None:
         if self._tty_state is not None:
