@@ -1,0 +1,184 @@
+"""Posture control with an inclinometer (thesis 5.2.1, 6.1.3): keep the body level on a gradient.
+
+The output is the body posture (``tigerbug.body.BodyPose``: the body relative to its neutral pose,
+in the neutral frame, which on the ground is parallel to the ground) that the gait controller
+walks with. It is the operator's offset (`body_pose_cmd`) combined with a roll/pitch correction
+that makes the body parallel to the horizontal (6.1.3):
+
+* the inclinometer's roll/pitch (body attitude w.r.t. gravity) goes through a first-order low-pass
+  (``filter_time_constant``) against its noise;
+* the correction integrates the attitude error: d(correction)/dt = -gain * (measured - wanted),
+  where "wanted" is the operator's roll/pitch, now relative to level; an integral loop needs no
+  model of the gradient and ends with zero error whatever the slope (the measured attitude
+  includes the correction already applied);
+* the output moves towards operator offset + correction at most ``max_rate`` rad/s and
+  ``max_linear_rate`` m/s (no jumps for the legs), and the correction is bounded by ``max_tilt``;
+* it is clamped to what the legs can reach: every foot of the home stance, and of that stance
+  shifted by +-``reach_margin`` in x and in y (room for the gait's strides), must stay reachable
+  (closed-form IK inside the Table 1 limits). If it is not, the output stops where it still is
+  (bisection along the step) and ``limited`` says so.
+* the correction is always what the output holds (output minus operator offset): where the rate
+  limit or the reach stopped the output, the integral stops too (no wind-up, no overshoot).
+
+With ``leveling`` off the correction returns to zero (rate limited) and the output is the
+operator's offset alone.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .body import BodyPose
+from .kinematics import foot_positions, inverse_kinematics
+from .model import STANDING_ANGLES, TIGERBUG, RobotModel
+
+
+@dataclass
+class PostureParams:
+    leveling: bool = True
+    gain: float = 2.0                   # 1/s: the correction's integral gain
+    filter_time_constant: float = 0.2   # s: inclinometer low-pass
+    max_rate: float = 0.2               # rad/s: output roll/pitch/yaw rate limit
+    max_linear_rate: float = 0.05       # m/s: output translation rate limit
+    max_tilt: float = 0.4               # rad: bound of the roll and the pitch correction
+    reach_margin: float = 0.03          # m: strides the legs must keep room for
+    imu_timeout: float = 0.5            # s: an older attitude is not integrated
+
+
+@dataclass
+class PostureOutput:
+    pose: BodyPose                      # the posture to walk with
+    limited: bool                       # the legs' reach stopped it short of the target
+    correction: tuple[float, float]     # rad, the roll/pitch correction in the output
+    wanted: BodyPose                    # operator offset + correction, before rate limit and reach
+    attitude: tuple[float, float] | None = None     # filtered inclinometer roll/pitch, rad
+    imu_fresh: bool = False
+
+
+def _vec(p: BodyPose) -> np.ndarray:
+    return np.array([p.x, p.y, p.z, p.roll, p.pitch, p.yaw])
+
+
+class LowPass:
+    """First-order low-pass y' = (x - y) / tau, exact for a step held over dt."""
+
+    def __init__(self, tau: float):
+        self.tau = tau
+        self.value: np.ndarray | None = None
+
+    def update(self, x, dt: float) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if self.value is None or self.tau <= 0.0:
+            self.value = x.copy()
+        else:
+            self.value = self.value + (1.0 - math.exp(-max(dt, 0.0) / self.tau)) * (x - self.value)
+        return self.value
+
+
+class Reach:
+    """Can the legs hold a posture with room for strides? (IK of the stance variants)."""
+
+    def __init__(self, model: RobotModel = TIGERBUG, stance: np.ndarray | None = None,
+                 margin: float = 0.03):
+        self.model = model
+        home = foot_positions(STANDING_ANGLES, model) if stance is None else np.asarray(stance, float)
+        shifts = [(0.0, 0.0)] + ([(margin, 0.0), (-margin, 0.0), (0.0, margin), (0.0, -margin)]
+                                 if margin > 0 else [])
+        self.stances = [home + np.array([dx, dy, 0.0]) for dx, dy in shifts]
+
+    def ok(self, pose: BodyPose) -> bool:
+        for feet in self.stances:
+            if not inverse_kinematics(pose.feet_in_body(feet), self.model).reachable.all():
+                return False
+        return True
+
+    def farthest(self, start: BodyPose, target: BodyPose, iterations: int = 10) -> tuple[BodyPose, bool]:
+        """The pose nearest ``target`` on the straight line from ``start`` that the legs reach;
+        (pose, limited). ``start`` is assumed reachable (if it is not, it is returned)."""
+        if self.ok(target):
+            return target, False
+        a, b = _vec(start), _vec(target)
+        if not self.ok(start):
+            return start, True
+        lo, hi = 0.0, 1.0
+        for _ in range(iterations):
+            mid = (lo + hi) / 2
+            if self.ok(BodyPose(*(a + (b - a) * mid))):
+                lo = mid
+            else:
+                hi = mid
+        return BodyPose(*(a + (b - a) * lo)), True
+
+
+class PostureController:
+    """The leveling core. Feed ``update_attitude`` with each inclinometer reading and
+    ``set_command`` with the operator's offset; call ``step(dt)`` at a fixed rate."""
+
+    def __init__(self, params: PostureParams | None = None, model: RobotModel = TIGERBUG,
+                 stance: np.ndarray | None = None):
+        self.params = params or PostureParams()
+        self.model = model
+        self._stance = stance
+        self.configure(self.params)
+        self.command = BodyPose()
+        self.correction = np.zeros(2)
+        self.output = BodyPose()
+        self.limited = False
+        self._attitude_age = math.inf
+
+    def configure(self, params: PostureParams) -> None:
+        old = getattr(self, '_filter', None)
+        self.params = params
+        self._filter = LowPass(params.filter_time_constant)
+        if old is not None:
+            self._filter.value = old.value
+        self.reach = Reach(self.model, self._stance, params.reach_margin)
+
+    def set_command(self, pose: BodyPose) -> str | None:
+        """The operator's offset; None if accepted, else why not."""
+        if not pose.is_finite():
+            return 'body_pose_cmd with non-finite values ignored'
+        self.command = pose
+        return None
+
+    def update_attitude(self, roll: float, pitch: float, dt: float) -> str | None:
+        """One inclinometer reading (rad); ``dt`` since the previous one."""
+        if not (math.isfinite(roll) and math.isfinite(pitch)):
+            return 'attitude is not finite'
+        self._filter.update((roll, pitch), dt)
+        self._attitude_age = 0.0
+        return None
+
+    @property
+    def attitude(self) -> tuple[float, float] | None:
+        v = self._filter.value
+        return None if v is None else (float(v[0]), float(v[1]))
+
+    def step(self, dt: float) -> PostureOutput:
+        p = self.params
+        self._attitude_age += dt
+        fresh = self._attitude_age <= p.imu_timeout and self._filter.value is not None
+        cmd = self.command
+        c = self.correction
+        if p.leveling and fresh:
+            err = self._filter.value - np.array([cmd.roll, cmd.pitch])
+            c = np.clip(c - p.gain * err * dt, -p.max_tilt, p.max_tilt)
+        elif not p.leveling:
+            c = c - np.clip(c, -p.max_rate * dt, p.max_rate * dt)        # fade out
+        wanted = BodyPose(cmd.x, cmd.y, cmd.z, cmd.roll + c[0], cmd.pitch + c[1], cmd.yaw)
+        # rate limit from the last output
+        cur, tgt = _vec(self.output), _vec(wanted)
+        d = tgt - cur
+        d[:3] = np.clip(d[:3], -p.max_linear_rate * dt, p.max_linear_rate * dt)
+        d[3:] = np.clip(d[3:], -p.max_rate * dt, p.max_rate * dt)
+        stepped = BodyPose(*(cur + d))
+        out, limited = self.reach.farthest(self.output, stepped)
+        # the correction is what the output holds: where the rate limit or the legs stopped it,
+        # it stops too (no wind-up)
+        c = np.array([out.roll - cmd.roll, out.pitch - cmd.pitch])
+        self.correction = c
+        self.output = out
+        self.limited = limited
+        return PostureOutput(out, limited, (float(c[0]), float(c[1])), wanted, self.attitude, fresh)
