@@ -56,6 +56,10 @@ class GaitParams:
     foot_height: float = 0.03           # m: swing apex above the ground (amp of Eq. 14)
     max_restrictedness: float = 0.9     # free gait: R at which a stance leg wants to swing (4.4.3)
     smoothing: float = 0.1              # Eq. 12: the value inside ln(); 0.1 in the thesis
+    # Fixed gaits: bounds of a swing's duration in algorithm cycles (the gait controller sets them
+    # from its min/max_swing_time and rate_hz). Shorter would be a snap; longer, a crawl in the air.
+    min_swing_cycles: float = 8.0
+    max_swing_cycles: float = 40.0
 
 
 @dataclass
@@ -79,3 +83,59 @@ class Gait(Protocol):
     def modes(self) -> np.ndarray: ...
 
     def step(self, body_step: BodyStep) -> GaitOutput: ...
+
+
+def stability_margin(feet: np.ndarray, modes: np.ndarray, com=(0.0, 0.0)) -> float:
+    """Static stability margin (4.2.2), m: distance from the centre of mass projection ``com``
+    (x, y) to the nearest edge of the support polygon (convex hull of the stance feet, x-y);
+    negative when the projection lies outside it (statically unstable). With fewer than three
+    stance feet the "polygon" is a segment or a point, and the margin is minus the distance to it.
+    """
+    pts = np.asarray(feet, dtype=float)[np.asarray(modes) == STANCE, :2]
+    c = np.asarray(com, dtype=float)[:2]
+    if len(pts) == 0:
+        return -math.inf
+    hull = _convex_hull(pts)
+    if len(hull) < 3:
+        if len(hull) == 1:
+            return -float(np.hypot(*(c - hull[0])))
+        return -_segment_distance(c, hull[0], hull[1])
+    inside = True
+    best = math.inf
+    for i in range(len(hull)):
+        a, b = hull[i], hull[(i + 1) % len(hull)]
+        edge = b - a
+        cross = edge[0] * (c[1] - a[1]) - edge[1] * (c[0] - a[0])   # > 0: c left of a->b (inside, ccw)
+        if cross < 0.0:
+            inside = False
+        best = min(best, _segment_distance(c, a, b))
+    return best if inside else -best
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    denom = float(ab @ ab)
+    t = 0.0 if denom <= 0.0 else min(max(float((p - a) @ ab) / denom, 0.0), 1.0)
+    return float(np.hypot(*(p - (a + t * ab))))
+
+
+def _convex_hull(pts: np.ndarray) -> list[np.ndarray]:
+    """Andrew's monotone chain, counter-clockwise, collinear points dropped."""
+    pts = sorted({(float(x), float(y)) for x, y in pts})
+    if len(pts) <= 2:
+        return [np.array(p) for p in pts]
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
+            upper.pop()
+        upper.append(p)
+    return [np.array(p) for p in lower[:-1] + upper[:-1]]

@@ -1,0 +1,355 @@
+"""The periodic fixed gaits (thesis 4.2.1, 4.3.1, 5.2, 6.1.1): one generator, three parameter sets.
+
+A periodic gait is a duty factor beta (Eq. 10: beta = t_stance / (t_stance + t_swing)) and one phase
+offset per leg. With the gait phase Phi, leg k's phase is ``(Phi + offset_k) mod 1``: the leg is in
+stance while its phase is below beta and in swing for the rest of the cycle. "This algorithm can
+also be easily adapted to any other gait style through simple variable changes" (6.1.1):
+
+    tripod  beta 1/2  legs 1,3,5 swing together, then 2,4,6            (the thesis' fixed gait)
+    ripple  beta 2/3  one leg lifts every 1/6 cycle, two legs in the air at a time (1,3,5,2,6,4)
+    wave    beta 5/6  one leg at a time, a wave around the body from posterior to anterior (1..6)
+
+No two neighbours are ever scheduled in the air together, so at least three legs are in stance.
+
+Timing ("switched between stance and swing based on a fixed amount of differential change", 6.1.1):
+the phase advances with the distance the feet travel, so a stance stroke is ``stride_length``
+long -- ``dPhi = travel * beta / stride_length`` per cycle, ``travel`` the largest foot motion at
+the home stance this cycle. Bounds: a swing takes at least ``min_swing_cycles`` (a command faster
+than that is the controller's to cap, see ``max_travel_per_cycle``) and at most
+``max_swing_cycles`` cycles, so a slow walk steps with shorter strides instead of crawling through
+the air.
+
+Each cycle (``step``): stance feet move with the ground (rigidly, opposite the body's motion,
+``BodyStep.ground_motion``); swing feet follow the Eq. 14 sine arch (``tigerbug.gait.swing``) to a
+touch-down point re-aimed every cycle so that the next stance stroke, at the current command, is
+centred on the leg's home position (the middle of its workspace). Speed and direction may change
+at any point of the cycle. A zero ``BodyStep`` stops the walk: legs in the air finish their swing
+(the phase runs on at the slowest rate until they are down), no leg lifts, then the gait idles
+with all six feet on the ground until the next non-zero step.
+
+Built from any feet and modes (a gait switch mid-walk, or standing): legs in the air continue
+their swing from where they are; the phase is chosen to match the current modes as well as
+possible. Where the modes do not fit the new pattern, the pattern takes over leg by leg: a leg
+lifts only while both its neighbours are on the ground (late, and on a quicker swing, if it has to
+wait), so the transition also never has two neighbours in the air.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..model import LEG_COUNT, TIGERBUG, RobotModel
+from ..workspace import home_feet
+from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams
+from .swing import swing_point
+
+_ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])     # 0-based: leg k+1
+_POSTERIOR = np.array([(k - 1) % LEG_COUNT for k in range(LEG_COUNT)])
+_EPS = 1e-9
+#: A leg that lifts late swings over at least this fraction of its nominal swing window.
+MIN_LATE_SWING = 0.5
+
+
+@dataclass(frozen=True)
+class PeriodicPattern:
+    """A periodic gait: duty factor beta (Eq. 10) and leg phase offsets (index 0 = leg 1)."""
+    name: str
+    duty_factor: float
+    offsets: tuple[float, ...]
+
+    def __post_init__(self):
+        if not 0.0 < self.duty_factor < 1.0:
+            raise ValueError(f'duty factor must be in (0, 1), got {self.duty_factor}')
+        if len(self.offsets) != LEG_COUNT:
+            raise ValueError(f'need {LEG_COUNT} phase offsets, got {len(self.offsets)}')
+
+    @classmethod
+    def from_lift_order(cls, name: str, duty_factor: float, lift_at: Sequence[float]) -> 'PeriodicPattern':
+        """A pattern from the gait phase at which each leg lifts off (index 0 = leg 1)."""
+        return cls(name, duty_factor, tuple((duty_factor - t) % 1.0 for t in lift_at))
+
+    def leg_phases(self, phi: float) -> np.ndarray:
+        """Phase of every leg (0..1) at gait phase ``phi``."""
+        return (phi + np.asarray(self.offsets)) % 1.0
+
+    def scheduled_modes(self, phi: float) -> np.ndarray:
+        """STANCE / SWING of every leg at gait phase ``phi``."""
+        return (self.leg_phases(phi) >= self.duty_factor - _EPS).astype(np.uint8)
+
+
+def _sequence(order: Sequence[int]) -> list[float]:
+    """Lift-off phase of each leg when the legs of ``order`` (1-based) lift one every 1/6 cycle."""
+    lift = [0.0] * LEG_COUNT
+    for i, leg in enumerate(order):
+        lift[leg - 1] = i / LEG_COUNT
+    return lift
+
+
+TRIPOD = PeriodicPattern.from_lift_order('tripod', 0.5, [0.0, 0.5, 0.0, 0.5, 0.0, 0.5])
+RIPPLE = PeriodicPattern.from_lift_order('ripple', 2.0 / 3.0, _sequence([1, 3, 5, 2, 6, 4]))
+WAVE = PeriodicPattern.from_lift_order('wave', 5.0 / 6.0, _sequence([1, 2, 3, 4, 5, 6]))
+PATTERNS = {p.name: p for p in (TRIPOD, RIPPLE, WAVE)}
+
+
+class PeriodicGait:
+    """The periodic gait generator (see the module docstring). Implements ``tigerbug.gait.base.Gait``."""
+
+    def __init__(self, pattern: PeriodicPattern | str, feet: np.ndarray, modes: Sequence[int],
+                 params: GaitParams | None = None, model: RobotModel = TIGERBUG, *,
+                 ground_z: float | None = None, phase: float | None = None):
+        if isinstance(pattern, str):
+            pattern = PATTERNS[pattern]
+        feet = np.array(feet, dtype=float).reshape(LEG_COUNT, 3)
+        modes = np.array(modes, dtype=np.uint8).reshape(LEG_COUNT)
+        if not np.all(np.isfinite(feet)):
+            raise ValueError('feet must be finite')
+        if not np.all((modes == STANCE) | (modes == SWING)):
+            raise ValueError('modes must be STANCE (0) or SWING (1)')
+        self.pattern = pattern
+        self.name = pattern.name
+        self.params = params if params is not None else GaitParams()
+        self.model = model
+        stance = modes == STANCE
+        if ground_z is None:
+            ground_z = float(np.median(feet[stance, 2])) if np.any(stance) else float(home_feet(model)[0, 2])
+        self.ground_z = float(ground_z)
+        self.home = home_feet(model, self.ground_z)
+        self._offsets = np.asarray(pattern.offsets, dtype=float)
+        beta = pattern.duty_factor
+        feet[stance, 2] = self.ground_z                  # stance feet are on the ground
+
+        self._phi = self._best_phase(modes) if phase is None else float(phase)
+        psi = self._phi + self._offsets
+        window = np.floor(psi - beta)                    # index of each leg's latest swing window
+        in_window = (psi - np.floor(psi)) >= beta - _EPS
+        # A leg in stance inside its window has not swung there yet: it may still lift (late).
+        self._last_swung = np.where(stance & in_window, window - 1, window)
+        self._feet = feet
+        self._modes = modes
+        self._start = feet.copy()                        # swing start (body frame)
+        self._target = feet.copy()                       # swing touch-down target
+        self._progress = np.zeros(LEG_COUNT)             # swing time progress 0..1
+        self._span = np.full(LEG_COUNT, 1.0 - beta)      # gait phase a swing is timed over
+        self._amp = np.full(LEG_COUNT, self.params.foot_height)
+        self._walking = False
+        self.cycle = 0
+        self.converged_cycle = 0
+        self.body_moved = BodyStep()
+        self._preview = None
+        remaining = np.where(in_window, 1.0 - (psi - np.floor(psi)), 1.0 - beta)
+        for k in np.flatnonzero(~stance):                # continue swings from where they are
+            self._begin_swing(k, max(remaining[k], MIN_LATE_SWING * (1.0 - beta)))
+        self._phase_out = self.pattern.leg_phases(self._phi)
+
+    # ---- the Gait protocol ----
+    @property
+    def feet(self) -> np.ndarray:
+        return self._feet.copy()
+
+    @property
+    def modes(self) -> np.ndarray:
+        return self._modes.copy()
+
+    @property
+    def phase(self) -> float:
+        """The gait phase Phi in [0, 1)."""
+        return self._phi % 1.0
+
+    @property
+    def walking(self) -> bool:
+        """True while the last step was a walk (or legs are still finishing their swing)."""
+        return self._walking or bool(np.any(self._modes == SWING))
+
+    @property
+    def pattern_name(self) -> str:
+        """Periodic pattern the legs follow ("" while standing)."""
+        return self.name if self.walking else ''
+
+    def set_params(self, params: GaitParams) -> None:
+        """New parameters, used from the next cycle on (a swing in progress keeps its height)."""
+        self.params = params
+        self._preview = None
+
+    def output(self) -> GaitOutput:
+        return GaitOutput(self._feet.copy(), self._modes.copy(), np.zeros(LEG_COUNT),
+                          self._phase_out.copy())
+
+    # ---- timing ----
+    def phase_bounds(self) -> tuple[float, float]:
+        """Slowest and fastest phase advance per cycle (from max/min_swing_cycles)."""
+        p, swing = self.params, 1.0 - self.pattern.duty_factor
+        return swing / max(p.max_swing_cycles, 1.0), swing / max(p.min_swing_cycles, 1.0)
+
+    def max_travel_per_cycle(self) -> float:
+        """Largest foot travel per cycle (m) for which a swing still takes min_swing_cycles."""
+        return self.params.stride_length * self.phase_bounds()[1] / self.pattern.duty_factor
+
+    def foot_travel(self, body_step: BodyStep) -> np.ndarray:
+        """Horizontal travel of each home foot this cycle (m), (6,)."""
+        moved = body_step.ground_motion(self.home) - self.home
+        return np.hypot(moved[:, 0], moved[:, 1])
+
+    # ---- one algorithm cycle ----
+    def step(self, body_step: BodyStep, stepping: bool | None = None) -> GaitOutput:
+        """One algorithm cycle. ``stepping`` (default: the step is non-zero) keeps the legs
+        stepping while the body stands still -- the controller sets it when a walk is commanded
+        but scaled down to nothing (a foot at the edge of its workspace must still get to swing)."""
+        pending, self._preview = self._preview, None
+        key = (body_step, stepping)
+        if pending is not None and pending[0] == key and pending[1] is self.params:
+            state = pending[2]                           # computed by preview() of this very step
+        else:
+            state = self._advance(body_step, stepping)
+        self._commit(state)
+        return self.output()
+
+    def preview(self, body_step: BodyStep, stepping: bool | None = None) -> GaitOutput:
+        """The output ``step(body_step, stepping)`` would give, without changing the gait."""
+        s = self._advance(body_step, stepping)
+        self._preview = ((body_step, stepping), self.params, s)
+        return GaitOutput(s['feet'].copy(), s['modes'].copy(), np.zeros(LEG_COUNT), s['phase_out'].copy())
+
+    def _advance(self, body_step: BodyStep, stepping: bool | None = None) -> dict:
+        p = self.params
+        beta = self.pattern.duty_factor
+        if not body_step.is_finite():
+            body_step = BodyStep()
+        moving = not body_step.is_zero()
+        feet = self._feet.copy()
+        modes = self._modes.copy()
+        start, target = self._start.copy(), self._target.copy()
+        progress, span, amp = self._progress.copy(), self._span.copy(), self._amp.copy()
+        last_swung = self._last_swung.copy()
+        walking = moving if stepping is None else bool(stepping) or moving
+        swinging = modes == SWING
+        lo, hi = self.phase_bounds()
+
+        # Phase advance: by distance (a stroke is stride_length), bounded by the swing times.
+        travel = self.foot_travel(body_step)
+        if walking:
+            dphi = min(max(float(travel.max()) * beta / max(p.stride_length, _EPS), lo), hi)
+        elif np.any(swinging):
+            dphi = lo                                     # stopping: finish the swings
+        else:
+            dphi = 0.0                                    # standing: the gait idles
+        phi = self._phi + dphi
+
+        # Stance feet move with the ground, rigidly (the body moves over them).
+        stance = ~swinging
+        if moving and np.any(stance):
+            feet[stance] = body_step.ground_motion(feet[stance])
+        feet[stance, 2] = self.ground_z
+
+        # Touch-down points: the next stance stroke centred on home (at this command and rate).
+        if walking and dphi > 0.0:
+            stroke = (body_step.ground_motion(self.home) - self.home) * (beta / dphi)
+            aim = self.home - 0.5 * stroke
+        else:
+            aim = self.home.copy()
+        aim[:, 2] = self.ground_z
+
+        # Swing feet: progress on the Eq. 14 arch towards the (rate-limited) touch-down point.
+        if np.any(swinging):
+            idx = np.flatnonzero(swinging)
+            du = np.clip(dphi / span[idx], 1.0 / max(p.max_swing_cycles, 1.0),
+                         1.0 / max(p.min_swing_cycles, 1.0))
+            progress[idx] = np.minimum(progress[idx] + du, 1.0)
+            max_move = 2.0 * max(p.step_length, 1e-4)     # a target moves smoothly, never jumps
+            delta = aim[idx] - target[idx]
+            dist = np.hypot(delta[:, 0], delta[:, 1])
+            scale = np.minimum(1.0, max_move / np.maximum(dist, _EPS))
+            target[idx, :2] += delta[:, :2] * scale[:, None]
+            target[idx, 2] = self.ground_z
+            feet[idx] = swing_point(start[idx], target[idx], progress[idx], amp[idx], self.ground_z)
+            landed = idx[progress[idx] >= 1.0 - _EPS]
+            feet[landed] = target[landed]
+            modes[landed] = STANCE
+
+        # Lift-off: a stance leg whose swing window has come lifts if both neighbours are down.
+        psi = phi + self._offsets
+        frac = psi - np.floor(psi)
+        window = np.floor(psi - beta)
+        if walking:
+            due = (modes == STANCE) & (frac >= beta - _EPS) & (last_swung < window)
+            for k in np.flatnonzero(due):
+                if modes[_ANTERIOR[k]] == STANCE and modes[_POSTERIOR[k]] == STANCE:
+                    modes[k] = SWING
+                    start[k] = feet[k]
+                    target[k] = aim[k]
+                    amp[k] = p.foot_height
+                    last_swung[k] = window[k]
+                    late = frac[k] - beta
+                    if late <= dphi + _EPS:              # on time: the swing is timed from phase beta
+                        span[k] = 1.0 - beta
+                        progress[k] = max(late, 0.0) / span[k]
+                        feet[k] = swing_point(start[k], target[k], progress[k], amp[k], self.ground_z)
+                    else:                                # late (a transition): a quicker swing
+                        span[k] = max(1.0 - frac[k], MIN_LATE_SWING * (1.0 - beta))
+                        progress[k] = 0.0
+        phase_out = self.pattern.leg_phases(phi)
+        return dict(feet=feet, modes=modes, start=start, target=target, progress=progress, span=span,
+                    amp=amp, last_swung=last_swung, phi=phi, walking=walking, phase_out=phase_out,
+                    body_step=body_step if moving else BodyStep())
+
+    def _commit(self, s: dict) -> None:
+        self._feet, self._modes = s['feet'], s['modes']
+        self._start, self._target = s['start'], s['target']
+        self._progress, self._span, self._amp = s['progress'], s['span'], s['amp']
+        self._last_swung, self._phi, self._walking = s['last_swung'], s['phi'], s['walking']
+        self._phase_out = s['phase_out']
+        self.body_moved = s['body_step']
+        self.cycle += 1
+        if self.converged_cycle == 0 and self._walking and self.in_sync():
+            self.converged_cycle = self.cycle
+
+    # ---- helpers ----
+    def in_sync(self) -> bool:
+        """The legs' modes are those the pattern schedules (within one cycle's phase)."""
+        lo, hi = self.phase_bounds()
+        tol = max(hi, 1e-6)
+        for k in range(LEG_COUNT):
+            psi = self._phi + self._offsets[k]
+            frac = psi - math.floor(psi)
+            near_edge = (abs(frac - self.pattern.duty_factor) < tol or frac < tol or frac > 1.0 - tol)
+            if not near_edge and self._modes[k] != (frac >= self.pattern.duty_factor):
+                return False
+        return True
+
+    def _begin_swing(self, k: int, span: float) -> None:
+        """Leg k (0-based) is in the air: continue its swing from where it is, progress 0."""
+        self._start[k] = self._feet[k]
+        self._target[k] = self.home[k]
+        self._progress[k] = 0.0
+        self._span[k] = span
+        self._amp[k] = self.params.foot_height
+
+    def _best_phase(self, modes: np.ndarray) -> float:
+        """The gait phase whose schedule fits ``modes`` best: fewest legs in the air that the
+        pattern has on the ground, then swings as early in their window as possible."""
+        beta = self.pattern.duty_factor
+        best, best_cost = 0.0, math.inf
+        swinging = modes == SWING
+        for i in range(120):                 # 1/120 of a cycle: every pattern boundary is on the grid
+            phi = i / 120.0
+            frac = self.pattern.leg_phases(phi)
+            sched = frac >= beta - _EPS
+            elapsed = np.where(sched, (frac - beta) / (1.0 - beta), 0.0)
+            cost = (1000.0 * np.count_nonzero(swinging & ~sched)        # in the air, due on the ground
+                    + 100.0 * np.count_nonzero(~swinging & sched & (elapsed > _EPS))   # due up long ago
+                    + float(np.sum(elapsed[swinging])))
+            if cost < best_cost - 1e-12:
+                best, best_cost = phi, cost
+        return best
+
+
+def make_periodic(name: str, feet, modes, params: GaitParams | None = None,
+                  model: RobotModel = TIGERBUG, **kw) -> PeriodicGait:
+    """A periodic gait by pattern name (``tripod``, ``ripple``, ``wave``)."""
+    return PeriodicGait(PATTERNS[name], feet, modes, params, model, **kw)
+
+
+__all__ = ['PeriodicPattern', 'PeriodicGait', 'TRIPOD', 'RIPPLE', 'WAVE', 'PATTERNS', 'make_periodic',
+           'MIN_LATE_SWING']
