@@ -1,0 +1,180 @@
+"""Calibration: Equation B1, Tables B1/B2, Table 1 clamping, YAML errors naming the line."""
+import math
+import textwrap
+
+import numpy as np
+import pytest
+
+from tigerbug.model import JOINT_NAMES, TIGERBUG
+from tigerbug.ssc32.calibration import Calibration, CalibrationError
+
+# Appendix B, Table B1 (pins) and Table B2 (centre), copied from the thesis text.
+TABLE_B1 = {1: (0, 1, 10), 2: (17, 18, 19), 3: (20, 21, 22), 4: (23, 24, 25), 5: (6, 7, 8), 6: (3, 4, 5)}
+TABLE_B2_CENTRE = {1: (1500, 1470, 1500), 2: (1470, 1500, 1500), 3: (1500, 1475, 1500),
+                   4: (1500, 1475, 1500), 5: (1570, 1500, 1500), 6: (1500, 1475, 1500)}
+
+
+@pytest.fixture(scope='module')
+def cal():
+    return Calibration.default()
+
+
+def test_default_is_the_thesis_tables(cal):
+    assert cal.names == JOINT_NAMES
+    for leg in range(1, 7):
+        for k, joint in enumerate(('hip', 'knee', 'ankle')):
+            j = cal.joint(f'leg{leg}_{joint}')
+            assert j.channel == TABLE_B1[leg][k] == cal.channel(j.name)
+            assert j.centre_us == TABLE_B2_CENTRE[leg][k]
+            assert (j.min_us, j.max_us) == (1050, 1950)
+            assert j.direction == 1 and j.offset_us == 0
+            assert j.pwm_per_rad == 286.48
+    assert sorted(cal.channels) == sorted(set(cal.channels))
+
+
+@pytest.mark.parametrize('name,angle,pulse', [
+    ('leg1_hip', 0.0, 1500), ('leg1_knee', 0.0, 1470), ('leg5_hip', 0.0, 1570),
+    ('leg1_hip', 0.5, 1643),       # 1500 + 286.48 * 0.5 = 1643.24
+    ('leg2_hip', -0.3, 1384),      # 1470 - 85.94 = 1384.06
+    ('leg3_knee', 0.7, 1676),      # 1475 + 200.54 = 1675.54 -> 1676
+    ('leg6_ankle', -0.785, 1275),  # 1500 - 224.89 = 1275.11
+])
+def test_equation_b1(cal, name, angle, pulse):
+    assert cal.to_pulse(name, angle) == pulse == round(286.48 * angle + cal.joint(name).centre_us)
+
+
+def test_clamped_to_table1_limits_before_the_pulse(cal):
+    # knee limit 0.785 rad (Table 1): 1.2 rad gives the pulse of 0.785, not of 1.2
+    assert cal.to_pulse('leg1_knee', 1.2) == cal.to_pulse('leg1_knee', 0.785) == 1695
+    assert cal.to_pulse('leg1_hip', -3.0) == cal.to_pulse('leg1_hip', -1.05) == 1199
+    assert cal.joint('leg1_knee').clamps(1.2) and not cal.joint('leg1_knee').clamps(0.5)
+
+
+def test_clamped_to_min_max_pulse_and_direction_offset(cal):
+    tight = cal.with_joint('leg1_hip', min_us=1400, max_us=1600)
+    assert tight.to_pulse('leg1_hip', 1.0) == 1600 and tight.to_pulse('leg1_hip', -1.0) == 1400
+    flipped = cal.with_joint('leg2_knee', direction=-1, offset_us=12)
+    assert flipped.to_pulse('leg2_knee', 0.2) == round(1500 + 12 - 286.48 * 0.2)
+    assert flipped.to_angle('leg2_knee', flipped.to_pulse('leg2_knee', 0.2)) == pytest.approx(0.2, abs=0.002)
+
+
+def test_inverse_and_widths(cal):
+    for name in JOINT_NAMES:
+        for a in (-0.7, 0.0, 0.33):
+            assert cal.to_angle(name, cal.to_pulse(name, a)) == pytest.approx(a, abs=0.5 / 286.48 + 1e-9)
+    assert math.isnan(cal.to_angle('leg1_hip', 0))
+    widths = np.zeros(32)
+    widths[10] = 1500 + 286.48 * 0.25          # leg1_ankle
+    widths[6] = 1570                           # leg5_hip
+    q = cal.angles_from_widths(widths)
+    assert q.shape == (18,)
+    assert q[JOINT_NAMES.index('leg1_ankle')] == pytest.approx(0.25)
+    assert q[JOINT_NAMES.index('leg5_hip')] == 0.0
+    assert np.isnan(q).sum() == 16
+    with pytest.raises(ValueError):
+        cal.angles_from_widths(np.zeros(18))
+
+
+def test_yaml_round_trip_and_model_agreement(cal):
+    again = Calibration.loads(cal.to_yaml())
+    assert again == cal
+    assert again.pwm_per_rad == TIGERBUG.pwm_per_rad
+
+
+GOOD = Calibration.default().to_yaml()
+
+
+def line_of(text, needle):
+    """1-based number of the first non-comment line containing ``needle``."""
+    return next(i for i, line in enumerate(text.splitlines(), 1)
+                if needle in line and not line.lstrip().startswith('#'))
+
+
+def refused(text):
+    with pytest.raises(CalibrationError) as info:
+        Calibration.loads(text, source='cal.yaml')
+    return info.value
+
+
+def test_yaml_unknown_joint_names_its_line():
+    text = GOOD.replace('leg3_hip:', 'leg7_hip:')
+    e = refused(text)
+    assert e.line == line_of(text, 'leg7_hip') and "unknown joint 'leg7_hip'" in str(e)
+    assert str(e).startswith(f'cal.yaml:{e.line}: ')
+
+
+def test_yaml_duplicate_channel_names_both_lines():
+    text = GOOD.replace('channel: 18', 'channel: 17')
+    e = refused(text)
+    assert e.line == line_of(text, 'leg2_knee')
+    assert 'duplicate channel 17' in str(e) and 'leg2_hip' in str(e)
+    assert f'line {line_of(text, "leg2_hip")}' in str(e)
+
+
+def test_yaml_centre_outside_min_max():
+    text = GOOD.replace('centre_us: 1570', 'centre_us: 1990')
+    e = refused(text)
+    assert e.line == line_of(text, 'leg5_hip') and 'centre_us 1990 is outside' in str(e)
+
+
+def test_yaml_missing_key_and_missing_joint():
+    lines = GOOD.splitlines()
+    i = line_of(GOOD, 'leg4_knee') - 1
+    lines[i] = lines[i].replace('min_us: 1050, ', '')
+    text = '\n'.join(lines)
+    e = refused(text)
+    assert e.line == i + 1 and "leg4_knee: missing key 'min_us'" in str(e)
+    text = '\n'.join(line for line in GOOD.splitlines() if 'leg6_ankle' not in line)
+    e = refused(text)
+    assert e.line == line_of(text, 'joints:') and 'missing leg6_ankle' in str(e)
+    e = refused('pwm_per_rad: 286.48\n')
+    assert "missing key 'joints'" in str(e)
+
+
+def test_yaml_block_style_points_at_the_bad_value():
+    text = textwrap.dedent('''\
+        pwm_per_rad: 286.48
+        joints:
+          leg1_hip:
+            channel: 0
+            centre_us: 1500
+            min_us: 1050
+            max_us: 1950
+            direction: 2
+        ''')
+    e = refused(text)
+    assert e.line == 8 and 'direction must be 1 or -1' in str(e)
+
+
+@pytest.mark.parametrize('mutate,line_needle,words', [
+    (lambda t: t.replace('joints:', 'joints: [', 1), None, 'not valid YAML'),
+    (lambda t: t.replace('pwm_per_rad: 286.48', 'pwm_per_rad: -3'), 'pwm_per_rad', 'positive'),
+    (lambda t: t.replace('channel:  5', 'channel: 40'), 'leg6_ankle', 'channel must be an integer 0..31'),
+    (lambda t: t.replace('leg1_knee:   {channel:  1, centre_us: 1470',
+                         'leg1_knee:   {channel:  1, centre: 1470'), 'leg1_knee', "unknown key 'centre'"),
+    (lambda t: t + '  leg1_hip: {channel: 9, centre_us: 1500, min_us: 1050, max_us: 1950}\n',
+     '{channel: 9', 'leg1_hip given twice'),
+    (lambda t: t.replace('pwm_per_rad:', 'pwm_per_radian:'), 'pwm_per_radian', "unknown key 'pwm_per_radian'"),
+    (lambda t: t.replace('max_us: 1950, direction:  1, offset_us: 0}\n  leg1_knee',
+                         'max_us: 1950, direction:  1, offset_us: 460}\n  leg1_knee'), 'leg1_hip', 'offset_us'),
+    (lambda t: t.replace('centre_us: 1475', 'centre_us: 1475.5', 1), 'leg3_knee', 'must be an integer'),
+])
+def test_yaml_other_problems(mutate, line_needle, words):
+    text = mutate(GOOD)
+    e = refused(text)
+    assert words in str(e), str(e)
+    assert e.line is not None
+    if line_needle is not None:
+        assert e.line == line_of(text, line_needle), str(e)
+
+
+def test_yaml_empty_and_unreadable(tmp_path):
+    assert 'empty' in str(refused(''))
+    with pytest.raises(CalibrationError) as info:
+        Calibration.load(tmp_path / 'nope.yaml')
+    assert 'nope.yaml' in str(info.value)
+    f = tmp_path / 'cal.yaml'
+    f.write_text(GOOD.replace('leg2_ankle', 'leg2_foot'))
+    with pytest.raises(CalibrationError) as info:
+        Calibration.load(f)
+    assert str(info.value).startswith(f'{f}:{line_of(GOOD, "leg2_ankle")}: ')
