@@ -19,6 +19,7 @@ from typing import Any, Callable, Sequence
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
 
@@ -100,7 +101,13 @@ class ParameterSet:
         self._values: dict[str, Any] = {}
         self._on_change = on_change
         for p in params:
-            declared = node.declare_parameter(p.name, p.default, p.descriptor())
+            try:
+                declared = node.declare_parameter(p.name, p.default, p.descriptor())
+            except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+                # rclpy refuses an override outside the descriptor's range or of the wrong type
+                # by raising: log it and keep the default, as for values coerce() refuses.
+                node.get_logger().error(f'{exc}; using the default {p.default!r}')
+                declared = node.declare_parameter(p.name, p.default, p.descriptor(), ignore_override=True)
             try:
                 self._values[p.name] = p.coerce(declared.value)
             except ValueError as exc:
