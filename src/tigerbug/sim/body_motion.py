@@ -14,7 +14,9 @@ plane; then check static stability. If the centre of mass projection (along grav
 support polygon, the body falls: it tips about the polygon edge it crossed until the next point
 touches the ground (a fall is counted and reported, the body ends where it lands). What the contact
 points cannot follow rigidly (the legs moved the feet relative to each other) shows as slip: the
-in-plane residual of each contact, after which the foot's anchor moves to where the foot is.
+in-plane residual of each contact beyond ``ContactTolerances.slip``, after which the foot's anchor
+moves to where the foot is (a smaller residual, e.g. from the servos' 1 us quantisation, leaves the
+anchor where it was, so such noise does not accumulate into the odometry).
 
 Frames: the world is ``odom`` (gravity-aligned, z up, origin on the ground under the start
 position); the pose is base_link in it. ``SimState.attitude`` (roll, pitch) is what an inclinometer
@@ -244,10 +246,14 @@ class VirtualBody:
         keep = contact & self._contact & active
         res = world - anchors
         res -= np.outer(res @ n, n)
-        slide = np.where(keep, np.linalg.norm(res, axis=1), 0.0)[:LEG_COUNT]
-        slide = np.where(slide > self.tol.slip, slide, 0.0)
+        dist = np.where(keep, np.linalg.norm(res, axis=1), 0.0)
+        slid = dist > self.tol.slip
+        slide = np.where(slid, dist, 0.0)[:LEG_COUNT]
         self.slip_total += slide
-        anchors[contact] = g.project(world[contact])
+        # a foot that slid is where it slid to; one within the tolerance (joint quantisation,
+        # rounding) keeps its place on the ground, so that such noise does not accumulate
+        moved = contact & (slid | ~keep)
+        anchors[moved] = g.project(world[moved])
         # commit
         if fell and not self._falling:
             self.falls += 1

@@ -23,6 +23,12 @@ class ContactTolerances:
     slip: float = 0.0005        # m per step: a contact point sliding further than this is slipping
     fall: float = 0.003         # m: tipping onto a point this much higher than the lowest is a fall
 
+    @classmethod
+    def scaled(cls, touch: float) -> 'ContactTolerances':
+        """Tolerances for feet known to within about ``touch`` m (e.g. angles quantised to the
+        SSC-32's 1 us: 3.5 mrad per step, up to ~0.8 mm at the foot): lift 2x, slip 2x, fall 5x."""
+        return cls(touch=touch, lift=2 * touch, slip=2 * touch, fall=5 * touch)
+
 
 def worst_lifted(heights: np.ndarray, contact: np.ndarray, lift: float) -> int:
     """Index of the contact point highest above the plane if it is beyond ``lift``, else -1."""
