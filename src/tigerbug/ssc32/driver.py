@@ -267,6 +267,8 @@ class Ssc32Driver:
     def _serve(self) -> None:
         """One pass: wait for work, then send the newest targets / relax / read back."""
         cfg = self.config
+        if self._link.vanished():           # checked on every pass, also when idle (<= 0.25 s)
+            raise LinkError(f'{cfg.port} went away (unplugged, or the device was replaced)')
         now = time.monotonic()
         with self._cond:
             pending = self._target_seq != self._sent_seq
@@ -280,8 +282,6 @@ class Ssc32Driver:
                 return
             if self._stopping:
                 return
-        if self._link.vanished():
-            raise LinkError(f'{cfg.port} went away (unplugged, or the device was replaced)')
         # Never write ahead of the line: wait until the previous bytes have left.
         free_at = self._link.line_free_at
         if cfg.max_rate_hz > 0 and pending and not relax:
