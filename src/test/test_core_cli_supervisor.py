@@ -203,3 +203,29 @@ def test_run_forwards_sigterm_and_returns_0_when_all_nodes_stop_cleanly(node_scr
     text = ''.join(lines)
     assert 'SIGTERM: stopping 2 nodes' in text and 'all 2 running nodes stopped cleanly' in text
     assert sorted(e[1] for e in events(log) if e[2] == 'exit') == ['one', 'two']
+
+
+def test_foreground_node_owns_the_terminal_and_its_exit_stops_the_graph(node_script, tmp_path):
+    """While the (teleop) foreground node runs, background output goes only to the log file;
+    when it finishes, the graph is stopped and the status is the foreground node's."""
+    log = tmp_path / 'log'
+    ticker = NodeSpec('ticker', [sys.executable, '-u', '-c',
+                                 'import time\nfor i in range(10**6):\n print("tick", i); time.sleep(0.05)'])
+    fg = NodeSpec('fg', [sys.executable, '-c', 'import time; time.sleep(1.5)'], foreground=True, stage=0)
+    out = io.StringIO()
+    with open(tmp_path / 'nodes.log', 'w') as logfile:
+        sup = Supervisor([spec(node_script, log, 'bg'), ticker, fg], out=out, log=logfile)
+        sup.start()
+        status = run_until(sup, lambda: 'fg finished' in out.getvalue(), timeout=30)
+        assert status == 0
+        time.sleep(0.5)                     # the ticker prints on the terminal again
+        assert sup.shutdown() == 1          # the ticker dies of SIGINT (KeyboardInterrupt): not clean
+    import re
+    text = out.getvalue()
+    before, after = text.split('fg finished')
+    assert len(re.findall(r'tick \d+', before)) <= 3, before     # racing with the start/exit of fg only
+    shown = [int(n) for n in re.findall(r'tick (\d+)', after)]
+    assert shown and shown[0] >= 15, shown      # ~1.5 s of ticks at 20 per second went only to the log
+    logged = (tmp_path / 'nodes.log').read_text()
+    assert '[ticker]' in logged and 'tick 10' in logged and '[bg]' in logged and 'started fg' in logged
+    assert "fg takes this terminal; the other nodes' output goes to" in text

@@ -31,11 +31,11 @@ STANDIN = textwrap.dedent('''\
         link = [a.split(':=', 1)[1] for a in args if a.startswith('port_link:=')][0]
         time.sleep(0.3)
         os.symlink('/dev/null', link)
-    print(name, 'up', flush=True)
     def bye(*_):
         print(name, 'shutting down', flush=True)
         sys.exit(0)
     signal.signal(signal.SIGINT, bye)
+    print(name, 'up', flush=True)
     while True:
         time.sleep(0.05)
 ''')

@@ -42,6 +42,9 @@ def _parser() -> argparse.ArgumentParser:
                     help='give up on a node after N quick crashes in a row (default 5)')
     up.add_argument('--grace', type=float, default=5.0, metavar='S',
                     help='seconds a node has to exit after Ctrl-C before SIGTERM, then SIGKILL (default 5)')
+    up.add_argument('--log', metavar='FILE', help='also write every output line to FILE (with --teleop the '
+                                                   'background nodes write only there; default: a file next '
+                                                   'to the virtual robot\'s port)')
     up.add_argument('--dry-run', action='store_true', help='print the commands instead of running them')
 
     run = sub.add_parser('run', help='run one executable the way `ros2 run PKG EXE` does')
@@ -104,11 +107,13 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def cmd_up(args) -> int:
+    import tempfile
     from .supervisor import Supervisor, tigerbug_graph
+    workdir = tempfile.mkdtemp(prefix='tigerbug-') if (args.sim or args.teleop) and not args.dry_run else None
     try:
         specs = tigerbug_graph(sim=args.sim, port=args.port, gait=args.gait, teleop=args.teleop,
                                params_file=args.params, namespace=args.namespace, record=args.record,
-                               params=args.param, record_storage=args.storage)
+                               params=args.param, record_storage=args.storage, workdir=workdir)
     except (ExecutableNotFound, ValueError) as exc:
         print(f'tigerbug up: {exc}', file=sys.stderr)
         return 1
@@ -123,7 +128,18 @@ def cmd_up(args) -> int:
         for spec in specs:
             print(f'{spec.name}: {shlex.join(spec.command)}')
         return 0
-    return Supervisor(specs, max_restarts=args.max_restarts, grace=args.grace).run()
+    log_path = args.log or (os.path.join(workdir, 'nodes.log') if args.teleop else None)
+    log = open(log_path, 'a', buffering=1) if log_path else None
+    try:
+        return Supervisor(specs, max_restarts=args.max_restarts, grace=args.grace, log=log).run()
+    finally:
+        if log is not None:
+            log.close()
+        if workdir is not None:
+            try:
+                os.rmdir(workdir)          # only if empty (a log stays)
+            except OSError:
+                pass
 
 
 def cmd_run(package: str, executable: str, args: list[str]) -> int:

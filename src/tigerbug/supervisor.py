@@ -142,7 +142,7 @@ class Supervisor:
     def __init__(self, specs: Sequence[NodeSpec], env: Mapping[str, str] | None = None,
                  out: IO[str] | None = None, backoff: Sequence[float] = BACKOFF,
                  max_restarts: int = 5, stable_after: float = 10.0, grace: float = 5.0,
-                 start_timeout: float = 30.0, colour: bool | None = None):
+                 start_timeout: float = 30.0, colour: bool | None = None, log: IO[str] | None = None):
         names = [s.name for s in specs]
         if len(set(names)) != len(names):
             raise ValueError(f'node names must be unique: {names}')
@@ -152,6 +152,9 @@ class Supervisor:
         self.env = dict(os.environ if env is None else env)
         self.env.setdefault('PYTHONUNBUFFERED', '1')
         self.out = out if out is not None else sys.stdout
+        # Every line also goes to ``log``; while a foreground node owns the terminal, only there
+        # (lines printed under a full-screen teleop would scramble it).
+        self.log = log
         self.backoff = tuple(backoff)
         self.max_restarts = max_restarts
         self.stable_after = stable_after
@@ -184,11 +187,16 @@ class Supervisor:
 
     def emit(self, name: str, line: str) -> None:
         with self._lock:
-            try:
-                self.out.write(f'{self._prefix(name)} {line}\n')
-                self.out.flush()
-            except (ValueError, OSError):     # output closed under us (e.g. a broken pipe)
-                pass
+            quiet = self.log is not None and any(c.spec.foreground and c.alive for c in self.children)
+            for stream, coloured in ((self.log, False), (None if quiet else self.out, self.colour)):
+                if stream is None:
+                    continue
+                try:
+                    prefix = self._prefix(name) if coloured else f'[{name}]'.ljust(self.width + 2)
+                    stream.write(f'{prefix} {line}\n')
+                    stream.flush()
+                except (ValueError, OSError):     # output closed under us (e.g. a broken pipe)
+                    pass
 
     def say(self, message: str) -> None:
         self.emit(SUPERVISOR, message)
@@ -205,6 +213,8 @@ class Supervisor:
         if spec.env:
             env.update(spec.env)
         if spec.foreground:
+            if self.log is not None and getattr(self.log, 'name', None):
+                self.say(f'{spec.name} takes this terminal; the other nodes\' output goes to {self.log.name}')
             if self._tty_state is None and sys.stdin.isatty():
                 import termios
                 self._tty_state = termios.tcgetattr(sys.stdin.fileno())

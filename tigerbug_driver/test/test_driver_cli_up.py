@@ -1,0 +1,113 @@
+"""`tigerbug up --sim`: the real graph, each node its own process, driven over real topics.
+
+Brings up virtual_tigerbug, ssc32_driver (on the virtual robot's pseudo-terminal),
+posture_controller and gait_controller with the installed `tigerbug` command, walks with cmd_vel
+(odom must move), SIGKILLs the gait controller (it must be restarted and walk again), then SIGINTs
+the command: every node must exit with status 0 within a few seconds.
+"""
+import math
+import os
+import re
+import shutil
+import signal
+import time
+
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from tigerbug_msgs.msg import GaitState
+
+from tigerbug.testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
+
+NODES = ('virtual_tigerbug', 'ssc32_driver', 'posture_controller', 'gait_controller')
+
+
+def tigerbug_exe():
+    exe = shutil.which('tigerbug')
+    assert exe, 'the tigerbug command is not on PATH (source install/setup.bash)'
+    return exe
+
+
+def pids(up):
+    """The pid of every node start the supervisor announced, in order."""
+    return [(m.group(1), int(m.group(2))) for m in re.finditer(r'(?:started|restarted) (\w+) \(pid (\d+)\)', up.output)]
+
+
+def alive(pid):
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            return f.read().split(')')[-1].split()[0] != 'Z'
+    except FileNotFoundError:
+        return False
+
+
+def walk(probe, pub, odom, seconds, vx=0.06):
+    """Publish cmd_vel for ``seconds``; returns the odom (x, y) before and after."""
+    assert probe.wait_for(lambda: bool(odom), 30), 'no odom'
+    p0 = odom[-1].pose.pose.position
+    start = (p0.x, p0.y)
+    cmd = Twist()
+    cmd.linear.x = vx
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        pub.publish(cmd)
+        probe.spin_for(0.05)
+    pub.publish(Twist())
+    p1 = odom[-1].pose.pose.position
+    return start, (p1.x, p1.y)
+
+
+def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_domain, ros_probe, tmp_path):
+    up = NodeProcess([tigerbug_exe(), 'up', '--sim', '--gait', 'tripod'], env=ros_domain.env(), name='up')
+    try:
+        for name in NODES:
+            up.wait_for_output(rf'started {name} \(pid \d+\)', timeout=60)
+        gait = ros_probe.subscribe(GaitState, 'gait_state')
+        odom = ros_probe.subscribe(Odometry, 'odom')
+        joints = ros_probe.subscribe(JointState, 'joint_states')
+        pub = ros_probe.publisher(Twist, 'cmd_vel')
+        assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking') and joints, 60), \
+            up.output
+        assert ros_probe.wait_for(lambda: pub.get_subscription_count() > 0, 20)
+
+        (x0, y0), (x1, y1) = walk(ros_probe, pub, odom, 5.0)
+        assert x1 - x0 > 0.05, f'odom moved only {x1 - x0:.4f} m in x'
+        assert abs(y1 - y0) < 0.5 * (x1 - x0)
+        assert gait[-1].gait == 'tripod'
+
+        # SIGKILL the gait controller: the supervisor restarts it and the robot walks again.
+        first = dict(pids(up))['gait_controller']
+        os.kill(first, signal.SIGKILL)
+        up.wait_for_output(r'gait_controller exited \(killed by SIGKILL\).*restarting in', timeout=20)
+        up.wait_for_output(r'restarted gait_controller \(pid \d+\)', timeout=30)
+        second = pids(up)[-1][1]
+        assert second != first and alive(second)
+        gait.clear()
+        assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking'), 60), up.output
+        (x0, _), (x1, _) = walk(ros_probe, pub, odom, 4.0)
+        assert x1 - x0 > 0.03, f'after the restart odom moved only {x1 - x0:.4f} m'
+    finally:
+        t0 = time.monotonic()
+        code = up.stop(signal.SIGINT, timeout=30)
+        took = time.monotonic() - t0
+    assert code == 0, up.output
+    assert took < 15.0, f'the graph took {took:.1f} s to stop'
+    for name in NODES:
+        assert re.search(rf'{name} stopped: exit status 0, [\d.]+ s after SIGINT', up.output), up.output
+    assert 'all 4 running nodes stopped cleanly' in up.output
+    assert not [pid for _, pid in pids(up) if alive(pid)]
+    # every node's own output was shown with its name in front
+    for name in NODES:
+        assert re.search(rf'^\[{name}\]\s+\S', up.output, re.M), name
+
+
+def test_up_exits_non_zero_when_a_node_cannot_start(ros_domain, tmp_path):
+    """A parameter file rcl cannot parse: the nodes exit at start-up, the command gives up with 1."""
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('gait_controller: [this is not, a parameter file\n')
+    up = NodeProcess([tigerbug_exe(), 'up', '--sim', '--params', str(bad), '--max-restarts', '1'],
+                     env=ros_domain.env(), name='up')
+    assert up.proc.wait(90) == 1, up.output
+    up.stop()
+    assert 'could not start the graph' in up.output or 'could not start; giving up' in up.output
+    assert not [pid for _, pid in pids(up) if alive(pid)]
