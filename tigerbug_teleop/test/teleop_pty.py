@@ -10,6 +10,7 @@ from __future__ import annotations
 import fcntl
 import os
 import re
+import select
 import struct
 import subprocess
 import sys
@@ -107,22 +108,28 @@ class PtyTeleop:
         self.proc = subprocess.Popen([sys.executable, '-c', _CONTROLLING_TTY, exe, *args],
                                      stdin=self.slave, stdout=self.slave, stderr=self.slave,
                                      env=env, start_new_session=True)
+        self._stop = threading.Event()
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
 
     def _read(self) -> None:
-        while True:
+        # select() with a timeout, so that hang_up/close can end this thread before they close
+        # the master (a read blocked on it would keep the pty open).
+        while not self._stop.is_set():
+            if not select.select([self.master], [], [], 0.05)[0]:
+                continue
             try:
                 data = os.read(self.master, 4096)
-            except OSError:
+            except OSError:                     # EIO: the child side is closed
                 data = b''
             with self._cond:
                 if not data:
-                    self._cond.notify_all()
-                    return
+                    break
                 self.raw += data
                 self.screen.feed(data.decode(errors='replace'))
                 self._cond.notify_all()
+        with self._cond:
+            self._cond.notify_all()
 
     @property
     def output(self) -> str:
@@ -148,6 +155,13 @@ class PtyTeleop:
                                          f'raw output tail: {self.raw[-1500:]!r}')
                 self._cond.wait(min(left, 0.2))
 
+    def hang_up(self) -> None:
+        """Close the master side, as a terminal emulator does when its window closes."""
+        self._stop.set()
+        self._reader.join(5)
+        os.close(self.master)
+        self.master = -1
+
     def lflag(self) -> int:
         return termios.tcgetattr(self.slave)[3]
 
@@ -158,9 +172,12 @@ class PtyTeleop:
         if self.proc.poll() is None:
             os.killpg(self.proc.pid, 9)
             self.proc.wait(5)
+        self._stop.set()
+        self._reader.join(5)
         for fd in (self.master, self.slave):
+            if fd < 0:
+                continue
             try:
                 os.close(fd)
             except OSError:
                 pass
-        self._reader.join(2)

@@ -39,7 +39,7 @@ def test_stop_keys_and_unknown_keys_stop(key):
     assert r.velocity == STOP and not t.moving and t.poll(0.2) is None
 
 
-@pytest.mark.parametrize('key', ['q', '\x03', '\x04'])
+@pytest.mark.parametrize('key', ['q', 'Q', '\x03', '\x04'])
 def test_quit_keys_quit_with_a_stop(key):
     t = Teleop()
     t.press('i', 0.0)

@@ -28,7 +28,7 @@ MOVE_BINDINGS: dict[str, tuple[int, int, int]] = {
     'up': (1, 0, 0), 'down': (-1, 0, 0), 'left': (0, 0, 1), 'right': (0, 0, -1),
 }
 STOP_KEYS = frozenset({'k', 'K', ' '})
-QUIT_KEYS = frozenset({'q', '\x03', '\x04'})          # q, Ctrl-C, Ctrl-D (raw mode: no signals)
+QUIT_KEYS = frozenset({'q', 'Q', '\x03', '\x04'})     # q (Q: caps lock), Ctrl-C, Ctrl-D (raw: no signals)
 
 # key -> (linear factor sign, angular factor sign): +1 = faster by speed_step, -1 = slower.
 SPEED_BINDINGS: dict[str, tuple[int, int]] = {

@@ -351,11 +351,14 @@ def main(args=None) -> int:
                 finally:
                     screen.update(node.status_lines())
                     screen.finish()
-        # the terminal is back in its own mode from here on
-        print(f'{NODE_NAME}: quit ({reason}); sent a stop on cmd_vel', flush=True)
+        # the terminal is back in its own mode from here on (and may be gone: a hang-up)
+        write(f'{NODE_NAME}: quit ({reason}); sent a stop on cmd_vel\n')
     except Exception:  # noqa: BLE001 - reported after the terminal is restored
-        traceback.print_exc()
         status = 1
+        try:
+            traceback.print_exc()
+        except OSError:
+            pass
     finally:
         if node is not None:
             node.close()
