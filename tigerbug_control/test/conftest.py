@@ -1,0 +1,1 @@
+from tigerbug.testing import ros_domain, ros_probe  # noqa: F401
