@@ -146,8 +146,9 @@ def test_compounding_agrees_with_rotation_matrices():
     transform = np.eye(4)
     for key in rng.choice(keys, 40):
         p = t.press(str(key), 0).pose
-        d = BodyPose(**{POSTURE_BINDINGS[key][0]: POSTURE_BINDINGS[key][1] *
-                        (c.posture_step_linear if POSTURE_BINDINGS[key][0] in ('x', 'y', 'z') else c.posture_step_angular)})
+        axis, sign = POSTURE_BINDINGS[key]
+        size = c.posture_step_linear if axis in ('x', 'y', 'z') else c.posture_step_angular
+        d = BodyPose(**{axis: sign * size})
         step = np.eye(4)
         step[:3, :3], step[:3, 3] = d.rotation, d.translation
         transform = transform @ step                  # body-frame moves multiply on the right
