@@ -53,6 +53,7 @@ class _Progress:
         self.tty = enabled and hasattr(self.stream, 'isatty') and self.stream.isatty()
         self._last = 0.0
         self._pending = False
+        self._shown = ''
 
     def line(self, text: str) -> None:
         if self._pending:
@@ -71,10 +72,11 @@ class _Progress:
                 self.stream.flush()
                 self._pending = True
                 self._last = now
-        elif force or now - self._last > 2.0:
+        elif (force or now - self._last > 2.0) and text != self._shown:
             self.stream.write(text + '\n')
             self.stream.flush()
             self._last = now
+            self._shown = text
 
     def done(self) -> None:
         if self._pending:
@@ -201,6 +203,9 @@ def run_demo(output: str | Path | None = None, short: bool = False, gait: str = 
             driver.spin(0.05)
         prog.line(f'standing after {time.monotonic() - t_start:.1f} s; walking the course: '
                   + ', '.join(f'{s.label} {s.cycles} cycles' for s in course))
+        if driver.gait.gait != gait:
+            prog.line(f'tigerbug demo: WARNING: gait_controller walks the {driver.gait.gait or "?"} gait, '
+                      f'not {gait} (see {outdir / "nodes.log"})')
 
         rate_hz = 50.0
         for seg in course:
