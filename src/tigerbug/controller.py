@@ -139,7 +139,9 @@ class Controller:
         self._lift = 0.0                            # 0 resting .. 1 standing
         self._cmd = (0.0, 0.0, 0.0)
         self._cmd_time = -math.inf
-        self._v = np.zeros(3)                       # applied vx, vy, wz
+        self._v = np.zeros(3)                       # commanded vx, vy, wz after ramps and caps
+        self._v_moved = np.zeros(3)                 # what the body did (after workspace scaling)
+        self._alpha = 1.0                           # fraction of the step applied last cycle
         self._posture_target = BodyPose()
         self._posture = BodyPose()                  # rate limited, applied when standing
         self._applied_pose = BodyPose()             # what the last output used (weighted)
@@ -282,6 +284,7 @@ class Controller:
             self.state = 'standing'
             self._height_offset = 0.0
             self._v[:] = 0.0
+            self._v_moved[:] = 0.0
             self._gait = self._build_gait(stand, self._modes_all(STANCE), ground_z=-cfg.standing_height)
         elif self.state == 'sitting' and self._lift <= 0.0:
             self.state = 'resting'
@@ -300,11 +303,10 @@ class Controller:
         dz = cfg.posture_linear_speed * dt
         height = self._height_offset + min(max(goal - self._height_offset, -dz), dz)
 
-        stepping = bool(np.any(target != 0.0) or np.any(v != 0.0))   # a walk is commanded
 
         def attempt(a_step: float, a_pose: float):
             bs = BodyStep(step.dx * a_step, step.dy * a_step, step.dyaw * a_step)
-            trial = self._trial(gait, bs, stepping)
+            trial = self._trial(gait, bs, step)
             pose = _blend_pose(self._applied_pose, self._posture, a_pose)
             pose = replace(pose, z=pose.z + self._height_offset + (height - self._height_offset) * a_pose)
             feet_body = pose.feet_in_body(trial[2].feet)
@@ -320,16 +322,19 @@ class Controller:
             return bool(np.all(cache[key][4].reachable))
 
         # Everything this cycle asks for; else the walk first (posture held), then the posture.
-        if ok(1.0, 1.0):
-            key = (1.0, 1.0)
+        # After a scale-down the step recovers within the acceleration limits.
+        a_max = min(1.0, self._alpha + self._alpha_recovery(v, dt))
+        if ok(a_max, 1.0):
+            key = (a_max, 1.0)
         elif ok(0.0, 0.0):
-            a_step = largest_fraction(lambda a: ok(a, 0.0))
+            a_step = a_max * largest_fraction(lambda a: ok(a * a_max, 0.0))
             a_pose = largest_fraction(lambda a: ok(a_step, a))
             key = (a_step, a_pose)
             ok(*key)
         else:
             out = self._hold()
             self._v[:] = 0.0
+            self._alpha = 0.0
             return out
         alpha = min(key)
         if gait is not None and hasattr(gait, 'preview') and key != list(cache)[-1]:
@@ -339,11 +344,13 @@ class Controller:
         commit()
         self._gait = new_gait
         moved = getattr(new_gait, 'body_moved', bs)
-        self._v = np.array([moved.dx, moved.dy, moved.dyaw]) / dt
+        self._v = np.array([step.dx, step.dy, step.dyaw]) / dt        # ramp state: the commanded
+        self._v_moved = np.array([moved.dx, moved.dy, moved.dyaw]) / dt
+        self._alpha = key[0] if not step.is_zero() else 1.0
         self._height_offset += (height - self._height_offset) * a_pose
         self._applied_pose = replace(pose, z=pose.z - self._height_offset)
         swinging = bool(np.any(gout.modes == SWING))
-        moving = not moved.is_zero() or np.any(self._v != 0.0)
+        moving = not moved.is_zero() or not step.is_zero()
         self.state = 'walking' if (swinging or moving or getattr(new_gait, 'walking', False)) else 'standing'
         out = self._finish(gout.feet, feet_body, ik.angles, gout, pose, alpha)
         if self.state == 'standing' and self._pending:
@@ -443,29 +450,49 @@ class Controller:
         v[2] = target[2] if abs(da) <= lim else v[2] + math.copysign(lim, da)
         return v
 
+    def _alpha_recovery(self, v: np.ndarray, dt: float) -> float:
+        """How much the step fraction may grow in one cycle without exceeding the accelerations."""
+        cfg = self.config
+        speed, turn = math.hypot(v[0], v[1]), abs(v[2])
+        r = math.inf
+        if speed > 0.0:
+            r = min(r, cfg.max_linear_accel * dt / speed)
+        if turn > 0.0:
+            r = min(r, cfg.max_angular_accel * dt / turn)
+        return r
+
     def _cap(self, step: BodyStep) -> BodyStep:
-        """Cap the step so no home foot travels more than step_length per cycle, nor faster than
-        the gait can swing (keeps the turning radius: the whole step is scaled)."""
+        """Cap the step so no foot (at home or where it stands) travels more than step_length
+        per cycle, nor faster than the gait can swing (the whole step is scaled: the turning
+        radius stays)."""
         if step.is_zero():
             return step
         gait = self._gait
         cap = self.config.gait_params.step_length
         if hasattr(gait, 'max_travel_per_cycle'):
             cap = min(cap, gait.max_travel_per_cycle())
-        home = self._home0
-        moved = step.ground_motion(home) - home
-        travel = float(np.max(np.hypot(moved[:, 0], moved[:, 1])))
-        if travel <= cap or travel <= 0.0:
-            return step
-        k = cap / travel
-        return BodyStep(step.dx * k, step.dy * k, step.dyaw * k)
+        pts = np.vstack([self._home0, gait.feet]) if gait is not None else self._home0
+
+        def travel(bs: BodyStep) -> float:
+            moved = bs.ground_motion(pts) - pts
+            return float(np.max(np.hypot(moved[:, 0], moved[:, 1])))
+
+        t = travel(step)
+        for _ in range(3):          # travel is not quite linear in a scaled step (the rotation)
+            if t <= cap or t <= 0.0:
+                break
+            k = cap / t * (1.0 - 1e-12)
+            step = BodyStep(step.dx * k, step.dy * k, step.dyaw * k)
+            t = travel(step)
+        return step
 
     @staticmethod
-    def _trial(gait, bs: BodyStep, stepping: bool):
+    def _trial(gait, bs: BodyStep, commanded: BodyStep):
         """(the gait to keep, how to commit the step, the step's output), ``gait`` untouched
-        until the commit: ``preview`` if the gait has it, else a deep copy that is stepped."""
+        until the commit: ``preview(step, commanded)`` if the gait has it (the legs keep the
+        commanded pace while the body is scaled down), else a deep copy that is stepped."""
         if hasattr(gait, 'preview'):
-            return gait, (lambda: gait.step(bs, stepping)), gait.preview(bs, stepping)
+            return gait, (lambda: gait.step(bs, commanded)), gait.preview(bs, commanded)
         twin = copy.deepcopy(gait)
         out = twin.step(bs)
         return twin, (lambda: None), out
@@ -528,8 +555,8 @@ class Controller:
             phase=np.asarray(gout.phase, dtype=float).copy(),
             restrictedness=np.asarray(gout.restrictedness, dtype=float).copy(),
             stability_margin=stability_margin(feet, gout.modes, (pose.x, pose.y)),
-            velocity=(float(self._v[0]), float(self._v[1]), float(self._v[2])) if gait is not None
-            else (0.0, 0.0, 0.0),
+            velocity=(float(self._v_moved[0]), float(self._v_moved[1]), float(self._v_moved[2]))
+            if gait is not None else (0.0, 0.0, 0.0),
             scale=alpha)
         self._last_out = out
         return out

@@ -121,27 +121,24 @@ class PeriodicGait:
         beta = pattern.duty_factor
         feet[stance, 2] = self.ground_z                  # stance feet are on the ground
 
-        self._phi = self._best_phase(modes) if phase is None else float(phase)
-        psi = self._phi + self._offsets
-        window = np.floor(psi - beta)                    # index of each leg's latest swing window
-        in_window = (psi - np.floor(psi)) >= beta - _EPS
-        # A leg in stance inside its window has not swung there yet: it may still lift (late).
-        self._last_swung = np.where(stance & in_window, window - 1, window)
         self._feet = feet
         self._modes = modes
         self._start = feet.copy()                        # swing start (body frame)
         self._target = feet.copy()                       # swing touch-down target
         self._progress = np.zeros(LEG_COUNT)             # swing time progress 0..1
-        self._span = np.full(LEG_COUNT, 1.0 - beta)      # gait phase a swing is timed over
         self._amp = np.full(LEG_COUNT, self.params.foot_height)
+        for k in np.flatnonzero(~stance):                # continue swings from where they are
+            self._target[k] = self.home[k]
         self._walking = False
         self.cycle = 0
         self.converged_cycle = 0
         self.body_moved = BodyStep()
         self._preview = None
-        remaining = np.where(in_window, 1.0 - (psi - np.floor(psi)), 1.0 - beta)
-        for k in np.flatnonzero(~stance):                # continue swings from where they are
-            self._begin_swing(k, max(remaining[k], MIN_LATE_SWING * (1.0 - beta)))
+        # The phase: fitted to the modes now, fitted again to the stance feet's positions along
+        # their strokes once the first step shows which way the body walks (unless given).
+        self._fresh = phase is None
+        self._phi = self._best_phase(feet, modes) if phase is None else float(phase)
+        self._last_swung, self._span = self._phase_state(self._phi, modes)
         self._phase_out = self.pattern.leg_phases(self._phi)
 
     # ---- the Gait protocol ----
@@ -193,49 +190,61 @@ class PeriodicGait:
         return np.hypot(moved[:, 0], moved[:, 1])
 
     # ---- one algorithm cycle ----
-    def step(self, body_step: BodyStep, stepping: bool | None = None) -> GaitOutput:
-        """One algorithm cycle. ``stepping`` (default: the step is non-zero) keeps the legs
-        stepping while the body stands still -- the controller sets it when a walk is commanded
-        but scaled down to nothing (a foot at the edge of its workspace must still get to swing)."""
+    def step(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
+        """One algorithm cycle: the body moves by ``body_step``. ``commanded`` (default: the
+        same) is the step that was asked for before the controller scaled it down to keep the
+        feet in reach: the legs keep its pace (phase, swings, touch-down points), so a foot at
+        the edge of its workspace still gets to swing while the body slows or waits."""
         pending, self._preview = self._preview, None
-        key = (body_step, stepping)
+        key = (body_step, commanded)
         if pending is not None and pending[0] == key and pending[1] is self.params:
             state = pending[2]                           # computed by preview() of this very step
         else:
-            state = self._advance(body_step, stepping)
+            state = self._advance(body_step, commanded)
         self._commit(state)
         return self.output()
 
-    def preview(self, body_step: BodyStep, stepping: bool | None = None) -> GaitOutput:
-        """The output ``step(body_step, stepping)`` would give, without changing the gait."""
-        s = self._advance(body_step, stepping)
-        self._preview = ((body_step, stepping), self.params, s)
+    def preview(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
+        """The output ``step(body_step, commanded)`` would give, without changing the gait."""
+        s = self._advance(body_step, commanded)
+        self._preview = ((body_step, commanded), self.params, s)
         return GaitOutput(s['feet'].copy(), s['modes'].copy(), np.zeros(LEG_COUNT), s['phase_out'].copy())
 
-    def _advance(self, body_step: BodyStep, stepping: bool | None = None) -> dict:
+    def _advance(self, body_step: BodyStep, commanded: BodyStep | None = None) -> dict:
         p = self.params
         beta = self.pattern.duty_factor
         if not body_step.is_finite():
             body_step = BodyStep()
+        if commanded is None or not commanded.is_finite():
+            commanded = body_step
         moving = not body_step.is_zero()
         feet = self._feet.copy()
         modes = self._modes.copy()
         start, target = self._start.copy(), self._target.copy()
         progress, span, amp = self._progress.copy(), self._span.copy(), self._amp.copy()
         last_swung = self._last_swung.copy()
-        walking = moving if stepping is None else bool(stepping) or moving
+        walking = moving or not commanded.is_zero()
         swinging = modes == SWING
         lo, hi = self.phase_bounds()
+        phi0 = self._phi
+        fresh = self._fresh
+        if fresh and walking:                             # now the direction is known: re-fit
+            motion = commanded.ground_motion(self.home) - self.home
+            phi0 = self._best_phase(feet, modes, motion)
+            last_swung, span = self._phase_state(phi0, modes)
+            fresh = False
 
         # Phase advance: by distance (a stroke is stride_length), bounded by the swing times.
-        travel = self.foot_travel(body_step)
+        travel = self.foot_travel(commanded)
         if walking:
             dphi = min(max(float(travel.max()) * beta / max(p.stride_length, _EPS), lo), hi)
         elif np.any(swinging):
             dphi = lo                                     # stopping: finish the swings
         else:
             dphi = 0.0                                    # standing: the gait idles
-        phi = self._phi + dphi
+        phi = phi0 + dphi
+        if dphi > 0.0:
+            fresh = False
 
         # Stance feet move with the ground, rigidly (the body moves over them).
         stance = ~swinging
@@ -245,7 +254,7 @@ class PeriodicGait:
 
         # Touch-down points: the next stance stroke centred on home (at this command and rate).
         if walking and dphi > 0.0:
-            stroke = (body_step.ground_motion(self.home) - self.home) * (beta / dphi)
+            stroke = (commanded.ground_motion(self.home) - self.home) * (beta / dphi)
             aim = self.home - 0.5 * stroke
         else:
             aim = self.home.copy()
@@ -291,7 +300,7 @@ class PeriodicGait:
                         progress[k] = 0.0
         phase_out = self.pattern.leg_phases(phi)
         return dict(feet=feet, modes=modes, start=start, target=target, progress=progress, span=span,
-                    amp=amp, last_swung=last_swung, phi=phi, walking=walking, phase_out=phase_out,
+                    amp=amp, last_swung=last_swung, phi=phi, walking=walking, phase_out=phase_out, fresh=fresh,
                     body_step=body_step if moving else BodyStep())
 
     def _commit(self, s: dict) -> None:
@@ -300,6 +309,7 @@ class PeriodicGait:
         self._progress, self._span, self._amp = s['progress'], s['span'], s['amp']
         self._last_swung, self._phi, self._walking = s['last_swung'], s['phi'], s['walking']
         self._phase_out = s['phase_out']
+        self._fresh = s['fresh']
         self.body_moved = s['body_step']
         self.cycle += 1
         if self.converged_cycle == 0 and self._walking and self.in_sync():
@@ -318,28 +328,51 @@ class PeriodicGait:
                 return False
         return True
 
-    def _begin_swing(self, k: int, span: float) -> None:
-        """Leg k (0-based) is in the air: continue its swing from where it is, progress 0."""
-        self._start[k] = self._feet[k]
-        self._target[k] = self.home[k]
-        self._progress[k] = 0.0
-        self._span[k] = span
-        self._amp[k] = self.params.foot_height
-
-    def _best_phase(self, modes: np.ndarray) -> float:
-        """The gait phase whose schedule fits ``modes`` best: fewest legs in the air that the
-        pattern has on the ground, then swings as early in their window as possible."""
+    def _phase_state(self, phi: float, modes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For gait phase ``phi`` and the legs' actual ``modes``: the index of the swing window
+        each leg has last swung in, and the phase span each leg now in the air swings over."""
         beta = self.pattern.duty_factor
+        psi = phi + self._offsets
+        frac = psi - np.floor(psi)
+        window = np.floor(psi - beta)                    # index of each leg's latest swing window
+        in_window = frac >= beta - _EPS
+        stance = modes == STANCE
+        # A leg in stance inside its window has not swung there yet: it may still lift (late).
+        last_swung = np.where(stance & in_window, window - 1, window)
+        remaining = np.where(in_window, 1.0 - frac, 1.0 - beta)
+        span = np.maximum(remaining, MIN_LATE_SWING * (1.0 - beta))
+        span[stance] = 1.0 - beta
+        return last_swung, span
+
+    def _best_phase(self, feet: np.ndarray, modes: np.ndarray, motion: np.ndarray | None = None) -> float:
+        """The gait phase whose schedule fits the legs best.
+
+        Legs in the air should be in their swing window (early in it: their swing restarts).
+        A stance leg's phase should match where its foot is along its stroke: with ``motion``
+        (the ground's motion at each home foot, (6, 3)) the foot's offset from home along it
+        gives the phase; without, every stance leg counts as mid-stroke. A leg scheduled to lift
+        before its stroke is used up costs little (a short stroke); one scheduled to lift after
+        the stroke's end costs much (its foot would leave the stroke, maybe the workspace)."""
+        beta = self.pattern.duty_factor
+        stance = modes == STANCE
+        est = np.full(LEG_COUNT, 0.5 * beta)
+        if motion is not None:
+            n = np.hypot(motion[:, 0], motion[:, 1])
+            ok = n > 1e-12
+            along = np.zeros(LEG_COUNT)
+            along[ok] = np.einsum('ij,ij->i', (feet - self.home)[ok, :2], motion[ok, :2]) / n[ok]
+            est = beta * np.clip(0.5 + along / max(self.params.stride_length, 1e-6), 0.0, 1.0)
         best, best_cost = 0.0, math.inf
-        swinging = modes == SWING
         for i in range(120):                 # 1/120 of a cycle: every pattern boundary is on the grid
             phi = i / 120.0
             frac = self.pattern.leg_phases(phi)
             sched = frac >= beta - _EPS
             elapsed = np.where(sched, (frac - beta) / (1.0 - beta), 0.0)
-            cost = (1000.0 * np.count_nonzero(swinging & ~sched)        # in the air, due on the ground
-                    + 100.0 * np.count_nonzero(~swinging & sched & (elapsed > _EPS))   # due up long ago
-                    + float(np.sum(elapsed[swinging])))
+            overrun = np.where(sched, 0.0, np.maximum(est - frac, 0.0) / beta)
+            cost = (1000.0 * np.count_nonzero(~stance & ~sched)        # in the air, due on the ground
+                    + float(np.sum(elapsed[~stance]))                  # swings restart late in the window
+                    + 100.0 * float(np.sum(overrun[stance]))           # strokes longer than a stride
+                    + 1.0 * float(np.sum(elapsed[stance])))            # stance legs lifting late
             if cost < best_cost - 1e-12:
                 best, best_cost = phi, cost
         return best
