@@ -12,7 +12,9 @@ settled (bounded): fit; release the contact the fit leaves highest above the pla
 ``ContactTolerances.lift``: the body rocked off it); add points that touch or are pushed into the
 plane; then check static stability. If the centre of mass projection (along gravity onto the plane) is outside the
 support polygon, the body falls: it tips about the polygon edge it crossed until the next point
-touches the ground (a fall is counted and reported, the body ends where it lands). What the contact
+touches the ground (a fall is counted and reported, the body ends where it lands); moving less
+than ``ContactTolerances.fall`` to find support (a foot a hair above the ground) is settling, not a
+fall. What the contact
 points cannot follow rigidly (the legs moved the feet relative to each other) shows as slip: the
 in-plane residual of each contact beyond ``ContactTolerances.slip``, after which the foot's anchor
 moves to where the foot is (a smaller residual, e.g. from the servos' 1 us quantisation, leaves the
@@ -239,8 +241,11 @@ class VirtualBody:
                 margin = m
             if m >= 0.0:
                 break
-            fell = True
-            r, t, contact = self._tip(world, h, active, contact, anchors, hull, p, com_w, r, t)
+            r, t, contact, moved = self._tip(world, h, active, contact, anchors, hull, p, com_w, r, t)
+            # settling onto a foot that was a hair above the ground (joint quantisation) is not a fall
+            fell |= moved > self.tol.fall
+        if not fell and margin is not None and margin < 0.0:
+            margin = m          # it settled: report the support it settled on
         # slip: where the contacts could not stay put
         world = pts @ r.T + t
         keep = contact & self._contact & active
@@ -268,12 +273,13 @@ class VirtualBody:
 
     def _tip(self, world, h, active, contact, anchors, hull, p, com_w, r, t):
         """Tip the body about the support edge the centre of mass crossed until the next support
-        point touches the ground. Returns the new pose and the contacts left on the pivot."""
+        point touches the ground. Returns the new pose, the contacts left on the pivot and how far
+        (m) the body's farthest support point moved."""
         g = self.ground
         n = g.normal
         if len(hull) == 0:                       # nothing touches: drop until something does
             lowest = np.min(np.where(active, h, np.inf))
-            return r, t - n * lowest, contact
+            return r, t - n * lowest, contact, float(lowest)
         to3d = lambda q2: g.rotation @ np.array([q2[0], q2[1], 0.0])   # noqa: E731
         if len(hull) == 1:
             a = to3d(hull[0])
@@ -314,4 +320,5 @@ class VirtualBody:
                     best = th
         rot = axis_angle(u, best)
         del pivot
-        return rot @ r, a + rot @ (t - a), on_line
+        lever = float(np.max(np.linalg.norm(np.where(active[:, None], world - a, 0.0), axis=1)))
+        return rot @ r, a + rot @ (t - a), on_line, best * lever

@@ -26,8 +26,11 @@ class ContactTolerances:
     @classmethod
     def scaled(cls, touch: float) -> 'ContactTolerances':
         """Tolerances for feet known to within about ``touch`` m (e.g. angles quantised to the
-        SSC-32's 1 us: 3.5 mrad per step, up to ~0.8 mm at the foot): lift 2x, slip 2x, fall 5x."""
-        return cls(touch=touch, lift=2 * touch, slip=2 * touch, fall=5 * touch)
+        SSC-32's 1 us: 3.5 mrad per step, up to ~0.8 mm at the foot): lift 2x, slip 2x, fall 5x.
+        Touching stays strict (0.1x): a swing foot must not count as down while it still moves
+        forward just above the ground (that would drag the body back); a stance foot that noise
+        holds a hair above the ground joins as soon as the body settles onto it."""
+        return cls(touch=0.1 * touch, lift=2 * touch, slip=2 * touch, fall=5 * touch)
 
 
 def worst_lifted(heights: np.ndarray, contact: np.ndarray, lift: float) -> int:

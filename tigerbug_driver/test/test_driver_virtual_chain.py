@@ -1,0 +1,135 @@
+"""The whole chain over DDS and a real pseudo-terminal: gait_controller -> ssc32_driver -> pty ->
+virtual_tigerbug. Walking forward, turning, and an arc, seen in the virtual robot's odometry.
+
+Tolerance: the gait controller moves the stance feet by the applied velocity / rate_hz each
+cycle, and GaitState reports that applied velocity every cycle, so the distance the legs commanded
+is known exactly: the odometry must match it within 5 % + 5 mm (1 us servo steps put each foot
+within ~1 mm; a swing that lands while the body moves and the start/stop ramps cost a little). The
+wall-clock figure (0.02 m/s x 10 s = 0.2 m) is only held to 25 %: under CPU load (other suites
+running) the 50 Hz timer runs late and fewer cycles happen in 10 s.
+"""
+import math
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from tigerbug_msgs.msg import GaitState
+
+from tigerbug.body import rpy_from_quaternion
+from tigerbug.testing import NodeProcess
+
+RATE = 50.0
+
+
+def yaw_of(msg: Odometry) -> float:
+    o = msg.pose.pose.orientation
+    return rpy_from_quaternion(o.x, o.y, o.z, o.w)[2]
+
+
+def body_values(diag):
+    for arr in reversed(diag):
+        for s in arr.status:
+            if s.name == 'virtual_tigerbug: body':
+                return {kv.key: kv.value for kv in s.values}
+    return None
+
+
+@pytest.fixture
+def chain(ros_domain, ros_probe, tmp_path):
+    link = str(tmp_path / 'ssc32')
+    env = ros_domain.env()
+    procs = []
+    try:
+        vt = NodeProcess.ros_run('tigerbug_driver', 'virtual_tigerbug', [
+            '--ros-args', '-p', f'port_link:={link}', '-p', 'diagnostics_period:=0.25'], env=env)
+        procs.append(vt)
+        vt.wait_for_output('virtual TigerBug: SSC-32 emulator', 60)
+        procs.append(NodeProcess.ros_run('tigerbug_driver', 'ssc32_driver',
+                                         ['--ros-args', '-p', f'port:={link}'], env=env))
+        procs.append(NodeProcess.ros_run('tigerbug_control', 'gait_controller',
+                                         ['--ros-args', '-p', f'rate_hz:={RATE}'], env=env))
+        yield vt, ros_probe
+    finally:
+        codes = [p.stop() for p in reversed(procs)]
+    assert all(c == 0 for c in codes), '\n'.join(p.output[-2000:] for p in procs)
+
+
+def wait_standing(probe, odom, states, timeout=60.0):
+    assert probe.wait_for(lambda: states and states[-1].state == 'standing'
+                          and odom and odom[-1].pose.pose.position.z > 0.1, timeout), \
+        f'never stood up: state {states[-1].state if states else None}, ' \
+        f'z {odom[-1].pose.pose.position.z if odom else None}'
+    probe.spin_for(0.5)
+
+
+def drive(probe, pub, states, vx, wz, seconds):
+    """Publish cmd_vel for ``seconds``, then zero until the walk stops; returns what the gait
+    controller applied, integrated over its cycles: (distance along the path, heading change)."""
+    cmd = Twist()
+    cmd.linear.x, cmd.angular.z = vx, wz
+    first = len(states)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        pub.publish(cmd)
+        probe.spin_for(0.05)
+    pub.publish(Twist())
+    assert probe.wait_for(lambda: states[-1].state == 'standing' and states[-1].vx == 0.0
+                          and states[-1].wz == 0.0, 20)
+    probe.spin_for(0.5)
+    run = states[first - 1 if first else 0:]
+    dist = yaw = 0.0
+    for a, b in zip(run, run[1:]):
+        n = b.cycle - a.cycle if b.cycle >= a.cycle else 1
+        dist += b.vx * n / RATE
+        yaw += b.wz * n / RATE
+    return dist, yaw
+
+
+def test_walk_turn_and_arc(chain):
+    vt, probe = chain
+    odom = probe.subscribe(Odometry, 'odom')
+    states = probe.subscribe(GaitState, 'gait_state', qos=100)
+    diag = probe.subscribe(DiagnosticArray, 'diagnostics')
+    pub = probe.publisher(Twist, 'cmd_vel')
+    wait_standing(probe, odom, states)
+
+    # forward: 0.02 m/s for 10 s
+    p0, y0 = odom[-1].pose.pose.position, yaw_of(odom[-1])
+    commanded, _ = drive(probe, pub, states, 0.02, 0.0, 10.0)
+    p1, y1 = odom[-1].pose.pose.position, yaw_of(odom[-1])
+    dx, dy = p1.x - p0.x, p1.y - p0.y
+    assert dx == pytest.approx(commanded, rel=0.05, abs=0.005), (dx, commanded)
+    assert dx == pytest.approx(0.2, rel=0.25)
+    assert abs(dy) < 0.01 and abs(y1 - y0) < 0.03
+    assert abs(p1.z - p0.z) < 0.003
+
+    # turn on the spot: 0.2 rad/s for 5 s
+    p0, y0 = p1, y1
+    _, commanded_yaw = drive(probe, pub, states, 0.0, 0.2, 5.0)
+    p1, y1 = odom[-1].pose.pose.position, yaw_of(odom[-1])
+    turned = math.remainder(y1 - y0, 2 * math.pi)
+    assert turned == pytest.approx(commanded_yaw, rel=0.05, abs=0.02), (turned, commanded_yaw)
+    assert turned > 0.5
+    assert math.hypot(p1.x - p0.x, p1.y - p0.y) < 0.01
+
+    # arc: 0.02 m/s with 0.1 rad/s for 8 s: radius 0.2 m, curving left
+    p0, y0 = p1, y1
+    dist, dyaw = drive(probe, pub, states, 0.02, 0.1, 8.0)
+    p1, y1 = odom[-1].pose.pose.position, yaw_of(odom[-1])
+    turned = math.remainder(y1 - y0, 2 * math.pi)
+    assert turned == pytest.approx(dyaw, rel=0.05, abs=0.02)
+    # the chord of that arc, in the start heading's frame
+    c, s = math.cos(y0), math.sin(y0)
+    fx, fy = c * (p1.x - p0.x) + s * (p1.y - p0.y), -s * (p1.x - p0.x) + c * (p1.y - p0.y)
+    radius = dist / dyaw
+    assert fx == pytest.approx(radius * math.sin(dyaw), rel=0.1, abs=0.005)
+    assert fy == pytest.approx(radius * (1 - math.cos(dyaw)), rel=0.15, abs=0.005)
+    assert fy > 0.01                                  # an arc, not a straight line
+
+    # no falls, anywhere
+    diag.clear()
+    assert probe.wait_for(lambda: body_values(diag) is not None, 10)
+    assert body_values(diag)['falls'] == '0'
+    assert 'FALL' not in vt.output
