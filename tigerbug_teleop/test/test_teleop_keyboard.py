@@ -11,6 +11,8 @@ import time
 
 import pytest
 from geometry_msgs.msg import Pose, Twist, TwistStamped
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 from tigerbug_msgs.msg import GaitState
@@ -179,6 +181,18 @@ def test_a_service_call_never_blocks_the_key_loop(teleop, ros_probe):
     node.wait_for_screen(r'posture\s+x \+0\.005')
     assert 'calling gait_controller/set_gait' in node.screen.text()
     node.wait_for_screen(r'service\s+set_gait wave: gait_controller/set_gait not available')
+
+    # parameters change at run time, validated
+    def set_param(name, value):
+        request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        return ros_probe.call(SetParameters, 'teleop_keyboard/set_parameters', request).results[0]
+
+    assert set_param('linear_speed', 0.07).successful
+    node.wait_for_screen(r'speed\s+linear 0\.070 m/s')
+    refused = set_param('key_timeout', 0.01)
+    assert not refused.successful and 'key_timeout' in refused.reason
+    assert set_param('key_timeout', 2).successful       # an integer for a float parameter
+    node.wait_for_screen(r'stop 2\.0 s after release')
     node.send(b'q')
     assert node.wait() == 0
 

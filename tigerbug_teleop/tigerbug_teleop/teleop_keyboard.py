@@ -245,7 +245,8 @@ class TeleopKeyboard(Node):
             f'gait     {self.gait}{src}',
             f'service  {self.result}',
         ]
-        return [line[:WIDTH] for line in lines]
+        # text from other nodes (service messages, gait names) must not move the cursor
+        return [''.join(ch if ch.isprintable() else '?' for ch in line[:WIDTH]) for line in lines]
 
 
 def _signed(value: float) -> str:
@@ -299,7 +300,7 @@ def key_loop(node: TeleopKeyboard, term: RawTerminal, screen: Screen, wake: _Wak
             return quit_reason[0]
         if node.header_changed:
             node.header_changed = False
-            screen.start()
+            screen.start(node.header())
         screen.update(node.status_lines())
         ready, _, _ = select.select([term.fd, wake.r], [], [], 0.5 if wait is None else min(wait, 0.5))
         if wake.r in ready:

@@ -91,7 +91,10 @@ class Screen:
         self._row = status_row                  # 1-based row of the first status line
         self._shown: list[str | None] = []
 
-    def start(self) -> None:
+    def start(self, header: list[str] | None = None) -> None:
+        """Clear the screen and draw the header (a new one if given; same number of lines)."""
+        if header is not None:
+            self._header = header
         out = [CSI + '?25l', CSI + '2J', CSI + 'H']        # hide the cursor, clear, home
         out += [line + '\r\n' for line in self._header]
         self._write(''.join(out))
