@@ -5,9 +5,12 @@ stability margin, slip), fed with a precomputed tripod walk so that only the sim
 
     python bench/sim.py            (inside the workspace environment, or with src/ on PYTHONPATH)
 
-Target: >= 5,000 simulated cycles per second.
+Target: >= 5,000 simulated cycles per second. Prints wall-clock and CPU-time rates (the CPU
+figure is the one that means something on a machine busy with other work; the load average is
+printed with them).
 """
 import math
+import os
 import statistics
 import sys
 import time
@@ -50,30 +53,36 @@ def tripod_angles(vx=0.05, wz=0.1, seconds=20.0, stride=0.04, height=0.03):
 
 
 def run(angles, ground):
+    """(cycles per wall-clock second, cycles per CPU second of this process, last state)."""
     body = VirtualBody(ground=ground)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for q in angles:
         s = body.step(q, 1.0 / RATE)
-    return len(angles) / (time.perf_counter() - t0), s
+    return len(angles) / (time.perf_counter() - t0), len(angles) / (time.process_time() - c0), s
 
 
 def main():
     angles = tripod_angles()
+    print(f'load average before: {" ".join(f"{x:.2f}" for x in os.getloadavg())} (on {os.cpu_count()} cores)')
     for name, ground in (('flat ground', Ground()), ('10 deg slope', Ground(0.0, math.radians(10)))):
-        rates, last = [], None
+        wall, cpu, last = [], [], None
         for _ in range(5):
-            r, last = run(angles, ground)
-            rates.append(r)
-        print(f'VirtualBody.step, tripod walk, {name:13s}: median {statistics.median(rates):8.0f} cycles/s '
-              f'({1e6 / statistics.median(rates):5.1f} us/cycle; {len(angles)} cycles x 5; '
-              f'walked {np.linalg.norm(last.position[:2]):.3f} m, falls {last.falls})   (target >= 5000/s)')
+            w, c, last = run(angles, ground)
+            wall.append(w)
+            cpu.append(c)
+        print(f'VirtualBody.step, tripod walk, {name:13s}: median {statistics.median(wall):7.0f} cycles/s wall, '
+              f'{statistics.median(cpu):7.0f} cycles/s CPU ({1e6 / statistics.median(cpu):5.1f} us/cycle; '
+              f'{len(angles)} cycles x 5; walked {np.linalg.norm(last.position[:2]):.3f} m, '
+              f'falls {last.falls})   (target >= 5000/s)')
     body = VirtualBody()
     body.step(STANDING_ANGLES.reshape(18), 0.02)
     n = 5000
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(n):
         body.step(STANDING_ANGLES.reshape(18), 0.02)
-    print(f'VirtualBody.step, standing still:                 {n / (time.perf_counter() - t0):8.0f} cycles/s')
+    print(f'VirtualBody.step, standing still:                 {n / (time.perf_counter() - t0):7.0f} cycles/s wall, '
+          f'{n / (time.process_time() - c0):7.0f} cycles/s CPU')
+    print(f'load average after:  {" ".join(f"{x:.2f}" for x in os.getloadavg())}')
 
 
 if __name__ == '__main__':

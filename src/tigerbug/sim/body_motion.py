@@ -149,6 +149,8 @@ class VirtualBody:
         self._belly = np.column_stack([model.hip_positions[:, :2], np.full(LEG_COUNT, -belly_height)])
         # Regularisation points of the fit when the contacts do not fix the pose (collinear).
         self._ref = np.array([[0.0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]])
+        self._pts = np.vstack([np.zeros((LEG_COUNT, 3)), self._belly])
+        self._active = np.ones(2 * LEG_COUNT, dtype=bool)
         self.reset()
 
     # ---- state ----
@@ -179,9 +181,11 @@ class VirtualBody:
     def step(self, angles, dt: float) -> SimState:
         q = np.asarray(angles, dtype=float).reshape(LEG_COUNT, 3)
         powered = np.isfinite(q).all(axis=1)
-        feet = foot_positions(np.where(powered[:, None], q, 0.0), self.model)
-        pts = np.vstack([feet, self._belly])                      # support points in base_link
-        active = np.concatenate([powered, np.ones(LEG_COUNT, dtype=bool)])
+        pts = self._pts                                           # support points in base_link
+        pts[:LEG_COUNT] = foot_positions(q if powered.all() else np.where(powered[:, None], q, 0.0),
+                                         self.model)
+        active = self._active
+        active[:LEG_COUNT] = powered
         anchors = self._anchors.copy()
         r_old, t_old = self._R, self._t
         r, t = r_old, t_old
@@ -192,13 +196,13 @@ class VirtualBody:
         old_world = pts @ r_old.T + t_old
         h_old = old_world @ n
         contact = self._contact & active
-        com_xy = g.to_plane(g.project_along_gravity(r_old @ self.com + t_old))
         margin = None
         fell = False
         idx = np.flatnonzero(contact)
         hi = h_old[idx]
         # (three contacts or fewer, or all at one height: nothing to tell apart)
         if len(idx) > 3 and hi.max() - hi.min() > self.tol.lift:
+            com_xy = g.to_plane(g.project_along_gravity(r_old @ self.com + t_old))
             xy = g.to_plane(old_world[idx])
             facet = support_facet(xy, h_old[idx], com_xy)
             low = h_old[idx] <= h_old[idx].min() + self.tol.fall
@@ -250,8 +254,8 @@ class VirtualBody:
         world = pts @ r.T + t
         keep = contact & self._contact & active
         res = world - anchors
-        res -= np.outer(res @ n, n)
-        dist = np.where(keep, np.linalg.norm(res, axis=1), 0.0)
+        res -= (res @ n)[:, None] * n
+        dist = np.where(keep, np.sqrt(np.einsum('ij,ij->i', res, res)), 0.0)
         slid = dist > self.tol.slip
         slide = np.where(slid, dist, 0.0)[:LEG_COUNT]
         self.slip_total += slide
