@@ -66,6 +66,7 @@ class ControllerConfig:
     max_swing_time: float = 0.8             # s, slowest swing (a slow walk takes shorter strides)
     posture_linear_speed: float = 0.05      # m/s, how fast the applied posture follows body_pose
     posture_angular_speed: float = 0.5      # rad/s
+    max_joint_speed: float = math.radians(545.5)   # rad/s: RS-1270 at 7.4 V (2.2.2); never exceeded
     gait_params: GaitParams = field(default_factory=GaitParams)
 
     def effective_gait_params(self) -> GaitParams:
@@ -264,7 +265,7 @@ class Controller:
         dt = 1.0 / cfg.rate_hz
         self._follow_posture(dt)
         if self.state == 'resting':
-            return self._emit(self._rest_feet, self._modes_all(STANCE), 0.0)
+            return self._emit_resting()
         if self.state in ('rising', 'sitting'):
             return self._tick_rise_sit(dt)
         if self.state == 'homing':
@@ -274,13 +275,26 @@ class Controller:
     # ---- states ----
     def _tick_rise_sit(self, dt: float) -> ControlOutput:
         cfg = self.config
-        rate = dt / cfg.stand_time
-        self._lift = min(1.0, self._lift + rate) if self.state == 'rising' else max(0.0, self._lift - rate)
-        w = _smooth(self._lift)
+        rate = (dt / cfg.stand_time) * (1.0 if self.state == 'rising' else -1.0)
         stand = self._stand_feet if self.state == 'sitting' else home_feet(self.model, -cfg.standing_height)
-        feet = self._rest_feet + (stand - self._rest_feet) * w
-        out = self._emit(feet, self._modes_all(STANCE), w)
-        if self.state == 'rising' and self._lift >= 1.0 and not out.held:
+        last = self._applied_pose
+
+        def candidate(frac: float):
+            lift = min(1.0, max(0.0, self._lift + rate * frac))
+            w = _smooth(lift)
+            feet = self._rest_feet + (stand - self._rest_feet) * w
+            pose = _blend_pose(last, self._applied_pose_for(w), frac)
+            fb = pose.feet_in_body(feet)
+            return (lift, feet, pose, fb), inverse_kinematics(fb, self.model)
+
+        frac, ((lift, feet, pose, fb), ik) = self._solve(candidate)
+        if ik is None:
+            return self._hold()
+        self._lift = lift
+        self._applied_pose = replace(pose, z=pose.z - self._height_offset)
+        gout = GaitOutput(feet, self._modes_all(STANCE), np.zeros(LEG_COUNT), np.full(LEG_COUNT, np.nan))
+        out = self._finish(feet, fb, ik.angles, gout, pose, frac)
+        if self.state == 'rising' and self._lift >= 1.0:
             self.state = 'standing'
             self._height_offset = 0.0
             self._v[:] = 0.0
@@ -290,6 +304,32 @@ class Controller:
             self.state = 'resting'
             self._gait = None
         return out
+
+    def _solve(self, candidate):
+        """Largest fraction f in [0, 1] of this cycle's change for which ``candidate(f)`` ->
+        (payload, IKResult) is reachable and no joint moves faster than max_joint_speed.
+        Returns (f, (payload, ik)), with ik None when not even f = 0 is acceptable."""
+        cache: dict[float, tuple] = {}
+
+        def ok(f: float) -> bool:
+            if f not in cache:
+                cache[f] = candidate(f)
+            return self._acceptable(cache[f][1])
+
+        if ok(1.0):
+            return 1.0, cache[1.0]
+        if not ok(0.0):             # only if the last output itself was off: hold it
+            return 0.0, (cache[0.0][0], None)
+        f = largest_fraction(ok)
+        ok(f)
+        return f, cache[f]
+
+    def _acceptable(self, ik) -> bool:
+        """Every foot reached exactly, no joint faster than the servos can follow."""
+        if not np.all(ik.reachable):
+            return False
+        limit = self.config.max_joint_speed / self.config.rate_hz
+        return bool(np.max(np.abs(ik.angles - self._angles)) <= limit + 1e-12)
 
     def _tick_walk(self, now: float, dt: float) -> ControlOutput:
         cfg = self.config
@@ -304,9 +344,9 @@ class Controller:
         height = self._height_offset + min(max(goal - self._height_offset, -dz), dz)
 
 
-        def attempt(a_step: float, a_pose: float):
+        def attempt(a_step: float, a_pose: float, commanded: BodyStep = step):
             bs = BodyStep(step.dx * a_step, step.dy * a_step, step.dyaw * a_step)
-            trial = self._trial(gait, bs, step)
+            trial = self._trial(gait, bs, commanded)
             pose = _blend_pose(self._applied_pose, self._posture, a_pose)
             pose = replace(pose, z=pose.z + self._height_offset + (height - self._height_offset) * a_pose)
             feet_body = pose.feet_in_body(trial[2].feet)
@@ -319,7 +359,7 @@ class Controller:
             key = (a_step, a_pose)
             if key not in cache:
                 cache[key] = attempt(a_step, a_pose)
-            return bool(np.all(cache[key][4].reachable))
+            return self._acceptable(cache[key][4])
 
         # Everything this cycle asks for; else the walk first (posture held), then the posture.
         # After a scale-down the step recovers within the acceleration limits.
@@ -332,13 +372,17 @@ class Controller:
             key = (a_step, a_pose)
             ok(*key)
         else:
-            out = self._hold()
-            self._v[:] = 0.0
-            self._alpha = 0.0
-            return out
-        alpha = min(key)
+            # last resort: the body and posture still, the swings at their slowest
+            key = (0.0, 0.0, 'slow')
+            cache[key] = attempt(0.0, 0.0, BodyStep())
+            if not self._acceptable(cache[key][4]):
+                out = self._hold()
+                self._v[:] = 0.0
+                self._alpha = 0.0
+                return out
+        alpha = min(key[:2])
         if gait is not None and hasattr(gait, 'preview') and key != list(cache)[-1]:
-            cache[key] = attempt(*key)        # the gait's pending preview must be this one
+            cache[key] = attempt(*key[:2])    # the gait's pending preview must be this one
         bs, (new_gait, commit, gout), pose, feet_body, ik = cache[key]
         a_pose = key[1]
         commit()
@@ -359,30 +403,32 @@ class Controller:
 
     def _tick_homing(self) -> ControlOutput:
         h = self._homing
-        gait = self._gait
-        ground = gait.ground_z
-        feet = h['feet'].copy()
-        modes = self._modes_all(STANCE)
+        ground = self._gait.ground_z
         group = h['groups'][h['index']] if h['index'] < len(h['groups']) else ()
-        if group:
-            h['progress'] = min(1.0, h['progress'] + 1.0 / h['cycles'])
-            idx = list(group)
-            feet[idx] = swing_point(h['start'][idx], h['home'][idx], np.full(len(idx), h['progress']),
-                                    self.config.gait_params.foot_height, ground)
-            modes[idx] = SWING if h['progress'] < 1.0 else STANCE
-        pose = self._applied_pose_for(1.0)
-        feet_body = pose.feet_in_body(feet)
-        ik = inverse_kinematics(feet_body, self.model)
-        if not np.all(ik.reachable):          # posture moved meanwhile: keep the last posture
-            pose = self._applied_pose
-            feet_body = pose.feet_in_body(feet)
-            ik = inverse_kinematics(feet_body, self.model)
-            if not np.all(ik.reachable):
-                return self._hold()
-        self._applied_pose = replace(pose, z=pose.z - self._height_offset)
+        last = self._applied_pose
+
+        def candidate(frac: float):
+            feet = h['feet'].copy()
+            modes = self._modes_all(STANCE)
+            progress = h['progress']
+            if group:
+                progress = min(1.0, progress + frac / h['cycles'])
+                idx = list(group)
+                feet[idx] = swing_point(h['start'][idx], h['home'][idx], np.full(len(idx), progress),
+                                        self.config.gait_params.foot_height, ground)
+                modes[idx] = SWING if progress < 1.0 else STANCE
+            pose = _blend_pose(last, self._applied_pose_for(1.0), frac)
+            fb = pose.feet_in_body(feet)
+            return (progress, feet, modes, pose, fb), inverse_kinematics(fb, self.model)
+
+        frac, ((progress, feet, modes, pose, fb), ik) = self._solve(candidate)
+        if ik is None:
+            return self._hold()
+        h['progress'] = progress
         h['feet'] = feet
+        self._applied_pose = replace(pose, z=pose.z - self._height_offset)
         gout = GaitOutput(feet, modes, np.zeros(LEG_COUNT), np.full(LEG_COUNT, np.nan))
-        out = self._finish(feet, feet_body, ik.angles, gout, pose, 1.0)
+        out = self._finish(feet, fb, ik.angles, gout, pose, frac)
         if group and h['progress'] >= 1.0:
             h['index'] += 1
             h['progress'] = 0.0
@@ -455,9 +501,9 @@ class Controller:
         cfg = self.config
         speed, turn = math.hypot(v[0], v[1]), abs(v[2])
         r = math.inf
-        if speed > 0.0:
+        if speed > 1e-9:
             r = min(r, cfg.max_linear_accel * dt / speed)
-        if turn > 0.0:
+        if turn > 1e-9:
             r = min(r, cfg.max_angular_accel * dt / turn)
         return r
 
@@ -515,30 +561,13 @@ class Controller:
         p = _blend_pose(BodyPose(), self._posture, weight)
         return replace(p, z=p.z + self._height_offset)
 
-    def _emit(self, feet: np.ndarray, modes: np.ndarray, weight: float) -> ControlOutput:
-        """Output for a pose without gait (resting, rising, sitting): feet in the neutral frame of
-        the current height, posture with ``weight``; posture scaled back if unreachable."""
-        target = self._applied_pose_for(weight)
-        last = self._applied_pose
-
-        def attempt(alpha):
-            pose = _blend_pose(last, target, alpha)
-            fb = pose.feet_in_body(feet)
-            return pose, fb, inverse_kinematics(fb, self.model)
-
-        cache = {}
-
-        def ok(alpha):
-            cache[alpha] = attempt(alpha)
-            return bool(np.all(cache[alpha][2].reachable))
-
-        alpha = largest_fraction(ok)
-        pose, fb, ik = cache.get(alpha) or attempt(alpha)
-        if not np.all(ik.reachable):
-            return self._hold()
-        self._applied_pose = replace(pose, z=pose.z - self._height_offset)
-        gout = GaitOutput(feet, modes, np.zeros(LEG_COUNT), np.full(LEG_COUNT, np.nan))
-        return self._finish(feet, fb, ik.angles, gout, pose, alpha)
+    def _emit_resting(self) -> ControlOutput:
+        """The resting pose: body down on the ground, no posture."""
+        feet = self._rest_feet
+        ik = inverse_kinematics(feet, self.model)
+        self._applied_pose = BodyPose()
+        gout = GaitOutput(feet, self._modes_all(STANCE), np.zeros(LEG_COUNT), np.full(LEG_COUNT, np.nan))
+        return self._finish(feet, feet, ik.angles, gout, BodyPose(), 1.0)
 
     def _finish(self, feet, feet_body, angles, gout: GaitOutput, pose: BodyPose, alpha: float) -> ControlOutput:
         self._angles = angles
