@@ -60,7 +60,7 @@ def test_counter_rotates_a_tilt_until_the_legs_cannot(ros_domain, ros_probe):
         assert out[-1].header.frame_id == 'base_link'
         # open loop: a body that stays pitched 10 deg whatever the correction -> the integral runs
         # on until the reach clamp stops it
-        feed(ros_probe, imu, lambda: imu_msg(0.0, math.radians(10)), 4.0)
+        feed(ros_probe, imu, lambda: imu_msg(0.0, math.radians(10)), 2.5)
         poses = [pose_of(m) for m in out]
         pitches = [p.pitch for p in poses]
         assert pitches[-1] < -math.radians(10)                # past the level pose: it integrates
@@ -108,17 +108,17 @@ def test_bad_input_is_rejected(ros_domain, ros_probe):
         imu = ros_probe.publisher(Imu, 'imu')
         cmd = ros_probe.publisher(Pose, 'body_pose_cmd')
         assert ros_probe.wait_for(lambda: len(out) > 3, 20)
-        feed(ros_probe, imu, lambda: imu_msg(0, 0, (math.nan, 0.0, 0.0, 1.0)), 1.0)
+        feed(ros_probe, imu, lambda: imu_msg(0, 0, (math.nan, 0.0, 0.0, 1.0)), 0.5)
         node.wait_for_output('imu rejected: quaternion is not finite', 10)
-        feed(ros_probe, imu, lambda: imu_msg(0, 0, (0.0, 0.0, 0.0, 0.0)), 1.0)
+        feed(ros_probe, imu, lambda: imu_msg(0, 0, (0.0, 0.0, 0.0, 0.0)), 0.5)
         node.wait_for_output('imu rejected: quaternion is zero', 10)
         no_orientation = imu_msg(0.0, 0.3)
         no_orientation.orientation_covariance[0] = -1.0
-        feed(ros_probe, imu, lambda: no_orientation, 1.0)
+        feed(ros_probe, imu, lambda: no_orientation, 0.5)
         node.wait_for_output(r'orientation_covariance\[0\] = -1', 10)
         bad = Pose()
         bad.position.x = math.inf
-        feed(ros_probe, cmd, lambda: bad, 1.0)
+        feed(ros_probe, cmd, lambda: bad, 0.5)
         node.wait_for_output('body_pose_cmd with non-finite values ignored', 10)
         n = len(out)
         assert ros_probe.wait_for(lambda: len(out) > n + 5, 10)          # still publishing

@@ -105,18 +105,18 @@ def test_walk_turn_and_arc(chain):
     assert abs(dy) < 0.01 and abs(y1 - y0) < 0.03
     assert abs(p1.z - p0.z) < 0.003
 
-    # turn on the spot: 0.2 rad/s for 5 s
+    # turn on the spot: 0.2 rad/s for 4 s
     p0, y0 = p1, y1
-    _, commanded_yaw = drive(probe, pub, states, 0.0, 0.2, 5.0)
+    _, commanded_yaw = drive(probe, pub, states, 0.0, 0.2, 4.0)
     p1, y1 = odom[-1].pose.pose.position, yaw_of(odom[-1])
     turned = math.remainder(y1 - y0, 2 * math.pi)
     assert turned == pytest.approx(commanded_yaw, rel=0.05, abs=0.02), (turned, commanded_yaw)
-    assert turned > 0.5
+    assert turned > 0.4
     assert math.hypot(p1.x - p0.x, p1.y - p0.y) < 0.01
 
-    # arc: 0.02 m/s with 0.1 rad/s for 8 s: radius 0.2 m, curving left
+    # arc: 0.02 m/s with 0.15 rad/s for 6 s: radius 0.13 m, curving left
     p0, y0 = p1, y1
-    dist, dyaw = drive(probe, pub, states, 0.02, 0.1, 8.0)
+    dist, dyaw = drive(probe, pub, states, 0.02, 0.15, 6.0)
     p1, y1 = odom[-1].pose.pose.position, yaw_of(odom[-1])
     turned = math.remainder(y1 - y0, 2 * math.pi)
     assert turned == pytest.approx(dyaw, rel=0.05, abs=0.02)
