@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from typing import Callable
 
 import rclpy
@@ -25,6 +26,15 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # A SIGINT while the executor takes a message can surface as a RuntimeError from rclpy's
+        # take ("Unable to convert call argument ...") instead of KeyboardInterrupt; rclpy's signal
+        # handler shuts the context down within milliseconds. That is the shutdown, not a fault.
+        deadline = time.monotonic() + 0.5
+        while rclpy.ok() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             if on_shutdown is not None:
