@@ -118,3 +118,14 @@ def test_low_pass():
     for _ in range(10):                               # 0.2 s = one time constant
         v = f.update(1.0, 0.02)
     assert float(v) == pytest.approx(1 - math.exp(-1), rel=1e-9)
+
+
+def test_hold_keeps_the_correction_while_the_legs_cannot_pose():
+    pc = PostureController()
+    pc.update_attitude(0.0, 0.15, DT)
+    for _ in range(20):
+        out = pc.step(DT, hold=True)               # lying / rising: nothing to integrate
+        pc.update_attitude(0.0, 0.15, DT)
+    assert out.correction == (0.0, 0.0) and out.pose == BodyPose()
+    out = pc.step(DT)
+    assert out.correction[1] < 0.0

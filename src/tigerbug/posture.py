@@ -156,13 +156,15 @@ class PostureController:
         v = self._filter.value
         return None if v is None else (float(v[0]), float(v[1]))
 
-    def step(self, dt: float) -> PostureOutput:
+    def step(self, dt: float, hold: bool = False) -> PostureOutput:
+        """One control cycle. ``hold``: the legs are not carrying the body in a posture (resting,
+        rising, sitting): keep the correction, do not integrate what the legs cannot change."""
         p = self.params
         self._attitude_age += dt
         fresh = self._attitude_age <= p.imu_timeout and self._filter.value is not None
         cmd = self.command
         c = self.correction
-        if p.leveling and fresh:
+        if p.leveling and fresh and not hold:
             err = self._filter.value - np.array([cmd.roll, cmd.pitch])
             c = np.clip(c - p.gain * err * dt, -p.max_tilt, p.max_tilt)
         elif not p.leveling:

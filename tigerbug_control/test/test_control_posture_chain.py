@@ -89,11 +89,14 @@ def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
     assert probe.wait_for(lambda: states and states[-1].state == 'standing' and odom
                           and odom[-1].pose.pose.position.z > 0.09, 60)
     # converges within 1 deg (the integral loop takes ~1-2 s; generous for a loaded machine)
+    t0 = time.monotonic()
     assert probe.wait_for(lambda: tilt_deg(odom[-1]) < 1.0, 30), tilt_deg(odom[-1])
+    print(f'\n10 deg slope: within 1 deg of level {time.monotonic() - t0:.1f} s after standing')
     n = len(odom)
     hold(probe, 3.0)
     standing = [tilt_deg(m) for m in odom[n:]]
     assert standing and max(standing) < 1.0, max(standing)
+    print(f'standing 3 s: tilt max {max(standing):.3f} deg, last {standing[-1]:.3f} deg')
     s = find_status(diag, 'posture_controller: leveling')
     assert s is not None and s.level == b'\x00' and values(s)['limited_by_reach'] == 'False'
 
@@ -106,6 +109,8 @@ def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
     walking = [tilt_deg(m) for m in odom[n:]]
     end = odom[-1].pose.pose.position
     assert math.hypot(end.x - start.x, end.z - start.z) > 0.05        # it did walk
+    print(f'walking 6 s: tilt max {max(walking):.3f} deg, walked '
+          f'{math.hypot(end.x - start.x, end.z - start.z):.3f} m')
     assert max(walking) < 1.0, max(walking)
     assert values(find_status(diag, 'virtual_tigerbug: body'))['falls'] == '0'
 
@@ -115,6 +120,7 @@ def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
     n = len(odom)
     hold(probe, 1.0)
     assert min(tilt_deg(m) for m in odom[n:]) > 9.5
+    print(f'leveling off: tilt {tilt_deg(odom[-1]):.3f} deg')
     assert 'FALL' not in vt.output
 
 
@@ -134,6 +140,7 @@ def test_steeper_slope_levels_as_far_as_the_legs_reach(chain):
     assert s.level == b'\x01' and "limited by the legs' reach" in s.message, s.message
     hold(probe, 2.0)
     tilt = tilt_deg(odom[-1])
+    print(f'\n17 deg slope: tilt {tilt:.2f} deg; {s.message}')
     assert 2.0 < tilt < 14.0, tilt                      # levelled part of the way, not all
     # never beyond a joint limit (what the driver commanded the servos)
     assert joints

@@ -3,6 +3,7 @@
 Topics (relative names):
   sub imu            sensor_msgs/Imu: orientation = body attitude w.r.t. gravity (roll, pitch used;
                      orientation_covariance[0] == -1, NaN or a zero quaternion: rejected)
+  sub gait_state     tigerbug_msgs/GaitState (optional): no integration while resting/rising/sitting
   sub body_pose_cmd  geometry_msgs/Pose: the operator's offset (x, y, z in m; orientation as
                      roll/pitch/yaw). Its roll/pitch are relative to level while leveling is on.
   pub body_pose      geometry_msgs/PoseStamped at `rate_hz`: the posture the gait controller walks
@@ -23,6 +24,7 @@ import time
 from geometry_msgs.msg import Pose, PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
+from tigerbug_msgs.msg import GaitState
 
 from tigerbug.body import BodyPose, quaternion_from_rpy, rpy_from_quaternion
 from tigerbug.posture import PostureController, PostureParams
@@ -44,6 +46,8 @@ PARAMS = [
           min=0.0, max=0.1),
     Param('imu_timeout', _D.imu_timeout, 's after which an attitude is too old to level on',
           min=0.01, max=60.0),
+    Param('hold_unless_standing', True, 'integrate only while gait_state says standing or walking '
+          '(no wind-up while the body rests or rises); without gait_state messages it always integrates'),
     Param('rate_hz', 50.0, 'body_pose messages per second', min=1.0, max=500.0, read_only=True),
     Param('frame_id', 'base_link', 'header.frame_id of body_pose', read_only=True),
     Param('diagnostics_period', 1.0, 'seconds between diagnostics messages', min=0.05, max=60.0,
@@ -71,6 +75,8 @@ class PostureControllerNode(Node):
         self._pub = self.create_publisher(PoseStamped, 'body_pose', 10)
         self.create_subscription(Imu, 'imu', self._on_imu, 10)
         self.create_subscription(Pose, 'body_pose_cmd', self._on_cmd, 10)
+        self.create_subscription(GaitState, 'gait_state', self._on_gait_state, 10)
+        self._gait_state: tuple[str, float] | None = None
         self._last_imu: float | None = None
         self._last_tick = time.monotonic()
         self._imu_count = 0
@@ -101,6 +107,16 @@ class PostureControllerNode(Node):
         self._imu_count += 1
         self.core.update_attitude(roll, pitch, dt)
 
+    def _on_gait_state(self, msg: GaitState) -> None:
+        self._gait_state = (msg.state, time.monotonic())
+
+    def _holding(self, now: float) -> bool:
+        """The gait controller says the legs are not holding a posture (resting, rising, sitting)."""
+        if not self.params.hold_unless_standing or self._gait_state is None:
+            return False
+        state, stamp = self._gait_state
+        return now - stamp < 1.0 and state not in ('standing', 'walking', '')
+
     def _on_cmd(self, msg: Pose) -> None:
         try:
             roll, pitch, yaw = _rpy(msg.orientation)
@@ -123,7 +139,8 @@ class PostureControllerNode(Node):
     def _tick(self) -> None:
         now = time.monotonic()
         dt, self._last_tick = now - self._last_tick, now
-        out = self.core.step(min(max(dt, 0.0), 0.5))
+        out = self.core.step(min(max(dt, 0.0), 0.5), hold=self._holding(now))
+        self._held = self._holding(now)
         self.out = out
         msg = PoseStamped()
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -147,6 +164,9 @@ class PostureControllerNode(Node):
         name = 'posture_controller: leveling'
         if not prm.leveling:
             return status(name, OK, 'leveling off: operator offset only', **values)
+        if getattr(self, '_held', False):
+            return status(name, OK, f'holding the correction while the robot is '
+                          f'{self._gait_state[0]}', **values)
         if out is None or not out.imu_fresh:
             return status(name, WARN, 'no fresh inclinometer data (imu): correction held', **values)
         if out.limited:

@@ -100,6 +100,8 @@ def test_walk_turn_and_arc(chain):
     commanded, _ = drive(probe, pub, states, 0.02, 0.0, 10.0)
     p1, y1 = odom[-1].pose.pose.position, yaw_of(odom[-1])
     dx, dy = p1.x - p0.x, p1.y - p0.y
+    print(f'\nforward: odom dx {dx:.4f} m, dy {dy:.4f} m, dyaw {y1 - y0:.4f} rad; the gait controller '
+          f'applied {commanded:.4f} m (0.2 m by the wall clock)')
     assert dx == pytest.approx(commanded, rel=0.05, abs=0.005), (dx, commanded)
     assert dx == pytest.approx(0.2, rel=0.25)
     assert abs(dy) < 0.01 and abs(y1 - y0) < 0.03
@@ -110,6 +112,8 @@ def test_walk_turn_and_arc(chain):
     _, commanded_yaw = drive(probe, pub, states, 0.0, 0.2, 4.0)
     p1, y1 = odom[-1].pose.pose.position, yaw_of(odom[-1])
     turned = math.remainder(y1 - y0, 2 * math.pi)
+    print(f'turn: odom {turned:.4f} rad, applied {commanded_yaw:.4f} rad (0.8 by the wall clock), '
+          f'drift {math.hypot(p1.x - p0.x, p1.y - p0.y) * 1000:.1f} mm')
     assert turned == pytest.approx(commanded_yaw, rel=0.05, abs=0.02), (turned, commanded_yaw)
     assert turned > 0.4
     assert math.hypot(p1.x - p0.x, p1.y - p0.y) < 0.01
@@ -124,6 +128,8 @@ def test_walk_turn_and_arc(chain):
     c, s = math.cos(y0), math.sin(y0)
     fx, fy = c * (p1.x - p0.x) + s * (p1.y - p0.y), -s * (p1.x - p0.x) + c * (p1.y - p0.y)
     radius = dist / dyaw
+    print(f'arc: odom turned {turned:.4f} rad (applied {dyaw:.4f}), chord ({fx:.4f}, {fy:.4f}) m, '
+          f'ideal arc ({radius * math.sin(dyaw):.4f}, {radius * (1 - math.cos(dyaw)):.4f}) m')
     assert fx == pytest.approx(radius * math.sin(dyaw), rel=0.1, abs=0.005)
     assert fy == pytest.approx(radius * (1 - math.cos(dyaw)), rel=0.15, abs=0.005)
     assert fy > 0.01                                  # an arc, not a straight line
