@@ -1,0 +1,288 @@
+"""gait_controller: cmd_vel + body_pose -> joint_targets, at rate_hz (INTERFACE.md).
+
+A thin node around ``tigerbug.controller.Controller`` (the ROS-free core): parameters, topics,
+services and a wall-clock timer. Subscribes `cmd_vel` (geometry_msgs/Twist, or TwistStamped with
+``cmd_vel_stamped:=true``) and `body_pose` (geometry_msgs/PoseStamped); publishes `joint_targets`
+(sensor_msgs/JointState, the 18 joints of tigerbug.model.JOINT_NAMES, rad), `gait_state`
+(tigerbug_msgs/GaitState) every cycle and `diagnostics` once a second; services `~/set_gait`
+(tigerbug_msgs/SetGait), `~/home`, `~/stand`, `~/sit` (std_srvs/Trigger).
+
+Start-up: the resting pose (body down, as after power-on) is the first thing published, so the
+SSC-32's first move (which snaps) is to where the robot already lies. With ``stand_on_start`` the
+node waits until something subscribes to `joint_targets`, holds the resting pose ``startup_hold``
+seconds more, then rises over ``stand_time``.
+"""
+from __future__ import annotations
+
+import time
+from collections import deque
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from tigerbug.body import BodyPose, rpy_from_quaternion
+from tigerbug.controller import Controller, ControllerConfig, validate_config
+from tigerbug.gait import gait_names
+from tigerbug.gait.base import GaitParams
+from tigerbug.model import JOINT_NAMES
+from tigerbug.ros.diagnostics import OK, WARN, Diagnostics, status
+from tigerbug.ros.main import run_node
+from tigerbug.ros.params import Param, ParameterSet
+from tigerbug.workspace import STANDING_HEIGHT
+from tigerbug_msgs.msg import GaitState
+from tigerbug_msgs.srv import SetGait
+
+_D = ControllerConfig()
+_G = GaitParams()
+
+
+def _known_gait(name: str) -> str | None:
+    return None if name in gait_names() else f"unknown gait {name!r}; known: {', '.join(gait_names())}"
+
+
+PARAMS = [
+    Param('gait', _D.gait, 'gait: tripod | ripple | wave | free (free when installed)', validator=_known_gait),
+    Param('rate_hz', _D.rate_hz, 'control rate (Hz): joint_targets and gait_state per second', min=1.0, max=200.0),
+    Param('stand_on_start', True, 'rise from the resting pose right after start-up'),
+    Param('startup_hold', 0.5, 's the resting pose is held once joint_targets has a subscriber', min=0.0, max=30.0),
+    Param('cmd_vel_timeout', _D.cmd_vel_timeout, 's without cmd_vel before the walk stops', min=0.01, max=60.0),
+    Param('cmd_vel_stamped', False, 'cmd_vel is geometry_msgs/TwistStamped instead of Twist'),
+    Param('max_linear_speed', _D.max_linear_speed, 'm/s, cmd_vel linear speed is clamped to it', min=0.0, max=1.0),
+    Param('max_angular_speed', _D.max_angular_speed, 'rad/s, cmd_vel yaw rate is clamped to it', min=0.0, max=5.0),
+    Param('max_linear_accel', _D.max_linear_accel, 'm/s^2, walk acceleration limit', min=0.01, max=10.0),
+    Param('max_angular_accel', _D.max_angular_accel, 'rad/s^2, turn acceleration limit', min=0.01, max=50.0),
+    Param('step_length', _G.step_length, 'm per cycle: cap of a foot\'s stance motion per cycle', min=0.0005, max=0.02),
+    Param('stride_length', _G.stride_length, 'm: stance stroke of the fixed gaits', min=0.005, max=0.12),
+    Param('swing_distance', _G.swing_distance, 'm: swing length of the free gait (Eq. 14)', min=0.01, max=0.15),
+    Param('foot_height', _G.foot_height, 'm: swing apex above the ground (Eq. 14 amp)', min=0.005, max=0.08),
+    Param('max_restrictedness', _G.max_restrictedness, 'free gait: R at which a stance leg swings', min=0.1, max=5.0),
+    Param('smoothing', _G.smoothing, 'Eq. 12 smoothing (the value inside ln())', min=0.001, max=0.99),
+    Param('min_swing_time', _D.min_swing_time, 's: fastest swing of a fixed gait', min=0.02, max=5.0),
+    Param('max_swing_time', _D.max_swing_time, 's: slowest swing of a fixed gait', min=0.05, max=10.0),
+    Param('stand_time', _D.stand_time, 's: resting <-> standing', min=0.1, max=30.0),
+    Param('standing_height', STANDING_HEIGHT, 'm: feet below base_link when standing', min=0.05, max=0.16),
+    Param('resting_height', _D.resting_height, 'm: feet below base_link when resting (body down)', min=0.03, max=0.15),
+    Param('posture_linear_speed', _D.posture_linear_speed, 'm/s: how fast the body follows body_pose', min=0.001, max=1.0),
+    Param('posture_angular_speed', _D.posture_angular_speed, 'rad/s: how fast the body follows body_pose', min=0.01, max=10.0),
+    Param('max_joint_speed', _D.max_joint_speed, 'rad/s: no joint target moves faster (RS-1270: 9.52)', min=0.5, max=50.0),
+]
+
+
+def config_from(values: dict) -> ControllerConfig:
+    gp = GaitParams(step_length=values['step_length'], stride_length=values['stride_length'],
+                    swing_distance=values['swing_distance'], foot_height=values['foot_height'],
+                    max_restrictedness=values['max_restrictedness'], smoothing=values['smoothing'])
+    return ControllerConfig(
+        gait=values['gait'], rate_hz=values['rate_hz'], cmd_vel_timeout=values['cmd_vel_timeout'],
+        max_linear_speed=values['max_linear_speed'], max_angular_speed=values['max_angular_speed'],
+        max_linear_accel=values['max_linear_accel'], max_angular_accel=values['max_angular_accel'],
+        stand_time=values['stand_time'], standing_height=values['standing_height'],
+        resting_height=values['resting_height'], min_swing_time=values['min_swing_time'],
+        max_swing_time=values['max_swing_time'], posture_linear_speed=values['posture_linear_speed'],
+        posture_angular_speed=values['posture_angular_speed'], max_joint_speed=values['max_joint_speed'],
+        gait_params=gp)
+
+
+class GaitController(Node):
+    def __init__(self):
+        super().__init__('gait_controller')
+        self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
+        cfg = config_from(self.params.as_dict())
+        reason = validate_config(cfg)
+        if reason:
+            self.get_logger().error(f'parameters rejected ({reason}); using the defaults')
+            cfg = ControllerConfig()
+        self.ctl = Controller(cfg)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.pub_joints = self.create_publisher(JointState, 'joint_targets', 10)
+        self.pub_state = self.create_publisher(GaitState, 'gait_state', 10)
+        self.create_subscription(PoseStamped, 'body_pose', self._on_body_pose, 10)
+        self._cmd_sub = None
+        self._stamped = None
+        self._subscribe_cmd_vel(self.params.cmd_vel_stamped)
+        self.create_service(SetGait, '~/set_gait', self._srv_set_gait)
+        self.create_service(Trigger, '~/home', self._srv_home)
+        self.create_service(Trigger, '~/stand', self._srv_stand)
+        self.create_service(Trigger, '~/sit', self._srv_sit)
+        # timing statistics of the node's own timer (the bench reads them from diagnostics)
+        self._periods: deque[float] = deque(maxlen=1000)
+        self._last_tick: float | None = None
+        self._ticks = 0
+        self._held = 0
+        self._scaled = 0
+        self._rejected = 0
+        self._subscriber_since: float | None = None
+        self._auto_stand = bool(self.params.stand_on_start)
+        self._waiting_logged = False
+        self._timer = None
+        self._rate = 0.0
+        self._make_timer(cfg.rate_hz)
+        self.diagnostics = Diagnostics(self, self._report)
+        self._last_out = None
+        self.get_logger().info(
+            f'gait_controller: gait {cfg.gait}, {cfg.rate_hz:g} Hz, resting; '
+            f'{"will stand once joint_targets has a subscriber" if self._auto_stand else "call ~/stand to rise"}')
+
+    # ---- set-up helpers ----
+    def _make_timer(self, rate_hz: float) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._rate = rate_hz
+        self._timer = self.create_timer(1.0 / rate_hz, self._on_timer, clock=self._steady)
+        self._periods.clear()
+        self._last_tick = None
+
+    def _subscribe_cmd_vel(self, stamped: bool) -> None:
+        if self._cmd_sub is not None and stamped == self._stamped:
+            return
+        if self._cmd_sub is not None:
+            self.destroy_subscription(self._cmd_sub)
+        self._stamped = stamped
+        if stamped:
+            self._cmd_sub = self.create_subscription(TwistStamped, 'cmd_vel', lambda m: self._on_twist(m.twist), 10)
+        else:
+            self._cmd_sub = self.create_subscription(Twist, 'cmd_vel', self._on_twist, 10)
+
+    # ---- parameters ----
+    def _on_params(self, values: dict) -> str | None:
+        cfg = config_from(values)
+        reason = validate_config(cfg)
+        if reason:
+            return reason
+        try:
+            self.ctl.configure(cfg)
+        except ValueError as exc:
+            return str(exc)
+        if cfg.rate_hz != self._rate:
+            self._make_timer(cfg.rate_hz)
+        self._subscribe_cmd_vel(bool(values['cmd_vel_stamped']))
+        return None
+
+    # ---- inputs ----
+    def _on_twist(self, msg: Twist) -> None:
+        reason = self.ctl.set_cmd_vel(msg.linear.x, msg.linear.y, msg.angular.z, time.monotonic())
+        if reason:
+            self._rejected += 1
+            self.get_logger().warn(reason, throttle_duration_sec=2.0)
+
+    def _on_body_pose(self, msg: PoseStamped) -> None:
+        p, q = msg.pose.position, msg.pose.orientation
+        try:
+            roll, pitch, yaw = rpy_from_quaternion(q.x, q.y, q.z, q.w)
+        except ValueError as exc:
+            self.get_logger().warn(f'body_pose ignored: {exc}', throttle_duration_sec=2.0)
+            return
+        reason = self.ctl.set_body_pose(BodyPose(p.x, p.y, p.z, roll, pitch, yaw))
+        if reason:
+            self.get_logger().warn(reason, throttle_duration_sec=2.0)
+
+    # ---- services ----
+    def _srv_set_gait(self, request, response):
+        name = request.gait.strip()
+        reason = _known_gait(name)
+        if reason:
+            response.success, response.message = False, reason
+            return response
+        result = self.set_parameters([Parameter('gait', value=name)])[0]
+        response.success = bool(result.successful)
+        response.message = f'gait {name}' if result.successful else result.reason
+        return response
+
+    def _srv_home(self, request, response):
+        response.success, response.message = self.ctl.request_home()
+        return response
+
+    def _srv_stand(self, request, response):
+        self._auto_stand = False
+        response.success, response.message = True, self.ctl.request_stand()
+        return response
+
+    def _srv_sit(self, request, response):
+        self._auto_stand = False
+        response.success, response.message = True, self.ctl.request_sit()
+        return response
+
+    # ---- the control cycle ----
+    def _on_timer(self) -> None:
+        now = time.monotonic()
+        if self._last_tick is not None:
+            self._periods.append(now - self._last_tick)
+        self._last_tick = now
+        if self._auto_stand and self._ticks > 0:
+            self._maybe_stand(now)
+        out = self.ctl.tick(now)
+        self._ticks += 1
+        self._held += out.held
+        self._scaled += out.scale < 1.0
+        stamp = self.get_clock().now().to_msg()
+        js = JointState()
+        js.header.stamp = stamp
+        js.name = list(JOINT_NAMES)
+        js.position = [float(a) for a in out.angles.ravel()]
+        self.pub_joints.publish(js)
+        gs = GaitState()
+        gs.header.stamp = stamp
+        gs.header.frame_id = 'base_link'
+        gs.gait = out.gait
+        gs.leg_mode = [int(m) for m in out.modes]
+        gs.restrictedness = [float(r) for r in out.restrictedness]
+        gs.cycle = int(out.cycle)
+        gs.pattern = out.pattern
+        gs.stability_margin = float(out.stability_margin)
+        gs.state = out.state
+        gs.vx, gs.vy, gs.wz = (float(v) for v in out.velocity)
+        gs.phase = [float(p) for p in out.phase]
+        gs.converged_cycle = int(out.converged_cycle)
+        self.pub_state.publish(gs)
+        self._last_out = out
+
+    def _maybe_stand(self, now: float) -> None:
+        if self.pub_joints.get_subscription_count() == 0:
+            self._subscriber_since = None
+            if not self._waiting_logged:
+                self.get_logger().info('resting until something subscribes to joint_targets')
+                self._waiting_logged = True
+            return
+        if self._subscriber_since is None:
+            self._subscriber_since = now
+        if now - self._subscriber_since >= self.params.startup_hold:
+            self._auto_stand = False
+            self.get_logger().info(f'standing up over {self.ctl.config.stand_time:g} s')
+            self.ctl.request_stand()
+
+    # ---- diagnostics ----
+    def timing(self) -> dict:
+        p = np.array(self._periods) if self._periods else np.array([1.0 / self._rate])
+        jitter = np.abs(p - 1.0 / self._rate)
+        return dict(period_mean_ms=float(p.mean() * 1e3), jitter_p99_ms=float(np.percentile(jitter, 99) * 1e3),
+                    jitter_max_ms=float(jitter.max() * 1e3), samples=len(self._periods))
+
+    def _report(self):
+        t = self.timing()
+        out = self._last_out
+        level, msg = OK, out.state if out is not None else 'starting'
+        if self._held:
+            level, msg = WARN, f'{msg}; {self._held} cycles held (no reachable pose)'
+        elif t['jitter_p99_ms'] > 0.25 * 1e3 / self._rate:
+            level, msg = WARN, f'{msg}; timer jitter p99 {t["jitter_p99_ms"]:.2f} ms'
+        values = dict(state=out.state if out else '', gait=self.ctl.gait_name, rate_hz=f'{self._rate:g}',
+                      cycles=self._ticks, period_mean_ms=f'{t["period_mean_ms"]:.4f}',
+                      jitter_p99_ms=f'{t["jitter_p99_ms"]:.4f}', jitter_max_ms=f'{t["jitter_max_ms"]:.4f}',
+                      period_samples=t['samples'], held_cycles=self._held, scaled_cycles=self._scaled,
+                      rejected_cmd_vel=self._rejected,
+                      stability_margin_m=f'{out.stability_margin:.4f}' if out else '')
+        self._held = 0
+        return status('gait_controller', level, msg, **values)
+
+
+def main(args=None):
+    return run_node(GaitController, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
