@@ -145,8 +145,13 @@ def test_attitude_on_a_tilted_plane(slope_roll, slope_pitch):
 
 
 def test_centre_of_mass_projects_along_gravity_on_a_slope():
-    """On a slope the support polygon is tilted: the COM, projected vertically, moves downhill."""
-    ground = Ground(0.0, math.radians(20))         # pitched: the ground rises towards -x... check sign
-    body = standing(ground)
+    """On a slope the centre of mass, 0.106 m above the ground, projects vertically onto the
+    plane downhill of the body centre: the margin shrinks by ~h tan(slope) on the downhill side."""
+    slope = math.radians(20)
+    body = standing(Ground(0.0, slope))
     flat = standing()
-    assert body.state.margin < flat.state.margin
+    # legs at 0 and 180 deg lie on the pitch axis' perpendicular: the downhill edge is the
+    # hexagon edge between legs 1 and 2 / 1 and 6 (x > 0 goes down for a positive pitch)
+    shift = 0.106 * math.tan(slope)
+    assert body.state.margin == pytest.approx(flat.state.margin - shift * math.cos(math.radians(30)),
+                                              abs=2e-3)

@@ -6,7 +6,6 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from tigerbug.kinematics import foot_positions
 from tigerbug.model import JOINT_NAMES, LEGS, TIGERBUG

@@ -291,7 +291,6 @@ class VirtualBody:
             if np.linalg.norm(u) < 1e-12:
                 u = np.cross(n, r[:, 0])
             u /= np.linalg.norm(u)
-            pivot = [a]
         else:
             if len(hull) == 2:
                 i = 0
@@ -301,7 +300,6 @@ class VirtualBody:
             u = (b - a) / np.linalg.norm(b - a)
             if u @ np.cross(com_w - a, _DOWN) < 0.0:
                 u = -u
-            pivot = [a, b]
         # contacts not on the pivot line lift off as the body turns
         on_line = np.zeros_like(contact)
         for k in np.flatnonzero(contact):
@@ -323,6 +321,5 @@ class VirtualBody:
                 if 1e-9 < th < best:
                     best = th
         rot = axis_angle(u, best)
-        del pivot
         lever = float(np.max(np.linalg.norm(np.where(active[:, None], world - a, 0.0), axis=1)))
         return rot @ r, a + rot @ (t - a), on_line, best * lever
