@@ -280,6 +280,6 @@ def test_write_timeout_recovers(tmp_path):
             d.set_targets(JOINT_NAMES, [0.25] * 18)
             want = CAL.pulses([0.25] * 18)
             assert emu.wait_for(lambda e: all(e.target_widths()[list(CAL.channels)] == want), 5)
-            assert d.status()['link'] == 'connected'
+            assert d.status()['link'] == 'connected', (d.status(), events)
         finally:
             d.stop()

@@ -136,8 +136,14 @@ class Ssc32DriverNode(Node):
             self._readback.publish(self._joint_state(names, angles))
 
     def _log_event(self, level: str, message: str) -> None:
+        # one call site per severity: rclpy refuses a call site that changes its severity
         log = self.get_logger()
-        {'info': log.info, 'warn': log.warn, 'error': log.error}.get(level, log.info)(message)
+        if level == 'error':
+            log.error(message)
+        elif level == 'warn':
+            log.warn(message)
+        else:
+            log.info(message)
 
     def _report(self):
         s = self.driver.status()

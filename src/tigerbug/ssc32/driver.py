@@ -243,6 +243,12 @@ class Ssc32Driver:
                 self._link.close()
                 self._set_state('disconnected')
                 self._event('error', f'link lost: {exc}; reconnecting')
+            except Exception as exc:  # noqa: BLE001 - the serial thread must survive a bug
+                self._error(f'internal error: {exc!r}')
+                self._link.close()
+                self._set_state('disconnected')
+                self._event('error', f'internal error in the serial thread: {exc!r}; reconnecting')
+                time.sleep(self.config.reconnect_max_s)
         self._exit()
 
     def _on_connected(self, version: str) -> None:

@@ -139,7 +139,7 @@ class Ssc32Link:
         except (serial.SerialException, OSError) as exc:
             raise LinkError(f'{self.port}: {_reason(exc)}') from exc
         if timeout is None:
-            timeout = 0.05 + 2 * self._expected(cmd, nreply)
+            timeout = 0.2 + 2 * self._expected(cmd, nreply)     # generous: a loaded host
         self.write(cmd)
         reply = self._read(nreply, timeout)
         self.line_free_at = max(self.line_free_at, time.monotonic())
