@@ -66,13 +66,13 @@ def main():
     print(f'load average before: {" ".join(f"{x:.2f}" for x in os.getloadavg())} (on {os.cpu_count()} cores)')
     for name, ground in (('flat ground', Ground()), ('10 deg slope', Ground(0.0, math.radians(10)))):
         wall, cpu, last = [], [], None
-        for _ in range(5):
+        for _ in range(7):
             w, c, last = run(angles, ground)
             wall.append(w)
             cpu.append(c)
         print(f'VirtualBody.step, tripod walk, {name:13s}: median {statistics.median(wall):7.0f} cycles/s wall, '
-              f'{statistics.median(cpu):7.0f} cycles/s CPU ({1e6 / statistics.median(cpu):5.1f} us/cycle; '
-              f'{len(angles)} cycles x 5; walked {np.linalg.norm(last.position[:2]):.3f} m, '
+              f'{statistics.median(cpu):7.0f} cycles/s CPU, best {max(cpu):7.0f} ({1e6 / max(cpu):5.1f} us/cycle; '
+              f'{len(angles)} cycles x 7; walked {np.linalg.norm(last.position[:2]):.3f} m, '
               f'falls {last.falls})   (target >= 5000/s)')
     body = VirtualBody()
     body.step(STANDING_ANGLES.reshape(18), 0.02)

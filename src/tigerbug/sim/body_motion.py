@@ -159,6 +159,8 @@ class VirtualBody:
         g = self.ground
         self._R = g.rotation @ rotation_rpy(0.0, 0.0, yaw)
         self._t = g.rotation @ np.array([x, y, 0.0]) + g.normal * self.belly_height
+        self._hull_cache: dict[bytes, np.ndarray] = {}
+        self._hull_src: dict[bytes, np.ndarray] = {}
         self._contact = np.zeros(2 * LEG_COUNT, dtype=bool)
         self._contact[LEG_COUNT:] = True
         self._anchors = np.zeros((2 * LEG_COUNT, 3))
@@ -218,7 +220,7 @@ class VirtualBody:
             contact[idx[~keep]] = False
         for _ in range(self.max_settle):
             idx = np.flatnonzero(contact)
-            hull = support_polygon(g.to_plane(anchors[idx])) if len(idx) else np.zeros((0, 2))
+            hull = self._hull(idx, anchors)
             if len(idx):
                 if len(hull) >= 3:
                     r, t = rigid_fit(pts[idx], anchors[idx])
@@ -262,7 +264,9 @@ class VirtualBody:
         # a foot that slid is where it slid to; one within the tolerance (joint quantisation,
         # rounding) keeps its place on the ground, so that such noise does not accumulate
         moved = contact & (slid | ~keep)
-        anchors[moved] = g.project(world[moved])
+        if moved.any():
+            anchors[moved] = g.project(world[moved])
+            self._hull_cache.clear()
         # commit
         if fell and not self._falling:
             self.falls += 1
@@ -274,6 +278,16 @@ class VirtualBody:
         self.state = self._make_state(v, w, math.nan if margin is None else float(margin), slide,
                                       fell, powered, world[:LEG_COUNT])
         return self.state
+
+    def _hull(self, idx: np.ndarray, anchors: np.ndarray) -> np.ndarray:
+        """Support polygon of the contacts ``idx`` (cached while their anchors stay put)."""
+        key = idx.tobytes()
+        hull = self._hull_cache.get(key)
+        if hull is None or not np.array_equal(self._hull_src.get(key), anchors[idx]):
+            hull = support_polygon(self.ground.to_plane(anchors[idx])) if len(idx) else np.zeros((0, 2))
+            self._hull_cache[key] = hull
+            self._hull_src[key] = anchors[idx].copy()
+        return hull
 
     def _tip(self, world, h, active, contact, anchors, hull, p, com_w, r, t):
         """Tip the body about the support edge the centre of mass crossed until the next support
