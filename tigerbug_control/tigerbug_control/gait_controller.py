@@ -14,6 +14,7 @@ seconds more, then rises over ``stand_time``.
 """
 from __future__ import annotations
 
+import os
 import time
 from collections import deque
 
@@ -70,6 +71,8 @@ PARAMS = [
     Param('posture_linear_speed', _D.posture_linear_speed, 'm/s: how fast the body follows body_pose', min=0.001, max=1.0),
     Param('posture_angular_speed', _D.posture_angular_speed, 'rad/s: how fast the body follows body_pose', min=0.01, max=10.0),
     Param('max_joint_speed', _D.max_joint_speed, 'rad/s: no joint target moves faster (RS-1270: 9.52)', min=0.5, max=50.0),
+    Param('realtime_priority', 0, 'SCHED_FIFO priority of the control thread (1-99; 0: normal scheduling)',
+          min=0, max=99, read_only=True),
 ]
 
 
@@ -121,6 +124,7 @@ class GaitController(Node):
         self._waiting_logged = False
         self._timer = None
         self._rate = 0.0
+        self._set_priority(int(self.params.realtime_priority))
         self._make_timer(cfg.rate_hz)
         self.diagnostics = Diagnostics(self, self._report)
         self._last_out = None
@@ -129,6 +133,17 @@ class GaitController(Node):
             f'{"will stand once joint_targets has a subscriber" if self._auto_stand else "call ~/stand to rise"}')
 
     # ---- set-up helpers ----
+    def _set_priority(self, priority: int) -> None:
+        """Real-time scheduling of this (the executor's) thread, so other load on the machine
+        does not delay the control timer. Needs CAP_SYS_NICE; without it, a warning."""
+        if priority <= 0:
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            self.get_logger().info(f'control thread: SCHED_FIFO priority {priority}')
+        except (OSError, AttributeError) as exc:
+            self.get_logger().warn(f'realtime_priority {priority} not permitted ({exc}); normal scheduling')
+
     def _make_timer(self, rate_hz: float) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
