@@ -8,7 +8,8 @@ All serial I/O happens in one thread (SSC32.md 5.6 / 6). Behaviour:
   sends one group with every servo whose pulse (Eq. B1, clamped) changed since it was last sent.
 - The first command of a servo after connect, a board reset or relax goes without S/T (the board
   ignores them then and snaps, 1.2); the other servos get ``T<move_time_ms>``.
-- Read-back: at ``readback_hz`` it sends ``QP`` for the 18 channels and reads 18 raw bytes. A 0
+- Read-back: ``readback_hz`` times a second it reads the 18 widths with ``QP``, 6 channels per query
+  (a short line), collecting the raw reply bytes while commands go on. A 0
   on a servo it has driven (confirmed by a second query) means the board reset (brown-out, 5.1):
   the pose is re-sent without S/T. Implausible bytes or short replies count as errors; three in a
   row close the link.
@@ -45,6 +46,8 @@ class DriverConfig:
     reconnect_min_s: float = 0.25
     reconnect_max_s: float = 2.0
     error_hold_s: float = 5.0         # an error keeps the status at ERROR this long
+    write_lead_s: float = 0.002       # write the next group this long before the line is free
+    readback_chunk: int = 6           # channels per QP query (a cycle of 18 = 3 short queries)
 
 
 def check_targets(names: Sequence[str], positions: Sequence[float], calibration: Calibration) -> str | None:
@@ -80,6 +83,15 @@ class _Stats:
     send_times: collections.deque = field(default_factory=lambda: collections.deque(maxlen=512))
 
 
+@dataclass
+class _Query:
+    idx: np.ndarray                 # joint indices asked for, in reply order
+    driven: np.ndarray              # which of them were driven when the query was written
+    deadline: float
+    confirm: bool = False
+    buf: bytearray = field(default_factory=bytearray)
+
+
 class Ssc32Driver:
     """Owns the serial thread. Thread-safe API: ``set_targets``, ``relax``, ``configure``, ``status``."""
 
@@ -108,6 +120,10 @@ class Ssc32Driver:
         self._last_group_t = -math.inf
         self._next_readback = 0.0
         self._readback_failures = 0
+        self._rb_pending: _Query | None = None          # the QP query whose reply is on its way
+        self._rb_cursor = 0
+        self._rb_widths = np.zeros(len(calibration.names))
+        self._rb_covered = np.zeros(len(calibration.names), dtype=bool)
         self._channels = np.array(calibration.channels)
         self._joints = [calibration.joint(n) for n in calibration.names]
         self._byte_log: collections.deque = collections.deque(maxlen=1024)   # (time, bytes) written
@@ -255,6 +271,9 @@ class Ssc32Driver:
         self._sent[:] = 0                 # board state unknown: first moves go without S/T
         self._readback_failures = 0
         self._next_readback = time.monotonic() + 0.1
+        self._rb_pending = None
+        self._rb_covered[:] = False
+        self._rb_cursor = 0
         with self._cond:
             self._version = version
             self._state = 'connected'
@@ -271,31 +290,36 @@ class Ssc32Driver:
             req[0].set()
 
     def _serve(self) -> None:
-        """One pass: wait for work, then send the newest targets / relax / read back."""
+        """One pass: wait for work, then send the newest targets / relax / a read-back query."""
         cfg = self.config
         if self._link.vanished():           # checked on every pass, also when idle (<= 0.25 s)
             raise LinkError(f'{cfg.port} went away (unplugged, or the device was replaced)')
         now = time.monotonic()
+        if self._rb_pending is not None:
+            self._poll_reply(now)
+        polling = 0.002 if self._rb_pending is not None else math.inf
         with self._cond:
             pending = self._target_seq != self._sent_seq
             relax = self._relax_req is not None
-            readback_due = cfg.readback_hz > 0 and now >= self._next_readback
+            readback_due = (cfg.readback_hz > 0 and self._rb_pending is None
+                            and now >= self._next_readback)
             if not (pending or relax or readback_due or self._stopping):
-                timeout = 0.25
+                timeout = min(0.25, polling)
                 if cfg.readback_hz > 0:
                     timeout = min(timeout, max(0.0, self._next_readback - now))
                 self._cond.wait(timeout)
                 return
             if self._stopping:
                 return
-        # Never write ahead of the line: wait until the previous bytes have left.
-        free_at = self._link.line_free_at
+        # Never write (much) ahead of the line: wait until the previous bytes have (almost) left,
+        # so that nothing stale waits in the OS buffers and the newest target goes next.
+        free_at = self._link.line_free_at - cfg.write_lead_s
         if cfg.max_rate_hz > 0 and pending and not relax:
             free_at = max(free_at, self._last_group_t + 1.0 / cfg.max_rate_hz)
         if free_at > now:
             with self._cond:
                 if not self._stopping:
-                    self._cond.wait(free_at - now)
+                    self._cond.wait(min(free_at - now, polling))
             return
         # A read-back overdue by 100 ms goes first, so that streaming cannot starve it.
         overdue = readback_due and now - self._next_readback > 0.1
@@ -304,7 +328,7 @@ class Ssc32Driver:
         elif pending and not overdue:
             self._send_targets()
         elif readback_due:
-            self._readback()
+            self._start_query()
 
     def _send_targets(self) -> None:
         with self._cond:
@@ -369,18 +393,32 @@ class Ssc32Driver:
             self._sent_seq = self._target_seq
         self._report_command()
 
-    def _query_widths(self) -> np.ndarray | None:
-        chans = self._channels.tolist()
-        reply = self._link.query(p.query_pulse_widths(chans), len(chans))
-        if len(reply) != len(chans):
-            self._readback_problem(f'QP read-back: {len(reply)} of {len(chans)} bytes'
-                                   + (' (no reply)' if not reply else ''))
-            return None
-        if not all(p.plausible_qp_byte(b) for b in reply):
-            self._readback_problem(f'QP read-back: garbage from the board {reply!r}')
-            return None
-        self._readback_failures = 0
-        return np.array(p.decode_pulse_widths(reply), dtype=float)
+    # ---- read-back: QP queries of a few channels, the reply collected while commands go on
+    def _start_query(self, idx: np.ndarray | None = None, confirm: bool = False) -> None:
+        cfg = self.config
+        n = len(self._channels)
+        if idx is None:
+            k = max(1, min(cfg.readback_chunk, n))
+            idx = np.arange(self._rb_cursor, min(self._rb_cursor + k, n))
+            self._rb_cursor = int(idx[-1] + 1) % n
+            interval = 1.0 / (cfg.readback_hz * math.ceil(n / k))
+            now = time.monotonic()
+            self._next_readback = max(self._next_readback + interval, now + 0.5 * interval)
+        cmd = p.query_pulse_widths(self._channels[idx].tolist())
+        self._link.send_query(cmd)
+        deadline = self._link.line_free_at + p.reply_time(len(idx), self._link.baud) + 0.2
+        self._rb_pending = _Query(idx, self._sent[idx] != 0, deadline, confirm)
+
+    def _poll_reply(self, now: float) -> None:
+        q = self._rb_pending
+        q.buf += self._link.read_available()
+        if len(q.buf) >= len(q.idx):
+            self._rb_pending = None
+            self._handle_reply(q, bytes(q.buf[:len(q.idx)]))
+        elif now > q.deadline:
+            self._rb_pending = None
+            self._readback_problem(f'QP read-back: {len(q.buf)} of {len(q.idx)} bytes'
+                                   + (' (no reply)' if not q.buf else ''))
 
     def _readback_problem(self, message: str) -> None:
         self._error(message)
@@ -389,37 +427,45 @@ class Ssc32Driver:
         if self._readback_failures >= 3:
             raise LinkError(f'{message}, {self._readback_failures} times in a row')
 
-    def _readback(self) -> None:
-        cfg = self.config
-        self._next_readback = time.monotonic() + 1.0 / cfg.readback_hz
-        widths = self._query_widths()
-        if widths is None:
+    def _handle_reply(self, q: '_Query', reply: bytes) -> None:
+        if not all(p.plausible_qp_byte(b) for b in reply):
+            self._readback_problem(f'QP read-back: garbage from the board {reply!r}')
             return
-        lost = (self._sent != 0) & (widths == 0)
+        self._readback_failures = 0
+        widths = np.array(p.decode_pulse_widths(reply), dtype=float)
+        # driven when queried and still driven now (no relax meanwhile), yet the board says off
+        lost = q.driven & (widths == 0) & (self._sent[q.idx] != 0)
+        if lost.any() and not q.confirm:
+            self._start_query(q.idx[lost], confirm=True)     # a garbled byte is no reset: ask again
+            return
         if lost.any():
-            widths2 = self._query_widths()            # confirm: a garbled byte is no reset
-            if widths2 is None:
-                return
-            widths = widths2
-            lost = (self._sent != 0) & (widths == 0)
-        with self._cond:
-            self.stats.readbacks += 1
-        if lost.any():
-            names = [self.cal.names[i] for i in np.nonzero(lost)[0]]
+            self._board_reset([self.cal.names[i] for i in q.idx[lost]])
+            return
+        if q.confirm:
+            return
+        self._rb_widths[q.idx] = widths
+        self._rb_covered[q.idx] = True
+        if self._rb_covered.all():
+            self._rb_covered[:] = False
             with self._cond:
-                self.stats.board_resets += 1
-                self.stats.last_reset_t = time.monotonic()
-                # re-send the whole pose; _sent = 0 makes it go without S/T
-                self._sent_seq = self._target_seq - 1
-            self._sent[:] = 0
-            self._event('warn', f'board reset detected (QP reads 0 on driven {", ".join(names[:3])}'
-                        f'{"..." if len(names) > 3 else ""}): re-sending the pose without S/T')
-        if self.on_readback is not None:
-            angles = [j.to_angle(w) for j, w in zip(self._joints, widths)]
-            try:
-                self.on_readback(list(self.cal.names), angles)
-            except Exception as exc:  # noqa: BLE001
-                self._event('warn', f'publishing the read-back failed: {exc}')
+                self.stats.readbacks += 1
+            if self.on_readback is not None:
+                angles = [j.to_angle(w) for j, w in zip(self._joints, self._rb_widths)]
+                try:
+                    self.on_readback(list(self.cal.names), angles)
+                except Exception as exc:  # noqa: BLE001
+                    self._event('warn', f'publishing the read-back failed: {exc}')
+
+    def _board_reset(self, names: list[str]) -> None:
+        """QP reads 0 on servos we drive: the board reset (brown-out, SSC32.md 5.1)."""
+        with self._cond:
+            self.stats.board_resets += 1
+            self.stats.last_reset_t = time.monotonic()
+            self._sent_seq = self._target_seq - 1      # re-send the whole pose ...
+        self._sent[:] = 0                              # ... without S/T (all servos "fresh")
+        self._rb_covered[:] = False
+        self._event('warn', f'board reset detected (QP reads 0 on driven {", ".join(names[:3])}'
+                    f'{"..." if len(names) > 3 else ""}): re-sending the pose without S/T')
 
     def _exit(self) -> None:
         self._fail_relax('the driver is shutting down')

@@ -145,6 +145,27 @@ class Ssc32Link:
         self.line_free_at = max(self.line_free_at, time.monotonic())
         return reply
 
+    def send_query(self, cmd: bytes) -> None:
+        """Drop stale input, then send a query line; collect the reply with ``read_available``."""
+        ser = self._port()
+        try:
+            ser.reset_input_buffer()
+        except (serial.SerialException, OSError) as exc:
+            raise LinkError(f'{self.port}: {_reason(exc)}') from exc
+        self.write(cmd)
+
+    def read_available(self) -> bytes:
+        """Whatever bytes have arrived, without waiting."""
+        ser = self._port()
+        try:
+            n = ser.in_waiting
+            if not n:
+                return b''
+            ser.timeout = 0
+            return ser.read(n)
+        except (serial.SerialException, OSError) as exc:
+            raise LinkError(f'read from {self.port} failed: {_reason(exc)}') from exc
+
     def query_line(self, cmd: bytes, timeout: float = 0.2, limit: int = 64) -> bytes:
         """Send a query whose reply ends with CR (VER, R<n>) and read up to the CR."""
         ser = self._port()
