@@ -277,8 +277,8 @@ def test_write_timeout_recovers(tmp_path):
             time.sleep(0.1)
             assert d.status()['link'] != 'connected'     # no VER answer while the board is stuck
             emu.pause_rx(False)
-            d.set_targets(JOINT_NAMES, [0.25] * 18)
-            want = CAL.pulses([0.25] * 18)
+            d.set_targets(JOINT_NAMES, [-0.25] * 18)          # not among the flood's values
+            want = CAL.pulses([-0.25] * 18)
             assert emu.wait_for(lambda e: all(e.target_widths()[list(CAL.channels)] == want), 5)
             assert d.status()['link'] == 'connected', (d.status(), events)
         finally:
