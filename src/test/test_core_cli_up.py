@@ -134,11 +134,16 @@ def test_up_sim_starts_the_graph_waits_for_the_port_and_stops_on_sigint(prefix, 
 
 
 def test_up_exits_non_zero_when_a_node_is_missing(prefix, tmp_path):
-    (prefix / 'lib' / 'tigerbug_teleop' / 'teleop_keyboard').unlink()
-    out = subprocess.run(tigerbug_cmd('up', '--sim', '--teleop'), env=cli_env(prefix, tmp_path),
+    (prefix / 'lib' / 'tigerbug_control' / 'posture_controller').unlink()
+    out = subprocess.run(tigerbug_cmd('up', '--sim'), env=cli_env(prefix, tmp_path),
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 1
-    assert "no executable 'teleop_keyboard' in package 'tigerbug_teleop'" in out.stderr
+    assert "no executable 'posture_controller' in package 'tigerbug_control' (found: gait_controller)" in out.stderr
+    assert not (tmp_path / 'argv.log').exists()          # nothing was started
+    # --teleop reads the keyboard: without a terminal it is refused up front
+    out = subprocess.run(tigerbug_cmd('up', '--sim', '--teleop'), env=cli_env(prefix, tmp_path),
+                         capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert out.returncode == 1 and '--teleop needs a terminal' in out.stderr
 
 
 def test_run_resolves_and_execs_like_ros2_run(prefix, tmp_path):

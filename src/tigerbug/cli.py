@@ -109,32 +109,38 @@ def main(argv: list[str] | None = None) -> int:
 def cmd_up(args) -> int:
     import tempfile
     from .supervisor import Supervisor, tigerbug_graph
-    workdir = tempfile.mkdtemp(prefix='tigerbug-') if (args.sim or args.teleop) and not args.dry_run else None
-    try:
-        specs = tigerbug_graph(sim=args.sim, port=args.port, gait=args.gait, teleop=args.teleop,
-                               params_file=args.params, namespace=args.namespace, record=args.record,
-                               params=args.param, record_storage=args.storage, workdir=workdir)
-    except (ExecutableNotFound, ValueError) as exc:
-        print(f'tigerbug up: {exc}', file=sys.stderr)
+
+    def refuse(message: str) -> int:
+        print(f'tigerbug up: {message}', file=sys.stderr)
         return 1
     if args.params and not os.path.isfile(args.params):
-        print(f'tigerbug up: no parameter file {args.params}', file=sys.stderr)
-        return 1
+        return refuse(f'no parameter file {args.params}')
     if args.record and os.path.exists(args.record):
-        print(f'tigerbug up: {args.record} exists already; a bag needs a new directory', file=sys.stderr)
-        return 1
-    if args.dry_run:
-        import shlex
-        for spec in specs:
-            print(f'{spec.name}: {shlex.join(spec.command)}')
-        return 0
-    log_path = args.log or (os.path.join(workdir, 'nodes.log') if args.teleop else None)
-    log = open(log_path, 'a', buffering=1) if log_path else None
+        return refuse(f'{args.record} exists already; a bag needs a new directory')
+    if args.teleop and not args.dry_run and not (sys.stdin.isatty() and sys.stdout.isatty()):
+        return refuse('--teleop needs a terminal (it reads the keyboard): start it from one, or run '
+                      '`tigerbug up` here and `tigerbug run tigerbug_teleop teleop_keyboard` in a terminal')
+    workdir = tempfile.mkdtemp(prefix='tigerbug-') if args.sim or args.teleop else None
     try:
-        return Supervisor(specs, max_restarts=args.max_restarts, grace=args.grace, log=log).run()
+        try:
+            specs = tigerbug_graph(sim=args.sim, port=args.port, gait=args.gait, teleop=args.teleop,
+                                   params_file=args.params, namespace=args.namespace, record=args.record,
+                                   params=args.param, record_storage=args.storage, workdir=workdir)
+        except (ExecutableNotFound, ValueError) as exc:
+            return refuse(str(exc))
+        if args.dry_run:
+            import shlex
+            for spec in specs:
+                print(f'{spec.name}: {shlex.join(spec.command)}')
+            return 0
+        log_path = args.log or (os.path.join(workdir, 'nodes.log') if args.teleop else None)
+        log = open(log_path, 'a', buffering=1) if log_path else None
+        try:
+            return Supervisor(specs, max_restarts=args.max_restarts, grace=args.grace, log=log).run()
+        finally:
+            if log is not None:
+                log.close()
     finally:
-        if log is not None:
-            log.close()
         if workdir is not None:
             try:
                 os.rmdir(workdir)          # only if empty (a log stays)
