@@ -45,6 +45,7 @@ class Walk:
     converged_cycle: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     cmd: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))           # vx, vy, wz applied
     odom_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    odom_stamp: np.ndarray = field(default_factory=lambda: np.zeros(0))         # header stamps, s
     odom_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     odom_yaw: np.ndarray = field(default_factory=lambda: np.zeros(0))
     odom_z: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -112,6 +113,7 @@ def load(bag: str | Path, namespace_suffix: bool = True) -> Walk:
         w.cmd = np.array([[_get(m, 'vx', 0.0), _get(m, 'vy', 0.0), _get(m, 'wz', 0.0)] for _, m in gait_rows])
     if odom_rows:
         w.odom_t = np.array([t for t, _ in odom_rows])
+        w.odom_stamp = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _, m in odom_rows])
         w.odom_xy = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m in odom_rows])
         w.odom_z = np.array([m.pose.pose.position.z for _, m in odom_rows])
         w.odom_yaw = np.array([_yaw(m.pose.pose.orientation) for _, m in odom_rows])
@@ -146,13 +148,30 @@ def turned(yaw: np.ndarray) -> float:
 
 
 def speed_series(w: Walk) -> tuple[np.ndarray, np.ndarray]:
-    """Body speed over time (m/s) from the odom positions (robust to a missing twist)."""
+    """Body speed over time (m/s) from the odom positions, over the time between the messages'
+    header stamps (when the robot measured them; receive times bunch up under load), plotted at
+    their receive time."""
     if len(w.odom_t) < 2:
         return np.zeros(0), np.zeros(0)
-    dt = np.diff(w.odom_t)
+    stamps = w.odom_stamp if len(w.odom_stamp) == len(w.odom_t) else w.odom_t
+    if not (np.all(stamps > 0) and np.all(np.diff(stamps) >= 0)):
+        stamps = w.odom_t
+    dt = np.diff(stamps)
     ok = dt > 1e-6
     v = np.linalg.norm(np.diff(w.odom_xy, axis=0), axis=1)[ok] / dt[ok]
     return w.odom_t[1:][ok], v
+
+
+def yaw_rate_series(w: Walk) -> tuple[np.ndarray, np.ndarray]:
+    """Turn rate over time (rad/s) from the odom headings (header-stamp intervals, as speed)."""
+    if len(w.odom_t) < 2:
+        return np.zeros(0), np.zeros(0)
+    stamps = w.odom_stamp if len(w.odom_stamp) == len(w.odom_t) else w.odom_t
+    if not (np.all(stamps > 0) and np.all(np.diff(stamps) >= 0)):
+        stamps = w.odom_t
+    dt = np.diff(stamps)
+    ok = dt > 1e-6
+    return w.odom_t[1:][ok], np.diff(np.unwrap(w.odom_yaw))[ok] / dt[ok]
 
 
 def convergence(w: Walk) -> dict:
@@ -298,18 +317,24 @@ def plot(w: Walk, summary: dict, outdir: Path) -> list[str]:
         save(fig, 'path.png')
 
     t_speed, v = speed_series(w)
+    t_rate, rate = yaw_rate_series(w)
     if len(v) or len(w.cycle):
-        fig, ax = plt.subplots(figsize=(10, 3))
+        fig, (ax, ax2) = plt.subplots(2, 1, figsize=(10, 4.6), sharex=True)
+        k = max(1, min(25, len(v) // 10))
         if len(v):
-            k = max(1, min(25, len(v) // 10))
             ax.plot(t_speed, np.convolve(v, np.ones(k) / k, mode='same') * 1000.0, label='body speed (odom)')
+        if len(rate):
+            ax2.plot(t_rate, np.degrees(np.convolve(rate, np.ones(k) / k, mode='same')), label='yaw rate (odom)')
         if len(w.cycle):
             ax.plot(w.gait_t, np.hypot(w.cmd[:, 0], w.cmd[:, 1]) * 1000.0, lw=0.9, ls='--',
                     label='commanded |v| (gait_state)')
-        ax.set_xlabel('time (s)')
+            ax2.plot(w.gait_t, np.degrees(w.cmd[:, 2]), lw=0.9, ls='--', label='commanded (gait_state)')
         ax.set_ylabel('speed (mm/s)')
-        ax.set_title('Speed')
+        ax.set_title('Speed and turn rate')
         ax.legend(loc='best')
+        ax2.set_ylabel('yaw rate (deg/s)')
+        ax2.set_xlabel('time (s)')
+        ax2.legend(loc='best')
         save(fig, 'speed.png')
     return written
 

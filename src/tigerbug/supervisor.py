@@ -511,7 +511,7 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
     elif port:
         driver_params['port'] = port
     if record:
-        command = [sys.executable, '-m', 'tigerbug.cli', 'record', str(record), '--storage', record_storage]
+        command = [sys.executable, '-m', 'tigerbug.cli', 'record', os.path.abspath(record), '--storage', record_storage]
         if normalize_namespace(namespace):
             command += ['--namespace', normalize_namespace(namespace)]
         specs.append(NodeSpec('recorder', command, stage=4, restart=False))
