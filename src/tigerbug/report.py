@@ -278,7 +278,10 @@ def plot(w: Walk, summary: dict, outdir: Path) -> list[str]:
         ax.set_title(title)
         save(fig, 'gait_diagram.png')
 
-        fig, axes = plt.subplots(LEG_COUNT, 1, figsize=(10, 7), sharex=True)
+        fig, axes = plt.subplots(LEG_COUNT, 1, figsize=(10, 7), sharex=True, sharey=True)
+        finite = w.restrictedness[np.isfinite(w.restrictedness)]
+        top = max(1.0, float(finite.max()) * 1.1 if finite.size else 1.0, (w.max_restrictedness or 0.0) * 1.1)
+        axes[0].set_ylim(0.0, top)
         for leg, ax in enumerate(axes):
             ax.plot(cycles, w.restrictedness[:, leg], lw=0.9, color=f'C{leg}')
             swing = w.modes[:, leg] == SWING
@@ -287,7 +290,9 @@ def plot(w: Walk, summary: dict, outdir: Path) -> list[str]:
             if w.max_restrictedness is not None:
                 ax.axhline(w.max_restrictedness, color='tab:red', lw=0.8, ls='--')
             ax.set_ylabel(f'R{leg + 1}', rotation=0, labelpad=14)
-        axes[0].set_title('Restrictedness of each leg (Eq. 13; grey: swing)')
+        reported = bool(finite.size and np.any(finite != 0.0))
+        axes[0].set_title('Restrictedness of each leg (Eq. 13; grey: swing)' +
+                          ('' if reported else ' -- none reported by this gait'))
         axes[-1].set_xlabel('algorithm cycle')
         save(fig, 'restrictedness.png')
 
