@@ -60,6 +60,26 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def scheduler_baseline(seconds: float = 1.0) -> tuple[float, float, float]:
+    """How late this machine wakes a sleeping thread (sleep 2 ms): p50, p99, max in ms. Any
+    thread hand-off in the measured path (DDS, driver thread, pty, emulator) pays this too."""
+    over = []
+    t_end = time.monotonic() + seconds
+    while time.monotonic() < t_end:
+        t = time.monotonic()
+        time.sleep(0.002)
+        over.append(time.monotonic() - t - 0.002)
+    return pct(over, 50) * 1e3, pct(over, 99) * 1e3, max(over) * 1e3
+
+
+def cpu_pressure() -> str:
+    try:
+        with open('/proc/pressure/cpu') as f:
+            return f.readline().split()[1]           # 'avg10=..'
+    except OSError:
+        return 'n/a'
+
+
 def run(probe, pub, emu, names, rate_hz, seconds, node_pid):
     """Publish targets; message k moves every servo in ``names`` to centre + d_k, d_k unique
     within the run's window. Returns the statistics."""
@@ -143,6 +163,9 @@ def main() -> int:
         target_rate = 0.9 * min(line_limit, 50.0)
         print(f'ssc32_driver bench: {args.baud} baud (simulated 8N1 line), readback_hz={args.readback_hz}, '
               f'{args.seconds:g} s per scenario, load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs')
+        b50, b99, bmax = scheduler_baseline()
+        print(f'scheduler baseline (sleep 2 ms overshoot): p50 {b50:.2f} ms, p99 {b99:.2f} ms, '
+              f'max {bmax:.2f} ms; CPU pressure {cpu_pressure()}')
         print(f'18-servo group: {len(full)} bytes = {p.wire_time(len(full), args.baud) * 1e3:.2f} ms '
               f'-> line limit {line_limit:.1f} groups/s; servo frame 50 Hz; rate target >= {target_rate:.1f}/s')
         print()
