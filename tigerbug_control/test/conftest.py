@@ -58,18 +58,21 @@ class GaitNode:
         return self._twist if msg_type is None else self.probe.publisher(msg_type, 'cmd_vel')
 
     def drive(self, vx=0.0, vy=0.0, wz=0.0, seconds=1.0, rate=20.0, pub=None, make=None):
-        """Publish cmd_vel at ``rate`` for ``seconds`` (spinning the probe meanwhile)."""
+        """Publish cmd_vel at ``rate`` for ``seconds`` (spinning the probe meanwhile); returns
+        the wall-clock time (as in header stamps) of the last message published."""
         pub = pub or self.publisher()
         end = time.monotonic() + seconds
+        last = time.time()
         while time.monotonic() < end:
             if make is not None:
                 msg = make(vx, vy, wz)
             else:
                 msg = self._Twist()
                 msg.linear.x, msg.linear.y, msg.angular.z = float(vx), float(vy), float(wz)
+            last = time.time()
             pub.publish(msg)
             self.probe.spin_for(1.0 / rate)
-        return time.time()
+        return last
 
     def wait_state(self, state, timeout=30.0):
         ok = self.probe.wait_for(lambda: self.states and self.states[-1].state == state, timeout)

@@ -26,7 +26,7 @@ def test_tripod_walks_in_x_y_yaw_and_turns_about_a_radius(gait_controller, gait_
                 ('x+yaw', (0.08, 0.0, 0.3))]
     marks = []
     for name, cmd in segments:                 # one command after the other, mid-cycle
-        t0 = node.drive(*cmd, seconds=3.0)
+        t0 = node.drive(*cmd, seconds=2.5)
         marks.append((name, cmd, t0))
     node.drive(seconds=0.1)
     samples = [s for s in node.samples() if s.state in ('standing', 'walking')]
@@ -52,11 +52,11 @@ def test_tripod_walks_in_x_y_yaw_and_turns_about_a_radius(gait_controller, gait_
 def test_ripple_and_wave_and_switching_mid_walk(gait_controller, gait_checks, first, second):
     node = gait_controller(f'gait:={first}')
     cmd = (0.05, 0.02, 0.1)
-    node.drive(*cmd, seconds=5.0)
+    node.drive(*cmd, seconds=4.0)
     t_switch = node.drive(*cmd, seconds=0.05)
     res = node.call(SetGait, 'gait_controller/set_gait', gait=second)
     assert res.success, res.message
-    t_end = node.drive(*cmd, seconds=6.0)
+    t_end = node.drive(*cmd, seconds=5.0)
     bad = node.call(SetGait, 'gait_controller/set_gait', gait='gallop')
     assert not bad.success and 'unknown gait' in bad.message
     samples = [s for s in node.samples() if s.state in ('standing', 'walking')]
@@ -64,7 +64,7 @@ def test_ripple_and_wave_and_switching_mid_walk(gait_controller, gait_checks, fi
     motions = gait_checks.check_walk(samples, PERIOD)
     assert_reported_motion(motions)
     walking = [s for s in samples if s.state == 'walking']
-    before = [s for s in walking if t_switch - 3.0 <= s.t <= t_switch - 0.1]
+    before = [s for s in walking if t_switch - 2.0 <= s.t <= t_switch - 0.1]
     after = [s for s in walking if t_end - 3.0 <= s.t <= t_end]
     assert before and after
     assert all(s.gait == first and s.pattern == first for s in before)

@@ -31,7 +31,7 @@ from tigerbug.controller import Controller, ControllerConfig, validate_config
 from tigerbug.gait import gait_names
 from tigerbug.gait.base import GaitParams
 from tigerbug.model import JOINT_NAMES
-from tigerbug.ros.diagnostics import OK, WARN, Diagnostics, status
+from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet
 from tigerbug.workspace import STANDING_HEIGHT
@@ -119,6 +119,8 @@ class GaitController(Node):
         self._held = 0
         self._scaled = 0
         self._rejected = 0
+        self._errors = 0
+        self._held_reported = 0
         self._subscriber_since: float | None = None
         self._auto_stand = bool(self.params.stand_on_start)
         self._waiting_logged = False
@@ -230,7 +232,13 @@ class GaitController(Node):
         self._last_tick = now
         if self._auto_stand and self._ticks > 0:
             self._maybe_stand(now)
-        out = self.ctl.tick(now)
+        try:
+            out = self.ctl.tick(now)
+        except Exception as exc:  # noqa: BLE001 - a bug in the core must not kill the node
+            self._errors += 1
+            self.get_logger().error(f'control cycle failed: {exc!r}; joint targets held',
+                                    throttle_duration_sec=2.0)
+            return
         self._ticks += 1
         self._held += out.held
         self._scaled += out.scale < 1.0
@@ -281,17 +289,19 @@ class GaitController(Node):
         t = self.timing()
         out = self._last_out
         level, msg = OK, out.state if out is not None else 'starting'
-        if self._held:
-            level, msg = WARN, f'{msg}; {self._held} cycles held (no reachable pose)'
+        if self._errors:
+            level, msg = ERROR, f'{msg}; {self._errors} control cycles failed'
+        elif self._held > self._held_reported:
+            level, msg = WARN, f'{msg}; {self._held - self._held_reported} cycles held (no reachable pose)'
         elif t['jitter_p99_ms'] > 0.25 * 1e3 / self._rate:
             level, msg = WARN, f'{msg}; timer jitter p99 {t["jitter_p99_ms"]:.2f} ms'
         values = dict(state=out.state if out else '', gait=self.ctl.gait_name, rate_hz=f'{self._rate:g}',
                       cycles=self._ticks, period_mean_ms=f'{t["period_mean_ms"]:.4f}',
                       jitter_p99_ms=f'{t["jitter_p99_ms"]:.4f}', jitter_max_ms=f'{t["jitter_max_ms"]:.4f}',
                       period_samples=t['samples'], held_cycles=self._held, scaled_cycles=self._scaled,
-                      rejected_cmd_vel=self._rejected,
+                      rejected_cmd_vel=self._rejected, failed_cycles=self._errors,
                       stability_margin_m=f'{out.stability_margin:.4f}' if out else '')
-        self._held = 0
+        self._held_reported = self._held
         return status('gait_controller', level, msg, **values)
 
 
