@@ -83,3 +83,35 @@ def test_ripple_and_wave_and_switching_mid_walk(gait_controller, gait_checks, fi
         duty = np.mean([s.modes == 0 for s in seg], axis=0)       # Eq. 10, measured
         np.testing.assert_allclose(duty, beta, atol=0.12, err_msg=name)
     assert not any(math.isnan(s.margin) for s in samples)
+
+
+def test_walks_with_the_body_posed(gait_controller, gait_checks):
+    """5.2.1: walking with the body translated and rotated; the posture (body_pose) goes on top of
+    the gait: seen from the neutral frame the stance feet are on the ground and rigid."""
+    from dataclasses import replace
+
+    from geometry_msgs.msg import PoseStamped
+
+    from tigerbug.body import BodyPose, quaternion_from_rpy
+    node = gait_controller()
+    pose = BodyPose(0.01, -0.01, 0.015, 0.08, -0.05, 0.1)
+    pub = node.probe.publisher(PoseStamped, 'body_pose')
+    msg = PoseStamped()
+    msg.header.frame_id = 'base_link'
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = pose.x, pose.y, pose.z
+    (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
+     msg.pose.orientation.w) = quaternion_from_rpy(pose.roll, pose.pitch, pose.yaw)
+    for _ in range(10):
+        pub.publish(msg)
+        node.probe.spin_for(0.05)
+    t0 = node.drive(0.0, 0.0, 0.0, seconds=1.0)           # the posture is reached (rate limited)
+    t1 = node.drive(0.08, 0.03, 0.1, seconds=3.0)
+    samples = [s for s in node.samples() if t0 <= s.t <= t1 and s.state in ('standing', 'walking')]
+    assert sum(s.state == 'walking' for s in samples) > 100
+    neutral = [replace(s, feet=pose.feet_in_neutral(s.feet)) for s in samples]
+    motions = gait_checks.check_walk(neutral, PERIOD)
+    v = np.array([(d0, d1, dy) for t, d0, d1, dy, _ in motions if t >= t1 - 1.0]).mean(axis=0) / PERIOD
+    np.testing.assert_allclose(v, (0.08, 0.03, 0.1), atol=0.01)
+    # the body really is posed: in base_link the feet are not on a level plane 0.106 m below
+    z = samples[-1].feet[:, 2]
+    assert np.ptp(z[samples[-1].modes == 0]) > 0.01
