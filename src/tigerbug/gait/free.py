@@ -1,0 +1,397 @@
+"""The restrictedness free gait (thesis 4.4.3, 4.5, 5.3.1): each leg decides from its own
+restrictedness (``tigerbug.restrictedness``) when to swing; no pattern is programmed.
+
+One ``FreeGait.step`` is one algorithm cycle:
+
+1. Stance -> swing (4.4.3, 4.5.1, 4.5.4). The legs are checked in least-recently-used order: a
+   FIFO of swing events, the leg that swung longest ago first; a leg that switches goes to the
+   back. A stance leg switches when
+     - both neighbours, anterior and posterior, are in stance -- against the modes as they are
+       updated within the pass, so two neighbours never swing together (4.2.2, 4.4.3);
+     - its restrictedness R is near the maximum: R >= max_restrictedness - ``near_band``;
+     - it wants to: R is rising (4.5.1: R minus the previous cycle's R > 0; a leg that did not
+       move keeps its last verdict) or it is blocked (over the maximum and not allowed to move:
+       "it flags to be switched back into swing mode as soon as possible", 4.5.2);
+     - no neighbour that also wants to swing, and could, is more restricted (4.4.3: a leg should
+       not take the swing "when another leg may be in a more restricted configuration and has a
+       stronger need"; ``yield_to_restricted``);
+     - its opposite leg (k+3) has not just switched in this pass (``stagger``; a tie-break: without
+       it a start that is symmetric under a half turn keeps that symmetry for ever and can lock
+       into the pairs {1,4}, {2,5}, {3,6}, a pattern in which two legs wait blocked for a third of
+       their cycle; the tripod never lifts opposite legs together, so it is not affected).
+2. Stance motion (4.5.2). A stance leg moves with the ground only while R < max_restrictedness,
+   or in its first stance cycle after landing (5.3.1: "allowed to be moved in the direction of the
+   stance mode once"), or -- a generalisation of that exception so that a leg which landed deep in
+   its restricted zone cannot freeze -- while its last move made R fall. Otherwise it is blocked.
+   ``hold='leg'`` (default, the thesis): a blocked leg stays where it is in the body frame while
+   the other stance legs carry the body on; on the robot its foot is dragged (``dragged``).
+   ``hold='body'``: a blocked leg stops the body -- no stance foot moves that cycle, nothing is
+   dragged, the body waits (it converges less reliably: the legs' phases only shift in swing).
+   Either way the body does not move while two neighbours are in the air (only a starting state
+   can be like that): their swings finish first, and no leg lifts next to a leg in the air.
+3. Swing (4.5.3, Eq. 14). The foot lands ``swing_distance`` from where it lifted, along the
+   direction the body walks at that foot (re-aimed every cycle, so a change of direction needs no
+   reset; the landing point stays within ``reach`` of the leg's home). Its height is Eq. 14,
+   foot_height * sin(omega * s) with omega = pi / swing_distance, s the swing's progress; s grows
+   each cycle by the stance feet's travel of the cycle (the same differential motion, so a swing
+   takes as long as a stance stroke of the same length and the duty factor tends to 1/2), bounded
+   to swings of ``min_swing_cycles`` .. ``max_swing_cycles`` cycles (so a leg still lands when the
+   body stops). The swing ends when the foot is back on the ground (s = swing_distance).
+
+Omnidirectional: the stance motion is the ``BodyStep`` (x, y, yaw and any mix), restrictedness
+sees joint angles and foot distances whatever the direction, and the swing aims along each foot's
+own direction of travel. Convergence (5.4.1): a ``ConvergenceDetector`` watches the modes;
+``pattern_name`` and ``converged_cycle`` report what it recognised.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from ..convergence import ConvergenceDetector
+from ..model import LEG_COUNT, TIGERBUG, RobotModel
+from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness
+from ..workspace import home_feet
+from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams
+
+HOLDS = ('leg', 'body')
+DEFAULT_NEAR_BAND = 0.15        # "near the maximum" (4.4.3): within this much R below it
+DEFAULT_REACH = 0.055           # m: a landing point stays this close to home (INTERFACE: +-58 mm)
+_TINY = 1e-12
+_YIELD_TOL = 1e-9
+_NAN6 = np.full(LEG_COUNT, np.nan)
+
+
+@dataclass
+class _State:
+    """Everything that changes from cycle to cycle (copied, then advanced, then committed)."""
+    feet: np.ndarray            # (6, 3) neutral body frame
+    modes: np.ndarray           # (6,) uint8
+    progress: np.ndarray        # (6,) m of swing covered (Eq. 14's argument)
+    lift: np.ndarray            # (6, 3) where each swing began
+    lift_unknown: np.ndarray    # (6,) bool: a swing taken over, its lift point not yet placed
+    direction: np.ndarray       # (6, 3) unit direction of travel of each foot in swing
+    r: np.ndarray               # (6,) total restrictedness of the current feet (Eq. 13)
+    rising: np.ndarray          # (6,) 4.5.1 verdict
+    falling: np.ndarray         # (6,) the last stance move lowered R
+    just_landed: np.ndarray     # (6,) first stance cycle after a swing
+    blocked: np.ndarray         # (6,) stance leg not allowed to move (4.5.2)
+    lru: tuple[int, ...]        # legs, least recently swung first (4.5.4)
+    body_moved: BodyStep
+    dragged: np.ndarray         # (6,) stance feet left behind while the body moved
+    result: object              # RestrictednessResult of ``feet``
+
+    def copy(self) -> '_State':
+        return replace(self, **{k: v.copy() for k, v in self.__dict__.items()
+                                if isinstance(v, np.ndarray)})
+
+
+class FreeGait:
+    """The restrictedness free gait. Built from the current ``feet`` and ``modes`` of whatever ran
+    before (no reset of the legs): a leg in the air continues its swing from its height."""
+
+    name = 'free'
+
+    def __init__(self, feet: np.ndarray, modes: Sequence[int], params: GaitParams | None = None,
+                 model: RobotModel = TIGERBUG, *, ground_z: float | None = None,
+                 restrictedness: Restrictedness | None = None, hold: str = 'leg',
+                 near_band: float = DEFAULT_NEAR_BAND,
+                 reach: float = DEFAULT_REACH, swing_progress: Iterable[float] | None = None,
+                 lru_order: Iterable[int] | None = None, convergence_repeats: int = 4,
+                 yield_to_restricted: bool = True, stagger: bool = True):
+        feet = np.array(feet, dtype=float).reshape(LEG_COUNT, 3)
+        modes = np.array(modes, dtype=np.uint8).reshape(LEG_COUNT)
+        if not np.all(np.isfinite(feet)):
+            raise ValueError('feet must be finite')
+        if not np.all((modes == STANCE) | (modes == SWING)):
+            raise ValueError('modes must be STANCE (0) or SWING (1)')
+        if hold not in HOLDS:
+            raise ValueError(f'hold must be one of {HOLDS}, got {hold!r}')
+        for name, v in (('near_band', near_band), ('reach', reach)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f'{name} must be finite and >= 0, got {v!r}')
+        self.params = params if params is not None else GaitParams()
+        self.model = model
+        self.restrictedness = restrictedness or Restrictedness(smoothing=self.params.smoothing,
+                                                               model=model)
+        self.hold = hold
+        self.yield_ = bool(yield_to_restricted)
+        self.stagger = bool(stagger)
+        self.near_band = float(near_band)
+        self.reach = float(reach)
+        stance = modes == STANCE
+        if ground_z is None:
+            ground_z = float(np.median(feet[stance, 2])) if np.any(stance) else \
+                float(home_feet(model)[0, 2])
+        self.ground_z = float(ground_z)
+        self.home = home_feet(model, self.ground_z)
+        feet[stance, 2] = self.ground_z                 # stance feet are on the ground
+        d = self.params.swing_distance
+        if swing_progress is not None:
+            progress = np.clip(np.array(list(swing_progress), dtype=float).reshape(LEG_COUNT), 0.0, d)
+        else:
+            progress = self._progress_from_height(feet[:, 2] - self.ground_z)
+        progress[stance] = 0.0
+        order = tuple(lru_order) if lru_order is not None else tuple(range(LEG_COUNT))
+        if sorted(order) != list(range(LEG_COUNT)):
+            raise ValueError('lru_order must be a permutation of 0..5')
+        lift = feet.copy()
+        lift[:, 2] = self.ground_z
+        direction = np.tile([1.0, 0.0, 0.0], (LEG_COUNT, 1))     # until the first command
+        result = self.restrictedness.of_feet(feet, None, modes)
+        false6 = np.zeros(LEG_COUNT, dtype=bool)
+        self._s = _State(feet, modes, progress, lift, ~stance, direction, result.total.copy(),
+                         false6.copy(), false6.copy(), false6.copy(), false6.copy(), order,
+                         BodyStep(), false6.copy(), result)
+        self._preview = None
+        self.cycle = 0
+        self.detector = ConvergenceDetector(repeats=convergence_repeats)
+        self._walking = False
+
+    # ---- the Gait protocol and what the controller reads ----
+    @property
+    def feet(self) -> np.ndarray:
+        return self._s.feet.copy()
+
+    @property
+    def modes(self) -> np.ndarray:
+        return self._s.modes.copy()
+
+    @property
+    def restrictedness_values(self) -> np.ndarray:
+        """Each leg's total R (Eq. 13) at its current foot position."""
+        return self._s.r.copy()
+
+    @property
+    def result(self):
+        """The current ``RestrictednessResult`` (R per parameter, scales)."""
+        return self._s.result
+
+    @property
+    def lru(self) -> list[int]:
+        """Legs (0-based) in the order they are checked, least recently swung first."""
+        return list(self._s.lru)
+
+    @property
+    def blocked(self) -> np.ndarray:
+        return self._s.blocked.copy()
+
+    @property
+    def dragged(self) -> np.ndarray:
+        """Stance legs held in place last cycle while the body moved (their feet slid)."""
+        return self._s.dragged.copy()
+
+    @property
+    def body_moved(self) -> BodyStep:
+        """The body's motion the stance feet made last cycle (zero while it waited)."""
+        return self._s.body_moved
+
+    @property
+    def walking(self) -> bool:
+        return self._walking or bool(np.any(self._s.modes == SWING))
+
+    @property
+    def pattern(self):
+        """The recognised ``tigerbug.convergence.Pattern`` or None."""
+        return self.detector.pattern
+
+    @property
+    def pattern_name(self) -> str:
+        return self.detector.name if self.walking else ''
+
+    @property
+    def converged_cycle(self) -> int:
+        """Cycle at which the current pattern was recognised (its 4th repetition), 0 if none."""
+        p = self.detector.pattern
+        return int(p.detected_at) if p is not None else 0
+
+    def set_params(self, params: GaitParams) -> None:
+        """New parameters from the next cycle on (a swing keeps its fraction of progress)."""
+        old = self.params.swing_distance
+        self.params = params
+        self.restrictedness.smoothing = params.smoothing
+        if params.swing_distance != old and old > 0.0:
+            self._s.progress *= params.swing_distance / old
+        self._preview = None
+
+    def max_travel_per_cycle(self) -> float:
+        """Largest foot travel per cycle the swing keeps up with (a swing of min_swing_cycles)."""
+        return self.params.swing_distance / max(self.params.min_swing_cycles, 1.0)
+
+    def output(self) -> GaitOutput:
+        s = self._s
+        return GaitOutput(s.feet.copy(), s.modes.copy(), s.r.copy(), _NAN6.copy())
+
+    # ---- one algorithm cycle ----
+    def step(self, body_step: BodyStep, commanded=None) -> GaitOutput:
+        """One algorithm cycle; the body moves by ``body_step``. ``commanded`` (optional): the
+        step asked for before the controller scaled it down to keep the feet in reach -- the
+        swings keep its pace and direction. A bool there (the controller's "stepping") is accepted
+        and changes nothing: the free gait lifts legs only when the body moves."""
+        pending, self._preview = self._preview, None
+        key = (body_step, commanded)
+        if pending is not None and pending[0] == key and pending[1] is self.params:
+            state = pending[2]
+        else:
+            state = self._advance(body_step, commanded)
+        self._commit(state, body_step)
+        return self.output()
+
+    def preview(self, body_step: BodyStep, commanded=None) -> GaitOutput:
+        """The output ``step(body_step, commanded)`` would give, without changing the gait."""
+        s = self._advance(body_step, commanded)
+        self._preview = ((body_step, commanded), self.params, s)
+        return GaitOutput(s.feet.copy(), s.modes.copy(), s.r.copy(), _NAN6.copy())
+
+    def _commit(self, s: _State, body_step: BodyStep) -> None:
+        self._s = s
+        self.cycle += 1
+        moving = not s.body_moved.is_zero()
+        self._walking = moving
+        if not moving and not np.any(s.modes == SWING):
+            self.detector.reset()           # standing: a walk that starts again starts afresh
+        self.detector.update(s.modes)
+
+    def _advance(self, body_step: BodyStep, commanded=None) -> _State:
+        p = self.params
+        if not isinstance(body_step, BodyStep) or not body_step.is_finite():
+            body_step = BodyStep()
+        pace = commanded if isinstance(commanded, BodyStep) and commanded.is_finite() else body_step
+        s = self._s.copy()
+        feet, modes = s.feet, s.modes
+        old_r = s.r
+
+        # The ground under each foot this cycle; the opposite of its motion is where swings aim.
+        ground = body_step.ground_motion(feet)
+        delta = ground - feet
+        delta[:, 2] = 0.0
+        aim = delta if pace is body_step else pace.ground_motion(feet) - feet
+        speed = np.hypot(aim[:, 0], aim[:, 1])
+        moving = speed > _TINY
+        if moving.any():
+            s.direction[moving, :2] = -aim[moving, :2] / speed[moving, None]
+        if s.lift_unknown.any():            # a swing taken over began ``progress`` behind the foot
+            k = s.lift_unknown
+            s.lift[k, :2] = feet[k, :2] - s.direction[k, :2] * s.progress[k, None]
+            s.lift_unknown = k & ~moving
+
+        # 1. stance -> swing, least recently used first (4.4.3, 4.5.1, 4.5.4).
+        stance = modes == STANCE
+        wants = stance & (old_r >= p.max_restrictedness - self.near_band) & (s.rising | s.blocked)
+        if wants.any():
+            air = [bool(m) for m in modes]
+            want = wants.tolist()
+            rr = old_r.tolist()
+            switched = []
+            for k in s.lru:
+                a, q = (k + 1) % LEG_COUNT, k - 1          # anterior, posterior (0-based)
+                if not want[k] or air[a] or air[q]:
+                    continue
+                if self.yield_ and any(
+                        want[j] and not air[j] and rr[j] > rr[k] + _YIELD_TOL
+                        and not air[(j + 1) % LEG_COUNT] and not air[j - 1]
+                        for j in (a, q % LEG_COUNT)):
+                    continue        # 4.4.3: a more restricted neighbour needs the swing more
+                if self.stagger and (k + 3) % LEG_COUNT in switched:
+                    continue
+                air[k] = True
+                switched.append(k)
+            if switched:
+                modes[switched] = SWING
+                s.progress[switched] = 0.0
+                s.lift[switched, :2] = feet[switched, :2]
+                s.lift[switched, 2] = self.ground_z
+                s.lift_unknown[switched] = False
+                s.rising[switched] = False
+                s.falling[switched] = False
+                s.just_landed[switched] = False
+                s.lru = tuple(k for k in s.lru if k not in switched) + tuple(switched)
+                stance = modes == STANCE
+
+        # 2. stance motion (4.5.2).
+        may_move = stance & ((old_r < p.max_restrictedness) | s.just_landed | s.falling)
+        blocked = stance & ~may_move
+        swinging = ~stance
+        unsafe = bool((swinging & swinging[ANTERIOR]).any())       # two neighbours in the air
+        if unsafe or (self.hold == 'body' and blocked.any()):
+            move = np.zeros(LEG_COUNT, dtype=bool)
+        else:
+            move = stance if self.hold == 'body' else may_move
+        new = np.where(move[:, None], ground, feet)
+        motion = np.where(move[:, None], delta, 0.0)
+
+        # 3. swing (4.5.3, Eq. 14).
+        landed = np.zeros(LEG_COUNT, dtype=bool)
+        if swinging.any():
+            d = p.swing_distance
+            fastest = d / max(p.min_swing_cycles, 1.0)
+            slowest = d / max(p.max_swing_cycles, 1.0)
+            rate = min(max(float(speed.max()), slowest), fastest)
+            prog = s.progress
+            left = d - prog
+            advance = np.minimum(rate, left)
+            frac = np.clip(advance / np.maximum(left, _TINY), 0.0, 1.0)
+            target = self._landing(s)
+            xy = feet[:, :2] + (target[:, :2] - feet[:, :2]) * frac[:, None]
+            prog_new = prog + advance
+            height = p.foot_height * np.sin(math.pi / d * np.clip(prog_new, 0.0, d))   # Eq. 14
+            sw3 = swinging[:, None]
+            motion[:, :2] = np.where(sw3, xy - feet[:, :2], motion[:, :2])
+            new[:, :2] = np.where(sw3, xy, new[:, :2])
+            new[:, 2] = np.where(swinging, self.ground_z + height, self.ground_z)
+            landed = swinging & (prog_new >= d - 1e-12)
+            s.progress = np.where(swinging & ~landed, prog_new, 0.0)
+            if landed.any():                              # back on the ground: stance (4.4.3)
+                new[landed, 2] = self.ground_z
+                modes[landed] = STANCE
+        else:
+            new[:, 2] = self.ground_z
+
+        # Restrictedness of the new pose (Eq. 13) and its trend (4.5.1).
+        result = self.restrictedness.of_feet(new, motion, modes)
+        r = result.total
+        diff = r - old_r
+        up = move & (diff > _TINY)
+        down = move & (diff < -_TINY)
+        s.rising = (s.rising & ~down | up) & ~landed
+        s.falling = np.where(move, down, s.falling) & ~landed
+        s.just_landed = (s.just_landed & ~move) | landed
+        s.blocked = blocked & ~swinging
+        if unsafe or not move.any():
+            s.body_moved = BodyStep()
+            s.dragged = np.zeros(LEG_COUNT, dtype=bool)
+        else:
+            s.body_moved = body_step
+            s.dragged = stance & ~move if not body_step.is_zero() else np.zeros(LEG_COUNT, dtype=bool)
+        s.feet = new
+        s.r = r.copy()
+        s.result = result
+        return s
+
+    def _landing(self, s: _State) -> np.ndarray:
+        """Touch-down point of each leg's swing: ``swing_distance`` from its lift point along the
+        direction of travel (4.5.3), pulled back to within ``reach`` of home."""
+        target = s.lift + s.direction * self.params.swing_distance
+        off = target[:, :2] - self.home[:, :2]
+        dist = np.hypot(off[:, 0], off[:, 1])
+        far = dist > self.reach
+        if far.any():
+            target[far, :2] = self.home[far, :2] + off[far] * (self.reach / dist[far])[:, None]
+        target[:, 2] = self.ground_z
+        return target
+
+    def _progress_from_height(self, height: np.ndarray) -> np.ndarray:
+        """A swing taken over from another gait: where Eq. 14 puts its height, on the descending
+        half (it lands as soon as it can); a swing foot on the ground starts a new swing."""
+        d, a = self.params.swing_distance, self.params.foot_height
+        h = np.clip(np.asarray(height, dtype=float) / a, 0.0, 1.0) if a > 0 else \
+            np.zeros(LEG_COUNT)
+        prog = d - d / math.pi * np.arcsin(h)
+        prog[h <= 1e-9] = 0.0
+        return prog
+
+
+__all__ = ['FreeGait', 'HOLDS', 'DEFAULT_NEAR_BAND', 'DEFAULT_REACH']

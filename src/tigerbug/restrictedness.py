@@ -1,0 +1,267 @@
+"""Restrictedness of a leg (thesis 4.4): how little freedom a leg has left to move.
+
+Per parameter (Equation 11, with the smoothing of Equation 12)::
+
+    R_ik = exp(eps * (q_k - q_k,max))    for q_k >  (q_k,max + q_k,min) / 2
+    R_ik = exp(-eps * (q_k - q_k,min))   for q_k <= (q_k,max + q_k,min) / 2
+    eps  = -ln(smoothing) / dq_k         dq_k = (q_k,max - q_k,min) / 2
+
+so R_ik is ``smoothing`` (0.1 in the thesis) at the centre of the parameter's range, 1 at either
+limit, and keeps growing beyond it. (The thesis writes eps = ln(0.1)/dq; taken literally that
+is negative and R would be 10 at the centre, so eps is its magnitude here, and dq is the half
+range: that is what makes "a minimum value of 0.1 for any restrictedness parameter", 5.3.1.)
+
+A leg's total (Equation 13) is R_i = sum_k s_k,m * R_ik with scale factors s_k,m.
+
+The parameters are a table: each ``RestrictednessParameter`` is (name, minimum, maximum, how to read
+its value for the six legs, how to scale it). Adding a sensor, e.g. a foot force R(f) (4.4.2,
+6.2.2 point 3), is adding one entry; nothing else changes.
+
+TigerBug's table (4.4.2, 5.3.1): the hip, knee and ankle servo angles against their Table 1
+limits, and the Euclidean distances from the foot to the anterior and the posterior neighbour's
+foot. Of the two distances only the one the leg is moving towards counts (4.4 after Eq. 13: the
+one it moves away from gets s = 0), so a leg has four parameters and a minimum total of 0.4.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from .kinematics import inverse_kinematics
+from .model import LEG_COUNT, TIGERBUG, RobotModel
+
+#: Index of each leg's anterior (k+1) and posterior (k-1) neighbour, 0-based (4.2.3).
+ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])
+POSTERIOR = np.array([(k - 1) % LEG_COUNT for k in range(LEG_COUNT)])
+
+DEFAULT_SMOOTHING = 0.1     # Eq. 12, "the model used exclusively during this research" (Fig. 14)
+
+
+def parameter_restrictedness(q, q_min, q_max, smoothing: float = DEFAULT_SMOOTHING) -> np.ndarray:
+    """Equations 11 and 12: restrictedness of one parameter, elementwise.
+
+    ``smoothing`` in (0, 1) is the value inside ln() of Eq. 12 and R at the range's centre."""
+    if not 0.0 < smoothing < 1.0:
+        raise ValueError(f'smoothing must be in (0, 1), got {smoothing}')
+    q = np.asarray(q, dtype=float)
+    q_min = np.asarray(q_min, dtype=float)
+    q_max = np.asarray(q_max, dtype=float)
+    half = (q_max - q_min) / 2.0                         # dq_k of Eq. 12
+    if np.any(half <= 0):
+        raise ValueError('a restrictedness parameter needs maximum > minimum')
+    eps = -math.log(smoothing) / half                    # Eq. 12 (magnitude)
+    mid = (q_max + q_min) / 2.0
+    # Eq. 11, both branches at once: q > centre: eps (q - q_max) = eps (|q - mid| - half);
+    # q <= centre: -eps (q - q_min) = eps (|q - mid| - half).
+    return np.exp(eps * (np.abs(q - mid) - half))
+
+
+@dataclass
+class LegReadings:
+    """Everything a parameter may read, for all six legs (row k = leg k+1).
+
+    ``motion`` is each foot's displacement in the body frame over the last cycle (stance: the
+    ground moving under the body; swing: the swing's horizontal progress); it decides which
+    neighbour a leg is moving towards. ``sensors`` holds any further inputs by name, e.g.
+    ``sensors['foot_force']`` (6,) in newtons."""
+    feet: np.ndarray                         # (6, 3) m, neutral body frame
+    angles: np.ndarray                       # (6, 3) servo angles hip, knee, ankle (rad)
+    motion: np.ndarray | None = None         # (6, 3) m
+    modes: np.ndarray | None = None          # (6,) STANCE / SWING
+    sensors: Mapping[str, np.ndarray] = field(default_factory=dict)
+    cache: dict = field(default_factory=dict, repr=False)   # values shared by readers of one call
+
+
+Reader = Callable[[LegReadings], np.ndarray]
+Scaler = Callable[[LegReadings], np.ndarray]
+
+
+_ONES = np.ones(LEG_COUNT)
+_ONES.flags.writeable = False
+
+
+def _ones(readings: LegReadings) -> np.ndarray:
+    return _ONES
+
+
+@dataclass(frozen=True)
+class RestrictednessParameter:
+    """One row of the parameter table: a named quantity with its limits (Eq. 11), how to read it
+    for the six legs from ``LegReadings`` and its scale factor s_k,m of Eq. 13 (default 1)."""
+    name: str
+    minimum: float
+    maximum: float
+    read: Reader
+    scale: Scaler = _ones
+
+    def __post_init__(self):
+        if not (math.isfinite(self.minimum) and math.isfinite(self.maximum)
+                and self.maximum > self.minimum):
+            raise ValueError(f'{self.name}: need finite minimum < maximum')
+
+
+# ---- readers and scales of TigerBug's five parameters (4.4.2) ----
+
+def _joint(index: int) -> Reader:
+    def read(r: LegReadings) -> np.ndarray:
+        return r.angles[:, index]
+    return read
+
+
+def _neighbour_distance(neighbour: np.ndarray) -> Reader:
+    def read(r: LegReadings) -> np.ndarray:
+        d = r.feet[neighbour] - r.feet
+        return np.sqrt(np.einsum('ij,ij->i', d, d))
+    return read
+
+
+def approach_rates(readings: LegReadings) -> tuple[np.ndarray, np.ndarray]:
+    """How fast each foot's own motion closes in on its anterior and its posterior neighbour's foot
+    (m per cycle, positive = moving towards): motion . unit(neighbour - foot), horizontally."""
+    if readings.motion is None:
+        z = np.zeros(LEG_COUNT)
+        return z, z
+    m = readings.motion[:, :2]
+    to_a = readings.feet[ANTERIOR, :2] - readings.feet[:, :2]
+    to_p = readings.feet[POSTERIOR, :2] - readings.feet[:, :2]
+    rate_a = np.einsum('ij,ij->i', m, to_a) / np.maximum(np.hypot(to_a[:, 0], to_a[:, 1]), 1e-9)
+    rate_p = np.einsum('ij,ij->i', m, to_p) / np.maximum(np.hypot(to_p[:, 0], to_p[:, 1]), 1e-9)
+    return rate_a, rate_p
+
+
+def towards_scales(readings: LegReadings, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+    """s_k,m of the anterior and the posterior foot distance (4.4, after Eq. 13).
+
+    The neighbour the leg approaches faster gets 1, the other 0 (it is moving away from it, or at
+    least less towards it), so one distance always counts. An exact tie (leg 1 walking along x
+    approaches legs 2 and 6 alike) and a leg that does not move split it 0.5 / 0.5."""
+    cached = readings.cache.get('towards_scales')
+    if cached is not None:
+        return cached
+    rate_a, rate_p = approach_rates(readings)
+    diff = rate_a - rate_p
+    s_a = np.where(diff > tol, 1.0, np.where(diff < -tol, 0.0, 0.5))
+    readings.cache['towards_scales'] = out = (s_a, 1.0 - s_a)
+    return out
+
+
+def _anterior_scale(r: LegReadings) -> np.ndarray:
+    return towards_scales(r)[0]
+
+
+def _posterior_scale(r: LegReadings) -> np.ndarray:
+    return towards_scales(r)[1]
+
+
+#: Neighbour foot distance limits (m). The minimum keeps feet (and the shins above them) apart;
+#: the maximum is chosen so that the range's centre is the standing distance (0.239 m: six feet
+#: 60 deg apart on a 0.239 m circle), where R is at its minimum like the joints at their centres.
+FOOT_DISTANCE_MIN = 0.10
+
+
+def standing_foot_distance(model: RobotModel = TIGERBUG) -> float:
+    from .kinematics import foot_positions
+    from .model import STANDING_ANGLES
+    feet = foot_positions(STANDING_ANGLES, model)
+    return float(np.linalg.norm(feet[1] - feet[0]))
+
+
+def tigerbug_parameters(model: RobotModel = TIGERBUG,
+                        distance_min: float = FOOT_DISTANCE_MIN,
+                        distance_max: float | None = None) -> tuple[RestrictednessParameter, ...]:
+    """The thesis' parameter table (4.4.2, 5.3.1): R(theta1), R(theta2), R(theta3), R(a), R(p)."""
+    lo, hi = model.lower_limits, model.upper_limits
+    if distance_max is None:
+        distance_max = 2.0 * standing_foot_distance(model) - distance_min
+    return (
+        RestrictednessParameter('hip', float(lo[0]), float(hi[0]), _joint(0)),
+        RestrictednessParameter('knee', float(lo[1]), float(hi[1]), _joint(1)),
+        RestrictednessParameter('ankle', float(lo[2]), float(hi[2]), _joint(2)),
+        RestrictednessParameter('anterior', distance_min, distance_max,
+                                _neighbour_distance(ANTERIOR), _anterior_scale),
+        RestrictednessParameter('posterior', distance_min, distance_max,
+                                _neighbour_distance(POSTERIOR), _posterior_scale),
+    )
+
+
+@dataclass
+class RestrictednessResult:
+    total: np.ndarray                   # (6,) R_i of Eq. 13
+    per_parameter: np.ndarray           # (n, 6) R_ik of Eq. 11 (unscaled)
+    scales: np.ndarray                  # (n, 6) s_k,m
+    names: tuple[str, ...]
+
+    def of(self, name: str) -> np.ndarray:
+        return self.per_parameter[self.names.index(name)]
+
+
+class Restrictedness:
+    """Equation 13 over a parameter table. ``smoothing`` is Eq. 12's value (0.1 by default)."""
+
+    def __init__(self, parameters: Sequence[RestrictednessParameter] | None = None,
+                 smoothing: float = DEFAULT_SMOOTHING, model: RobotModel = TIGERBUG):
+        self.model = model
+        self.parameters = tuple(parameters) if parameters is not None else tigerbug_parameters(model)
+        names = [p.name for p in self.parameters]
+        if len(set(names)) != len(names):
+            raise ValueError(f'duplicate restrictedness parameter names: {names}')
+        self.names = tuple(names)
+        self._mins = np.array([p.minimum for p in self.parameters])[:, None]
+        self._maxs = np.array([p.maximum for p in self.parameters])[:, None]
+        self._mid = (self._mins + self._maxs) / 2.0
+        self._half = (self._maxs - self._mins) / 2.0
+        self.smoothing = smoothing          # validated by the setter (sets eps)
+
+    @property
+    def smoothing(self) -> float:
+        return self._smoothing
+
+    @smoothing.setter
+    def smoothing(self, value: float) -> None:
+        if not (isinstance(value, (int, float)) and 0.0 < value < 1.0):
+            raise ValueError(f'smoothing must be in (0, 1), got {value!r}')
+        self._smoothing = float(value)
+        self._eps = -math.log(self._smoothing) / self._half          # Eq. 12
+
+    def with_parameter(self, parameter: RestrictednessParameter) -> 'Restrictedness':
+        """A copy with one more table entry (e.g. a foot force sensor)."""
+        return Restrictedness(self.parameters + (parameter,), self._smoothing, self.model)
+
+    def minimum_total(self, scales: np.ndarray | None = None) -> float:
+        """The least total R a leg can have: smoothing times the summed scales (0.4 for TigerBug)."""
+        if scales is None:
+            # every always-on parameter plus one of the two distances
+            return self._smoothing * (len(self.parameters) - 1)
+        return self._smoothing * float(np.sum(scales))
+
+    def evaluate(self, readings: LegReadings) -> RestrictednessResult:
+        n = len(self.parameters)
+        values = np.empty((n, LEG_COUNT))
+        scales = np.empty((n, LEG_COUNT))
+        for i, p in enumerate(self.parameters):
+            values[i] = p.read(readings)
+            scales[i] = p.scale(readings)
+        per = np.exp(self._eps * (np.abs(values - self._mid) - self._half))     # Eq. 11
+        total = np.sum(scales * per, axis=0)            # Eq. 13
+        return RestrictednessResult(total, per, scales, self.names)
+
+    def of_feet(self, feet: np.ndarray, motion: np.ndarray | None = None,
+                modes: np.ndarray | None = None,
+                sensors: Mapping[str, np.ndarray] | None = None) -> RestrictednessResult:
+        """Restrictedness of foot positions: the joint angles come from the inverse kinematics."""
+        angles = inverse_kinematics(feet, self.model).angles
+        return self.evaluate(LegReadings(feet, angles, motion, modes, dict(sensors or {})))
+
+
+def parameter_table(r: Restrictedness) -> list[tuple[str, float, float]]:
+    """(name, minimum, maximum) of each entry, for reports."""
+    return [(p.name, p.minimum, p.maximum) for p in r.parameters]
+
+
+__all__ = ['ANTERIOR', 'POSTERIOR', 'DEFAULT_SMOOTHING', 'FOOT_DISTANCE_MIN', 'LegReadings',
+           'Restrictedness', 'RestrictednessParameter', 'RestrictednessResult', 'approach_rates',
+           'parameter_restrictedness', 'parameter_table', 'standing_foot_distance',
+           'tigerbug_parameters', 'towards_scales']
