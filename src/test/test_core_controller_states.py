@@ -251,3 +251,18 @@ def test_invalid_configurations_are_refused_with_a_reason():
     with pytest.raises(ValueError):
         c.configure(bad[3][0])
     assert c.config == ok
+
+
+def test_standing_height_change_moves_the_body_smoothly():
+    r = standing()
+    r.c.configure(replace(r.c.config, standing_height=0.09))
+    r.tick(100, cmd=(0.05, 0.0, 0.0))
+    out = r.tick(100)
+    assert out.state == 'standing'
+    stance = out.modes == STANCE
+    np.testing.assert_allclose(out.feet_body[stance, 2], -0.09, atol=1e-9)
+    assert r.max_joint_step() < SERVO_STEP
+    r.c.request_sit()
+    r.until('resting', limit=600)
+    np.testing.assert_allclose(r.outs[-1].angles, inverse_kinematics(resting_feet(0.04)).angles, atol=1e-9)
+    assert r.max_joint_step() < SERVO_STEP

@@ -16,11 +16,18 @@ A factory is called as ``factory(feet, modes, params, model, **kw)`` with
             the neutral frame: the stance feet's z) -- a gait must accept it
 
 and returns an object with the ``tigerbug.gait.base.Gait`` protocol: ``name``, ``feet``,
-``modes``, ``step(BodyStep) -> GaitOutput``; the controller also uses, when present,
-``set_params(GaitParams)`` (else it assigns ``.params``), ``cycle``, ``body_moved`` (the BodyStep
-the stance feet really made), ``preview(BodyStep)`` (output without committing; else the
-controller steps a deep copy), ``max_travel_per_cycle()``, ``pattern_name``, ``converged_cycle``
-and ``restrictedness`` in the GaitOutput.
+``modes``, ``step(BodyStep) -> GaitOutput``, plus ``ground_z`` (float attribute). The gait
+controller (tigerbug.controller) also uses, when present:
+
+    set_params(GaitParams)        new parameters between cycles (else it assigns ``.params``)
+    cycle                         algorithm cycles since the gait started (GaitState.cycle)
+    body_moved                    the BodyStep the stance feet really made last cycle
+    preview(step, commanded)      the output of ``step(step, commanded)`` without committing it,
+                                  and ``step(step, commanded)``; ``commanded`` is the step before
+                                  the workspace scaling (else the controller steps a deep copy)
+    max_travel_per_cycle()        m: the fastest foot travel the gait can swing for
+    walking, pattern_name / pattern, converged_cycle   for GaitState
+    GaitOutput.restrictedness, GaitOutput.phase          for GaitState
 
 A class with the constructor ``Cls(feet, modes, params=None, model=TIGERBUG, *, ground_z=None,
 ...)`` is itself such a factory. The free gait is registered with one line:
@@ -54,6 +61,7 @@ def _lazy(module: str, attr: str) -> Callable:
 
 #: name -> factory(feet, modes, params, model, **kw)
 GAITS: dict[str, Callable] = {name: _periodic(name) for name in PATTERNS}
+GAITS['free'] = _lazy('tigerbug.gait.free', 'FreeGait')
 
 
 def gait_names() -> tuple[str, ...]:
