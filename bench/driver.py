@@ -72,6 +72,46 @@ def scheduler_baseline(seconds: float = 1.0) -> tuple[float, float, float]:
     return pct(over, 50) * 1e3, pct(over, 99) * 1e3, max(over) * 1e3
 
 
+ECHO = """
+import time, rclpy
+from sensor_msgs.msg import JointState
+rclpy.init()
+node = rclpy.create_node('bench_echo')
+pub = node.create_publisher(JointState, 'bench_pong', 10)
+def on_ping(m):
+    m.velocity = [time.monotonic()]
+    pub.publish(m)
+node.create_subscription(JointState, 'bench_ping', on_ping, 10)
+try:
+    rclpy.spin(node)
+except BaseException:
+    pass
+"""
+
+
+def dds_baseline(probe, env, n: int = 300, rate_hz: float = 50.0):
+    """rclpy publish -> rclpy callback in another process (no driver): p50, p99, max in ms."""
+    from sensor_msgs.msg import JointState
+    echo = NodeProcess([sys.executable, '-c', ECHO], env=env, name='bench_echo')
+    try:
+        got = probe.subscribe(JointState, 'bench_pong')
+        pub = probe.publisher(JointState, 'bench_ping')
+        if not probe.wait_for(lambda: pub.get_subscription_count() > 0 and
+                              probe.node.count_publishers('bench_pong') > 0, 30):
+            return float('nan'), float('nan'), float('nan')
+        probe.spin_for(0.5)
+        lat = []
+        for _ in range(n):
+            k = len(got)
+            pub.publish(JointState(name=['t'], position=[time.monotonic()]))
+            if probe.wait_for(lambda: len(got) > k, 1.0):
+                lat.append(got[-1].velocity[0] - got[-1].position[0])
+            time.sleep(1.0 / rate_hz)
+        return pct(lat, 50) * 1e3, pct(lat, 99) * 1e3, max(lat) * 1e3
+    finally:
+        echo.stop()
+
+
 def cpu_pressure() -> str:
     try:
         with open('/proc/pressure/cpu') as f:
@@ -166,6 +206,9 @@ def main() -> int:
         b50, b99, bmax = scheduler_baseline()
         print(f'scheduler baseline (sleep 2 ms overshoot): p50 {b50:.2f} ms, p99 {b99:.2f} ms, '
               f'max {bmax:.2f} ms; CPU pressure {cpu_pressure()}')
+        d50, d99, dmax = dds_baseline(probe, lease.env())
+        print(f'DDS baseline (publish -> rclpy callback in another process, no driver): p50 {d50:.2f} ms, '
+              f'p99 {d99:.2f} ms, max {dmax:.2f} ms')
         print(f'18-servo group: {len(full)} bytes = {p.wire_time(len(full), args.baud) * 1e3:.2f} ms '
               f'-> line limit {line_limit:.1f} groups/s; servo frame 50 Hz; rate target >= {target_rate:.1f}/s')
         print()
