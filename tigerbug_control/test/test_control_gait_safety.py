@@ -156,3 +156,14 @@ def test_integer_rate_parameters_validated_diagnostics(gait_controller, gait_che
     assert {'period_mean_ms', 'jitter_p99_ms', 'cycles', 'state'} <= set(keys)
     assert keys['rate_hz'] == '50' and keys['gait'] == 'tripod'
     assert float(keys['period_mean_ms']) > 0.0 and float(keys['jitter_p99_ms']) >= 0.0
+
+
+def test_invalid_start_parameters_fall_back_to_the_defaults(gait_controller):
+    from rcl_interfaces.srv import GetParameters
+    node = gait_controller('standing_height:=0.14', 'stride_length:=0.1', stand=False)
+    node.proc.wait_for_output(r'parameters rejected .*workspace.*; using the defaults', timeout=30.0)
+    node.wait_state('standing', timeout=30.0)
+    req = GetParameters.Request(names=['standing_height', 'stride_length'])
+    values = node.probe.call(GetParameters, 'gait_controller/get_parameters', req, timeout=20.0).values
+    assert [v.double_value for v in values] == [pytest.approx(0.106), pytest.approx(0.05)]
+    assert node.samples()[-1].feet[:, 2] == pytest.approx(-0.106)

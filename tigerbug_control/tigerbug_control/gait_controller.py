@@ -97,9 +97,10 @@ class GaitController(Node):
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
         cfg = config_from(self.params.as_dict())
         reason = validate_config(cfg)
-        if reason:
+        invalid_start = bool(reason)
+        if invalid_start:
             self.get_logger().error(f'parameters rejected ({reason}); using the defaults')
-            cfg = ControllerConfig()
+            cfg = config_from({p.name: p.default for p in PARAMS})
         self.ctl = Controller(cfg)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.pub_joints = self.create_publisher(JointState, 'joint_targets', 10)
@@ -130,6 +131,9 @@ class GaitController(Node):
         self._make_timer(cfg.rate_hz)
         self.diagnostics = Diagnostics(self, self._report)
         self._last_out = None
+        if invalid_start:           # show what is in use: the defaults
+            self.set_parameters_atomically([Parameter(p.name, value=p.default) for p in PARAMS
+                                            if not p.read_only and self.params.as_dict()[p.name] != p.default])
         self.get_logger().info(
             f'gait_controller: gait {cfg.gait}, {cfg.rate_hz:g} Hz, resting; '
             f'{"will stand once joint_targets has a subscriber" if self._auto_stand else "call ~/stand to rise"}')
