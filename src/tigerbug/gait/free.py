@@ -56,6 +56,7 @@ from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness
 from ..workspace import home_feet
 from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams
+from .swing import swing_height
 
 HOLDS = ('leg', 'body')
 DEFAULT_NEAR_BAND = 0.15        # "near the maximum" (4.4.3): within this much R below it
@@ -70,7 +71,8 @@ class _State:
     """Everything that changes from cycle to cycle (copied, then advanced, then committed)."""
     feet: np.ndarray            # (6, 3) neutral body frame
     modes: np.ndarray           # (6,) uint8
-    progress: np.ndarray        # (6,) m of swing covered (Eq. 14's argument)
+    progress: np.ndarray        # (6,) fraction of the swing covered, 0..1
+    share: np.ndarray           # (6,) each foot's speed over the fastest foot's (arcs: inner < 1)
     lift: np.ndarray            # (6, 3) where each swing began
     lift_unknown: np.ndarray    # (6,) bool: a swing taken over, its lift point not yet placed
     direction: np.ndarray       # (6, 3) unit direction of travel of each foot in swing
@@ -129,9 +131,8 @@ class FreeGait:
         self.ground_z = float(ground_z)
         self.home = home_feet(model, self.ground_z)
         feet[stance, 2] = self.ground_z                 # stance feet are on the ground
-        d = self.params.swing_distance
         if swing_progress is not None:
-            progress = np.clip(np.array(list(swing_progress), dtype=float).reshape(LEG_COUNT), 0.0, d)
+            progress = np.clip(np.array(list(swing_progress), dtype=float).reshape(LEG_COUNT), 0.0, 1.0)
         else:
             progress = self._progress_from_height(feet[:, 2] - self.ground_z)
         progress[stance] = 0.0
@@ -143,7 +144,8 @@ class FreeGait:
         direction = np.tile([1.0, 0.0, 0.0], (LEG_COUNT, 1))     # until the first command
         result = self.restrictedness.of_feet(feet, None, modes)
         false6 = np.zeros(LEG_COUNT, dtype=bool)
-        self._s = _State(feet, modes, progress, lift, ~stance, direction, result.total.copy(),
+        self._s = _State(feet, modes, progress, np.ones(LEG_COUNT), lift, ~stance, direction,
+                         result.total.copy(),
                          false6.copy(), false6.copy(), false6.copy(), false6.copy(), order,
                          BodyStep(), false6.copy(), result)
         self._preview = None
@@ -177,7 +179,18 @@ class FreeGait:
 
     @property
     def blocked(self) -> np.ndarray:
+        """Stance legs over the maximum that may not move (4.5.2), as of the last cycle."""
         return self._s.blocked.copy()
+
+    @property
+    def swing_progress(self) -> np.ndarray:
+        """Fraction of its swing each leg has covered (0 in stance)."""
+        return self._s.progress.copy()
+
+    @property
+    def lift_points(self) -> np.ndarray:
+        """Where each leg's current (or last) swing began, neutral body frame."""
+        return self._s.lift.copy()
 
     @property
     def dragged(self) -> np.ndarray:
@@ -210,11 +223,8 @@ class FreeGait:
 
     def set_params(self, params: GaitParams) -> None:
         """New parameters from the next cycle on (a swing keeps its fraction of progress)."""
-        old = self.params.swing_distance
         self.params = params
         self.restrictedness.smoothing = params.smoothing
-        if params.swing_distance != old and old > 0.0:
-            self._s.progress *= params.swing_distance / old
         self._preview = None
 
     def max_travel_per_cycle(self) -> float:
@@ -249,7 +259,7 @@ class FreeGait:
     def _commit(self, s: _State, body_step: BodyStep) -> None:
         self._s = s
         self.cycle += 1
-        moving = not s.body_moved.is_zero()
+        moving = isinstance(body_step, BodyStep) and not body_step.is_zero()
         self._walking = moving
         if not moving and not np.any(s.modes == SWING):
             self.detector.reset()           # standing: a walk that starts again starts afresh
@@ -270,12 +280,15 @@ class FreeGait:
         delta[:, 2] = 0.0
         aim = delta if pace is body_step else pace.ground_motion(feet) - feet
         speed = np.hypot(aim[:, 0], aim[:, 1])
+        fastest_foot = float(speed.max())
         moving = speed > _TINY
         if moving.any():
             s.direction[moving, :2] = -aim[moving, :2] / speed[moving, None]
+            s.share = speed / fastest_foot
         if s.lift_unknown.any():            # a swing taken over began ``progress`` behind the foot
             k = s.lift_unknown
-            s.lift[k, :2] = feet[k, :2] - s.direction[k, :2] * s.progress[k, None]
+            back = s.progress[k] * p.swing_distance * s.share[k]
+            s.lift[k, :2] = feet[k, :2] - s.direction[k, :2] * back[:, None]
             s.lift_unknown = k & ~moving
 
         # 1. stance -> swing, least recently used first (4.4.3, 4.5.1, 4.5.4).
@@ -327,22 +340,33 @@ class FreeGait:
         landed = np.zeros(LEG_COUNT, dtype=bool)
         if swinging.any():
             d = p.swing_distance
+            # The fastest foot's swing covers d at the stance feet's pace, within the swing-time
+            # bounds; every swing advances by the same fraction (a slower foot, on the inside of
+            # an arc, swings proportionally less far: all stance strokes then take equally long).
             fastest = d / max(p.min_swing_cycles, 1.0)
             slowest = d / max(p.max_swing_cycles, 1.0)
-            rate = min(max(float(speed.max()), slowest), fastest)
+            du = min(max(fastest_foot, slowest), fastest) / d
             prog = s.progress
-            left = d - prog
-            advance = np.minimum(rate, left)
+            left = 1.0 - prog
+            advance = np.minimum(du, left)
             frac = np.clip(advance / np.maximum(left, _TINY), 0.0, 1.0)
             target = self._landing(s)
-            xy = feet[:, :2] + (target[:, :2] - feet[:, :2]) * frac[:, None]
+            step_xy = (target[:, :2] - feet[:, :2]) * frac[:, None]
+            # a re-aimed swing (the command turned) speeds up at most to twice its pace: if its
+            # new landing point is further, the foot lands short of it
+            cap = 2.0 * du * d
+            n = np.hypot(step_xy[:, 0], step_xy[:, 1])
+            over = n > cap
+            if over.any():
+                step_xy[over] *= (cap / n[over])[:, None]
+            xy = feet[:, :2] + step_xy
             prog_new = prog + advance
-            height = p.foot_height * np.sin(math.pi / d * np.clip(prog_new, 0.0, d))   # Eq. 14
+            height = swing_height(prog_new * d, d, p.foot_height)                   # Eq. 14
             sw3 = swinging[:, None]
             motion[:, :2] = np.where(sw3, xy - feet[:, :2], motion[:, :2])
             new[:, :2] = np.where(sw3, xy, new[:, :2])
             new[:, 2] = np.where(swinging, self.ground_z + height, self.ground_z)
-            landed = swinging & (prog_new >= d - 1e-12)
+            landed = swinging & (prog_new >= 1.0 - 1e-12)
             s.progress = np.where(swinging & ~landed, prog_new, 0.0)
             if landed.any():                              # back on the ground: stance (4.4.3)
                 new[landed, 2] = self.ground_z
@@ -372,9 +396,10 @@ class FreeGait:
         return s
 
     def _landing(self, s: _State) -> np.ndarray:
-        """Touch-down point of each leg's swing: ``swing_distance`` from its lift point along the
-        direction of travel (4.5.3), pulled back to within ``reach`` of home."""
-        target = s.lift + s.direction * self.params.swing_distance
+        """Touch-down point of each leg's swing: ``swing_distance`` (times the foot's share of the
+        fastest foot's speed) from its lift point along its direction of travel (4.5.3), pulled
+        back to within ``reach`` of home."""
+        target = s.lift + s.direction * (self.params.swing_distance * s.share)[:, None]
         off = target[:, :2] - self.home[:, :2]
         dist = np.hypot(off[:, 0], off[:, 1])
         far = dist > self.reach
@@ -386,10 +411,10 @@ class FreeGait:
     def _progress_from_height(self, height: np.ndarray) -> np.ndarray:
         """A swing taken over from another gait: where Eq. 14 puts its height, on the descending
         half (it lands as soon as it can); a swing foot on the ground starts a new swing."""
-        d, a = self.params.swing_distance, self.params.foot_height
+        a = self.params.foot_height
         h = np.clip(np.asarray(height, dtype=float) / a, 0.0, 1.0) if a > 0 else \
             np.zeros(LEG_COUNT)
-        prog = d - d / math.pi * np.arcsin(h)
+        prog = 1.0 - np.arcsin(h) / math.pi
         prog[h <= 1e-9] = 0.0
         return prog
 
