@@ -95,10 +95,10 @@ def test_dry_run_shows_ros2_run_command_lines_with_ros_args(prefix, tmp_path):
 
 
 def test_port_goes_to_the_driver_and_teleop_is_in_the_foreground(prefix):
-    specs = tigerbug_graph(port='/dev/ttyACM3', teleop=True, ament_prefix_path=str(prefix))
+    specs = tigerbug_graph(port='/dev/ttyACM3', teleop=True, on_exit='relax', ament_prefix_path=str(prefix))
     by_name = {s.name: s for s in specs}
     assert 'virtual_tigerbug' not in by_name
-    assert by_name['ssc32_driver'].command[-2:] == ['-p', 'port:=/dev/ttyACM3']
+    assert by_name['ssc32_driver'].command[-4:] == ['-p', 'port:=/dev/ttyACM3', '-p', 'on_exit:=relax']
     assert by_name['teleop_keyboard'].foreground and not by_name['gait_controller'].foreground
     assert by_name['teleop_keyboard'].stage < by_name['gait_controller'].stage < by_name['ssc32_driver'].stage
 

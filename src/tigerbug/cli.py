@@ -36,6 +36,8 @@ def _parser() -> argparse.ArgumentParser:
     up.add_argument('--namespace', metavar='NS', help='namespace of every node and topic (-r __ns:=/NS)')
     up.add_argument('--record', metavar='DIR', help='also record the graph\'s topics to the bag DIR')
     up.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap', help='bag storage of --record')
+    up.add_argument('--on-exit', choices=('hold', 'relax'),
+                    help='what the servos do when the graph stops (ssc32_driver `on_exit`; default: hold)')
     up.add_argument('-p', '--param', action='append', default=[], metavar='[NODE:]NAME:=VALUE',
                     help='a node parameter (every node without NODE:), e.g. -p gait_controller:rate_hz:=50')
     up.add_argument('--max-restarts', type=int, default=5, metavar='N',
@@ -125,7 +127,8 @@ def cmd_up(args) -> int:
         try:
             specs = tigerbug_graph(sim=args.sim, port=args.port, gait=args.gait, teleop=args.teleop,
                                    params_file=args.params, namespace=args.namespace, record=args.record,
-                                   params=args.param, record_storage=args.storage, workdir=workdir)
+                                   params=args.param, record_storage=args.storage, workdir=workdir,
+                                   on_exit=args.on_exit)
         except (ExecutableNotFound, ValueError) as exc:
             return refuse(str(exc))
         if args.dry_run:

@@ -479,7 +479,8 @@ def parse_node_param(text: str) -> tuple[str | None, str, str]:
 def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | None = None,
                    teleop: bool = False, params_file: str | None = None, namespace: str | None = None,
                    record: str | None = None, params: Sequence[str] = (), workdir: str | None = None,
-                   record_storage: str = 'mcap', ament_prefix_path: str | None = None) -> list[NodeSpec]:
+                   record_storage: str = 'mcap', ament_prefix_path: str | None = None,
+                   on_exit: str | None = None) -> list[NodeSpec]:
     """The NodeSpecs of `tigerbug up`, in start order. Raises ExecutableNotFound / ValueError.
 
     With ``sim`` the virtual TigerBug creates its SSC-32 pseudo-terminal at ``<workdir>/ssc32``
@@ -510,6 +511,8 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
         driver_params['port'] = link
     elif port:
         driver_params['port'] = port
+    if on_exit:
+        driver_params['on_exit'] = on_exit       # the servos at shutdown: hold the pose or relax
     if record:
         command = [sys.executable, '-m', 'tigerbug.cli', 'record', os.path.abspath(record), '--storage', record_storage]
         if normalize_namespace(namespace):

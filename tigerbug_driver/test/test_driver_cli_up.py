@@ -3,7 +3,8 @@
 Brings up virtual_tigerbug, ssc32_driver (on the virtual robot's pseudo-terminal),
 posture_controller and gait_controller with the installed `tigerbug` command, walks with cmd_vel
 (odom must move), SIGKILLs the gait controller (it must be restarted and walk again), then SIGINTs
-the command: every node must exit with status 0 within a few seconds.
+the command: every node must exit with status 0 within a few seconds, and the servos end as
+configured (--on-exit relax: the virtual robot, stopped after the driver, sinks onto its belly).
 """
 import math
 import os
@@ -58,7 +59,8 @@ def walk(probe, pub, odom, seconds, vx=0.06):
 
 
 def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_domain, ros_probe, tmp_path):
-    up = NodeProcess([tigerbug_exe(), 'up', '--sim', '--gait', 'tripod'], env=ros_domain.env(), name='up')
+    up = NodeProcess([tigerbug_exe(), 'up', '--sim', '--gait', 'tripod', '--on-exit', 'relax'],
+                     env=ros_domain.env(), name='up')
     try:
         for name in NODES:
             up.wait_for_output(rf'started {name} \(pid \d+\)', timeout=60)
@@ -86,11 +88,19 @@ def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_dom
         assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking'), 60), up.output
         (x0, _), (x1, _) = walk(ros_probe, pub, odom, 4.0)
         assert x1 - x0 > 0.03, f'after the restart odom moved only {x1 - x0:.4f} m'
+        standing_z = odom[-1].pose.pose.position.z
     finally:
+        # Ctrl-C; watch the virtual robot while the graph stops (it is stopped after the driver).
         t0 = time.monotonic()
-        code = up.stop(signal.SIGINT, timeout=30)
+        up.send_signal(signal.SIGINT)
+        while up.proc.poll() is None and time.monotonic() - t0 < 30:
+            ros_probe.spin_once(0.05)
         took = time.monotonic() - t0
+        code = up.stop(signal.SIGINT, timeout=10)
     assert code == 0, up.output
+    # --on-exit relax: the driver powered the servos down and the virtual robot, still running,
+    # saw it: the body sank onto its belly.
+    assert odom[-1].pose.pose.position.z < standing_z - 0.03, (standing_z, odom[-1].pose.pose.position.z)
     assert took < 15.0, f'the graph took {took:.1f} s to stop'
     for name in NODES:
         assert re.search(rf'{name} stopped: exit status 0, [\d.]+ s after SIGINT', up.output), up.output
