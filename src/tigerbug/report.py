@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import math
 import sys
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -416,4 +416,4 @@ def main(bag: str, output: str | None = None) -> int:
     return 0
 
 
-__all__ = ['Walk', 'load', 'summarize', 'plot', 'markdown', 'report', 'main', 'asdict']
+__all__ = ['Walk', 'load', 'summarize', 'plot', 'markdown', 'report', 'main']

@@ -6,7 +6,6 @@ posture_controller and gait_controller with the installed `tigerbug` command, wa
 the command: every node must exit with status 0 within a few seconds, and the servos end as
 configured (--on-exit relax: the virtual robot, stopped after the driver, sinks onto its belly).
 """
-import math
 import os
 import re
 import shutil
