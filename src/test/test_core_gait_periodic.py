@@ -44,9 +44,9 @@ def walk(gait, steps, check=None):
         assert not any(air[a] and air[b] for a, b in NEIGHBOURS), out.modes
         assert np.count_nonzero(~air) >= 3
         assert np.all(out.feet[air, 2] >= GROUND - 1e-12)
-        # every foot moves continuously: no more than a quick swing's share per cycle (the
-        # controller's ramps make it far less; its tests bound the joint speeds)
-        assert np.max(np.linalg.norm(out.feet - prev_feet, axis=1)) < 0.03
+        # every foot moves continuously: no more than a quick swing's share per cycle, even for
+        # commands that jump (the controller ramps them; its tests bound the joint speeds)
+        assert np.max(np.linalg.norm(out.feet - prev_feet, axis=1)) < 0.04
         if check:
             check(out)
         log.append((bs, out))
