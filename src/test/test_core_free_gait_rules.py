@@ -275,3 +275,20 @@ def test_preview_does_not_change_the_gait():
     np.testing.assert_array_equal(out.modes, pv.modes)
     out2 = g.step(BodyStep(float('nan'), 0.0, 0.0))      # a bad step: the body stays
     assert g.body_moved.is_zero() and np.all(np.isfinite(out2.feet))
+
+
+def test_restrictedness_under_a_body_posture():
+    """With ``posture`` set, R reads the joint angles the legs really have under it (the body
+    rolled 0.15 rad: the legs on the low and the high side are more restricted)."""
+    from tigerbug.body import BodyPose
+    g = start()
+    g.step(BodyStep())
+    np.testing.assert_allclose(g.restrictedness_values, 0.4)
+    g.posture = BodyPose(roll=0.15)
+    out = g.step(BodyStep())
+    q = inverse_kinematics(BodyPose(roll=0.15).feet_in_body(out.feet)).angles
+    from tigerbug.restrictedness import parameter_restrictedness
+    joints = sum(parameter_restrictedness(q[:, i], lo, hi)
+                 for i, (lo, hi) in enumerate(((-1.05, 1.05), (-0.785, 0.785), (-0.785, 0.785))))
+    np.testing.assert_allclose(out.restrictedness, joints + 0.1)          # distances unchanged
+    assert out.restrictedness[1] > 0.6 and out.restrictedness[4] > 0.6

@@ -30,8 +30,8 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .kinematics import inverse_kinematics
-from .model import LEG_COUNT, TIGERBUG, RobotModel
+from .kinematics import foot_positions, inverse_kinematics
+from .model import LEG_COUNT, STANDING_ANGLES, TIGERBUG, RobotModel
 
 #: Index of each leg's anterior (k+1) and posterior (k-1) neighbour, 0-based (4.2.3).
 ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])
@@ -163,8 +163,7 @@ FOOT_DISTANCE_MIN = 0.10
 
 
 def standing_foot_distance(model: RobotModel = TIGERBUG) -> float:
-    from .kinematics import foot_positions
-    from .model import STANDING_ANGLES
+    """Distance between neighbouring feet at the servo-centre standing pose (0.239 m)."""
     feet = foot_positions(STANDING_ANGLES, model)
     return float(np.linalg.norm(feet[1] - feet[0]))
 
@@ -230,12 +229,13 @@ class Restrictedness:
         """A copy with one more table entry (e.g. a foot force sensor)."""
         return Restrictedness(self.parameters + (parameter,), self._smoothing, self.model)
 
-    def minimum_total(self, scales: np.ndarray | None = None) -> float:
-        """The least total R a leg can have: smoothing times the summed scales (0.4 for TigerBug)."""
-        if scales is None:
-            # every always-on parameter plus one of the two distances
-            return self._smoothing * (len(self.parameters) - 1)
-        return self._smoothing * float(np.sum(scales))
+    def minimum_total(self) -> float:
+        """The least total R a leg can have: the smoothing times its scale factors summed, as they
+        are standing still (for TigerBug 4 x 0.1 = 0.4, 5.3.1: three joints and one distance)."""
+        feet = foot_positions(STANDING_ANGLES, self.model)
+        readings = LegReadings(feet, np.zeros((LEG_COUNT, 3)))
+        total = sum(float(np.max(p.scale(readings))) for p in self.parameters)
+        return self._smoothing * total
 
     def evaluate(self, readings: LegReadings) -> RestrictednessResult:
         n = len(self.parameters)
@@ -250,9 +250,11 @@ class Restrictedness:
 
     def of_feet(self, feet: np.ndarray, motion: np.ndarray | None = None,
                 modes: np.ndarray | None = None,
-                sensors: Mapping[str, np.ndarray] | None = None) -> RestrictednessResult:
-        """Restrictedness of foot positions: the joint angles come from the inverse kinematics."""
-        angles = inverse_kinematics(feet, self.model).angles
+                sensors: Mapping[str, np.ndarray] | None = None,
+                body_feet: np.ndarray | None = None) -> RestrictednessResult:
+        """Restrictedness of foot positions: the joint angles come from the inverse kinematics,
+        of ``body_feet`` (the same feet in base_link under a body posture) when given."""
+        angles = inverse_kinematics(feet if body_feet is None else body_feet, self.model).angles
         return self.evaluate(LegReadings(feet, angles, motion, modes, dict(sensors or {})))
 
 

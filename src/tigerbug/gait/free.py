@@ -149,6 +149,9 @@ class FreeGait:
                          false6.copy(), false6.copy(), false6.copy(), false6.copy(), order,
                          BodyStep(), false6.copy(), result)
         self._preview = None
+        #: Body posture (tigerbug.body.BodyPose) the joint angles are taken under, if the caller
+        #: sets it; None: the neutral posture (feet as the gait holds them).
+        self.posture = None
         self.cycle = 0
         self.detector = ConvergenceDetector(repeats=convergence_repeats)
         self._walking = False
@@ -375,7 +378,8 @@ class FreeGait:
             new[:, 2] = self.ground_z
 
         # Restrictedness of the new pose (Eq. 13) and its trend (4.5.1).
-        result = self.restrictedness.of_feet(new, motion, modes)
+        body_feet = None if self.posture is None else self.posture.feet_in_body(new)
+        result = self.restrictedness.of_feet(new, motion, modes, body_feet=body_feet)
         r = result.total
         diff = r - old_r
         up = move & (diff > _TINY)
