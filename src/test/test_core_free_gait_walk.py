@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tigerbug.convergence import settled_pattern
-from tigerbug.gait.base import STANCE, SWING, BodyStep, GaitParams
+from tigerbug.gait.base import SWING, BodyStep, GaitParams
 from tigerbug.gait.free import FreeGait
 from tigerbug.kinematics import inverse_kinematics
 from tigerbug.sim import VirtualBody

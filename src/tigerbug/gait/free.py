@@ -53,7 +53,7 @@ import numpy as np
 
 from ..convergence import ConvergenceDetector
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
-from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness
+from ..restrictedness import ANTERIOR, Restrictedness
 from ..workspace import home_feet
 from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams
 from .swing import swing_height
