@@ -16,21 +16,19 @@ from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
 
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from rclpy.node import Node
 
-from tigerbug.ament import ExecutableNotFound, share_directory
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet
-from tigerbug.ssc32.calibration import Calibration, CalibrationError
+from tigerbug.ssc32.calibration import CalibrationError
 from tigerbug.ssc32.driver import EXIT_ACTIONS, DriverConfig, Ssc32Driver
 
-PACKAGE = 'tigerbug_driver'
+from .calibration_file import load_calibration
 
 PARAMS = [
     Param('port', '/dev/ttyUSB0', 'serial device of the SSC-32', read_only=True),
@@ -56,20 +54,13 @@ PARAMS = [
 ]
 
 
-def default_calibration_path() -> Path | None:
-    try:
-        path = share_directory(PACKAGE) / 'config' / 'calibration.yaml'
-    except ExecutableNotFound:
-        return None
-    return path if path.is_file() else None
-
 
 class Ssc32DriverNode(Node):
     def __init__(self):
         super().__init__('ssc32_driver')
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
         prm = self.params
-        self.calibration = self._load_calibration(prm.calibration)
+        self.calibration = load_calibration(prm.calibration, self.get_logger())
         self._states = self.create_publisher(JointState, 'joint_states', 10)
         self._readback = self.create_publisher(JointState, 'joint_states_readback', 10)
         config = DriverConfig(port=prm.port, baud=prm.baud, move_time_ms=prm.move_time_ms,
@@ -86,15 +77,6 @@ class Ssc32DriverNode(Node):
         self.get_logger().info(
             f'driving {len(self.calibration.names)} servos on {prm.port} at {prm.baud} baud '
             f'(calibration: {self.calibration.source}, T{prm.move_time_ms}, on_exit={prm.on_exit})')
-
-    def _load_calibration(self, path: str) -> Calibration:
-        if path:
-            return Calibration.load(path)            # CalibrationError: refused (see main)
-        shipped = default_calibration_path()
-        if shipped is not None:
-            return Calibration.load(shipped)
-        self.get_logger().warn('shipped calibration.yaml not found; using the thesis values built in')
-        return Calibration.default()
 
     def _on_params(self, values: dict) -> str | None:
         try:

@@ -33,15 +33,16 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
-from tigerbug.ament import ExecutableNotFound, share_directory
 from tigerbug.body import quaternion_from_rpy, rotation_rpy, rpy_from_rotation
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet
 from tigerbug.sim import Ground, VirtualBody
 from tigerbug.sim.contact import ContactTolerances
-from tigerbug.ssc32.calibration import Calibration, CalibrationError
+from tigerbug.ssc32.calibration import CalibrationError
 from tigerbug.ssc32.emulator import Ssc32Emulator
+
+from .calibration_file import load_calibration
 
 PACKAGE = 'tigerbug_driver'
 G = 9.80665
@@ -75,20 +76,13 @@ PARAMS = [
 ]
 
 
-def default_calibration_path() -> Path | None:
-    try:
-        path = share_directory(PACKAGE) / 'config' / 'calibration.yaml'
-    except ExecutableNotFound:
-        return None
-    return path if path.is_file() else None
-
 
 class VirtualTigerBug(Node):
     def __init__(self):
         super().__init__('virtual_tigerbug')
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
         prm = self.params
-        self.calibration = self._load_calibration(prm.calibration)
+        self.calibration = load_calibration(prm.calibration, self.get_logger())
         self.body = VirtualBody(ground=Ground(prm.slope_roll, prm.slope_pitch),
                                 tolerances=ContactTolerances.scaled(prm.contact_tolerance),
                                 belly_height=prm.belly_height)
@@ -112,15 +106,6 @@ class VirtualTigerBug(Node):
             f'baud (calibration: {self.calibration.source}); ground slope roll {prm.slope_roll:.4f} '
             f'pitch {prm.slope_pitch:.4f} rad; {prm.rate_hz:g} Hz; the body lies on the ground until '
             f'the board receives a pose')
-
-    def _load_calibration(self, path: str) -> Calibration:
-        if path:
-            return Calibration.load(path)
-        shipped = default_calibration_path()
-        if shipped is not None:
-            return Calibration.load(shipped)
-        self.get_logger().warn('shipped calibration.yaml not found; using the thesis values built in')
-        return Calibration.default()
 
     def _on_params(self, values: dict) -> str | None:
         if (values['slope_roll'], values['slope_pitch']) != (self.params.slope_roll, self.params.slope_pitch):
