@@ -47,6 +47,7 @@ from .workspace import (STANDING_HEIGHT, check_gait_envelope, check_rise_path, h
 
 STATES = ('resting', 'rising', 'standing', 'walking', 'sitting', 'homing')
 _TRIPODS = ((0, 2, 4), (1, 3, 5))
+_NEUTRAL = BodyPose()
 
 
 @dataclass
@@ -342,13 +343,18 @@ class Controller:
         goal = cfg.standing_height + gait.ground_z
         dz = cfg.posture_linear_speed * dt
         height = self._height_offset + min(max(goal - self._height_offset, -dz), dz)
-
+        # A gait that reads the joint angles under the body posture (the free gait's
+        # restrictedness, ``posture``) gets each attempt's pose before it steps: the same pose
+        # the IK below uses, so its R is that of the angles commanded.
+        posed = hasattr(gait, 'posture')
 
         def attempt(a_step: float, a_pose: float, commanded: BodyStep = step):
             bs = BodyStep(step.dx * a_step, step.dy * a_step, step.dyaw * a_step)
-            trial = self._trial(gait, bs, commanded)
             pose = _blend_pose(self._applied_pose, self._posture, a_pose)
             pose = replace(pose, z=pose.z + self._height_offset + (height - self._height_offset) * a_pose)
+            if posed:
+                gait.posture = None if pose == _NEUTRAL else pose      # None: cheaper, the same
+            trial = self._trial(gait, bs, commanded)
             feet_body = pose.feet_in_body(trial[2].feet)
             ik = inverse_kinematics(feet_body, self.model)
             return bs, trial, pose, feet_body, ik

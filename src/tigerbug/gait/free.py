@@ -31,7 +31,8 @@ One ``FreeGait.step`` is one algorithm cycle:
    can be like that): their swings finish first, and no leg lifts next to a leg in the air.
 3. Swing (4.5.3, Eq. 14). The foot lands ``swing_distance`` from where it lifted, along the
    direction the body walks at that foot (re-aimed every cycle, so a change of direction needs no
-   reset; the landing point stays within ``reach`` of the leg's home). Its height is Eq. 14,
+   reset; the landing point stays within ``reach`` of the leg's home and, under a body posture
+   (``posture``), within what the leg can reach under it). Its height is Eq. 14,
    foot_height * sin(omega * s) with omega = pi / swing_distance, s the swing's progress; s grows
    each cycle by the stance feet's travel of the cycle (the same differential motion, so a swing
    takes as long as a stance stroke of the same length and the duty factor tends to 1/2), bounded
@@ -52,6 +53,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from ..convergence import ConvergenceDetector
+from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..restrictedness import ANTERIOR, Restrictedness
 from ..workspace import home_feet
@@ -64,6 +66,7 @@ DEFAULT_REACH = 0.055           # m: a landing point stays this close to home (I
 _TINY = 1e-12
 _YIELD_TOL = 1e-9
 _NAN6 = np.full(LEG_COUNT, np.nan)
+_LANDING_BISECTIONS = 6         # a landing pulled back into reach: to 1/64 of its offset from home
 
 
 @dataclass
@@ -246,7 +249,8 @@ class FreeGait:
         and changes nothing: the free gait lifts legs only when the body moves."""
         pending, self._preview = self._preview, None
         key = (body_step, commanded)
-        if pending is not None and pending[0] == key and pending[1] is self.params:
+        if pending is not None and pending[0] == key and pending[1] is self.params \
+                and pending[3] is self.posture:
             state = pending[2]
         else:
             state = self._advance(body_step, commanded)
@@ -256,7 +260,7 @@ class FreeGait:
     def preview(self, body_step: BodyStep, commanded=None) -> GaitOutput:
         """The output ``step(body_step, commanded)`` would give, without changing the gait."""
         s = self._advance(body_step, commanded)
-        self._preview = ((body_step, commanded), self.params, s)
+        self._preview = ((body_step, commanded), self.params, s, self.posture)
         return GaitOutput(s.feet.copy(), s.modes.copy(), s.r.copy(), _NAN6.copy())
 
     def _commit(self, s: _State, body_step: BodyStep) -> None:
@@ -410,7 +414,29 @@ class FreeGait:
         if far.any():
             target[far, :2] = self.home[far, :2] + off[far] * (self.reach / dist[far])[:, None]
         target[:, 2] = self.ground_z
+        if self.posture is not None:
+            self._reachable_under_posture(target, s.modes == SWING)
         return target
+
+    def _reachable_under_posture(self, target: np.ndarray, legs: np.ndarray) -> None:
+        """Under a body posture a leg's workspace moves: a landing point of ``legs`` the leg
+        could not reach under ``posture`` is pulled back towards home (bisection, in place) to
+        the furthest point it can reach, so a swing never descends out of reach."""
+        if not legs.any():
+            return
+        reach = inverse_kinematics(self.posture.feet_in_body(target), self.model).reachable
+        bad = legs & ~reach
+        if not bad.any():
+            return
+        lo, hi = np.zeros(LEG_COUNT), np.ones(LEG_COUNT)
+        span = target - self.home
+        for _ in range(_LANDING_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            trial = self.home + span * mid[:, None]
+            ok = inverse_kinematics(self.posture.feet_in_body(trial), self.model).reachable
+            lo = np.where(ok, mid, lo)
+            hi = np.where(ok, hi, mid)
+        target[bad] = (self.home + span * lo[:, None])[bad]
 
     def _progress_from_height(self, height: np.ndarray) -> np.ndarray:
         """A swing taken over from another gait: where Eq. 14 puts its height, on the descending
