@@ -27,6 +27,9 @@ States (``GaitState.state``):
   legs in the air finish their swing and the robot stands.
 * Gait switch at any time (``set_gait``): the new gait is built from the current feet and modes.
 * ``request_home``: stop walking, then step the legs (one tripod at a time) back to home.
+* Restrictedness (``GaitState.restrictedness``): the free gait's own (its joint angles under the
+  posture the controller hands it, ``posture``); for a gait that reports none (the fixed gaits),
+  Eq. 13 of the joint angles commanded, computed here with the same table and smoothing.
 """
 from __future__ import annotations
 
@@ -42,6 +45,7 @@ from .gait.base import STANCE, SWING, BodyStep, GaitOutput, GaitParams, stabilit
 from .gait.swing import swing_point
 from .kinematics import inverse_kinematics
 from .model import LEG_COUNT, TIGERBUG, RobotModel
+from .restrictedness import LegReadings, Restrictedness
 from .workspace import (STANDING_HEIGHT, check_gait_envelope, check_rise_path, home_feet,
                         largest_fraction, resting_feet)
 
@@ -159,6 +163,8 @@ class Controller:
         self._angles = ik.angles
         self._last_out: ControlOutput | None = None
         self._home0 = home_feet(model, 0.0)
+        # Eq. 13 for gaits that report no restrictedness (the fixed gaits): the free gait's table
+        self._restrictedness = Restrictedness(smoothing=self.config.gait_params.smoothing, model=model)
 
     # ---- inputs ----
     def configure(self, config: ControllerConfig) -> None:
@@ -168,6 +174,7 @@ class Controller:
             raise ValueError(reason)
         old = self.config
         self.config = config
+        self._restrictedness.smoothing = config.gait_params.smoothing
         self._rest_feet = resting_feet(config.resting_height, self.model)
         if self._gait is not None:
             params = config.effective_gait_params()
@@ -390,6 +397,8 @@ class Controller:
         if gait is not None and hasattr(gait, 'preview') and key != list(cache)[-1]:
             cache[key] = attempt(*key[:2])    # the gait's pending preview must be this one
         bs, (new_gait, commit, gout), pose, feet_body, ik = cache[key]
+        if not np.any(gout.restrictedness):           # the gait reports none (the fixed gaits)
+            gout = replace(gout, restrictedness=self._commanded_restrictedness(gout, ik.angles))
         a_pose = key[1]
         commit()
         self._gait = new_gait
@@ -548,6 +557,13 @@ class Controller:
         twin = copy.deepcopy(gait)
         out = twin.step(bs)
         return twin, (lambda: None), out
+
+    def _commanded_restrictedness(self, gout: GaitOutput, angles: np.ndarray) -> np.ndarray:
+        """Each leg's total R (Eq. 13, the free gait's table and smoothing) of the joint angles
+        commanded this cycle; the neighbour distance that counts is the one each foot moved
+        towards since the last cycle (4.4). ~35 us: the angles are the IK's, not computed again."""
+        motion = gout.feet - self._feet
+        return self._restrictedness.evaluate(LegReadings(gout.feet, angles, motion, gout.modes)).total
 
     def _follow_posture(self, dt: float) -> None:
         """Move the applied posture towards body_pose at the posture speed limits."""

@@ -27,7 +27,11 @@ controller (tigerbug.controller) also uses, when present:
                                   the workspace scaling (else the controller steps a deep copy)
     max_travel_per_cycle()        m: the fastest foot travel the gait can swing for
     walking, pattern_name / pattern, converged_cycle   for GaitState
-    GaitOutput.restrictedness, GaitOutput.phase          for GaitState
+    GaitOutput.restrictedness, GaitOutput.phase          for GaitState (a gait that leaves
+                                  restrictedness at zeros, as the fixed gaits do, gets Eq. 13 of
+                                  the commanded joint angles from the controller)
+    posture                       attribute: the controller sets the BodyPose it applies (None:
+                                  neutral) before each step/preview (the free gait's R reads it)
 
 A class with the constructor ``Cls(feet, modes, params=None, model=TIGERBUG, *, ground_z=None,
 ...)`` is itself such a factory. The free gait is registered with one line:
