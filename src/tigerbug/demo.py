@@ -32,8 +32,10 @@ class Segment:
     cycles: int         # algorithm cycles (gait_controller rate_hz: 50 per second by default)
 
 
-COURSE = (Segment('forward', 0.05, 0.0, 0.0, 500),
-          Segment('sideways', 0.0, 0.05, 0.0, 400),
+# 0.1 m/s at 50 Hz is 2 mm of stance motion per algorithm cycle: fast enough for the free gait to
+# settle into the tripod (thesis 5.4; at 1 mm/cycle it settles into a slower periodic pattern).
+COURSE = (Segment('forward', 0.1, 0.0, 0.0, 500),
+          Segment('sideways', 0.0, 0.1, 0.0, 400),
           Segment('turn', 0.0, 0.0, 0.3, 300))
 SHORT_COURSE = (Segment('forward', 0.05, 0.0, 0.0, 150),
                 Segment('sideways', 0.0, 0.05, 0.0, 100),
