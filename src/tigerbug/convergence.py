@@ -3,7 +3,12 @@
 
 The legs' modes are reduced to their *support sequence*: the run-length encoding of the six-leg
 mode vector (which legs are in the air), durations dropped, so a pattern is recognised whatever the
-walking speed or the pauses of the body. A pattern is a unit of that sequence, repeated; it
+walking speed or the pauses of the body. Dropping durations includes a duration of zero: when in
+one cycle some legs land and others lift (one tripod down, the other up), the state between --
+the legs that stay in the air, all stance if none -- is in the sequence, zero cycles long, as it
+is when the cycles happen to split those events (an all-stance cycle between the tripods' swings
+at a duty factor just above 1/2, or where the swing timing is quantised to cycles); so a steady
+gait repeats exactly either way. A pattern is a unit of that sequence, repeated; it
 counts as a gait when every leg swings in it at least once. The smallest unit that the recent
 sequence repeats ``repeats`` times (4, 5.4.1) is the pattern. It is named from the legs' swings
 in one unit:
@@ -41,6 +46,30 @@ def mode_mask(modes: Sequence[int]) -> int:
 
 def legs_of(mask: int) -> frozenset[int]:
     return frozenset(k for k in range(LEG_COUNT) if mask >> k & 1)
+
+
+def between(before: int, after: int) -> int | None:
+    """The support state a change ``before`` -> ``after`` (masks) passes through for zero cycles
+    when some legs land and others lift in the same cycle: the legs in the air throughout (0: all
+    stance). None when the change only lifts or only lands legs."""
+    kept = before & after
+    return kept if kept != before and kept != after else None
+
+
+def support_sequence(masks: Sequence[int], starts: Sequence[int]) -> tuple[list[int], list[int]]:
+    """The support sequence of run-length encoded states (``masks`` with the cycle each began,
+    consecutive masks differ), with the zero-cycle states of ``between`` inserted."""
+    seq: list[int] = []
+    begin: list[int] = []
+    for mask, start in zip(masks, starts):
+        if seq:
+            mid = between(seq[-1], mask)
+            if mid is not None:
+                seq.append(mid)
+                begin.append(int(start))
+        seq.append(int(mask))
+        begin.append(int(start))
+    return seq, begin
 
 
 @dataclass(frozen=True)
@@ -125,16 +154,24 @@ class ConvergenceDetector:
     def update(self, modes: Sequence[int]) -> Pattern | None:
         mask = mode_mask(modes)
         if not self._masks or self._masks[-1] != mask:
-            self._masks.append(mask)
-            self._starts.append(self.cycle)
-            self._search()
-            # keep memory bounded: enough history for the search and the onset
-            keep = self.max_unit * (self.repeats + 2) * 4
-            if len(self._masks) > 2 * keep and self.pattern is None:
-                del self._masks[:-keep]
-                del self._starts[:-keep]
+            if self._masks:
+                mid = between(self._masks[-1], mask)
+                if mid is not None:                 # landings and lifts in one cycle
+                    self._begin(mid)
+            self._begin(mask)
         self.cycle += 1
         return self.pattern
+
+    def _begin(self, mask: int) -> None:
+        """A new support state begins this cycle: the one before it is complete."""
+        self._masks.append(mask)
+        self._starts.append(self.cycle)
+        self._search()
+        # keep memory bounded: enough history for the search and the onset
+        keep = self.max_unit * (self.repeats + 2) * 4
+        if len(self._masks) > 2 * keep and self.pattern is None:
+            del self._masks[:-keep]
+            del self._starts[:-keep]
 
     def _search(self) -> None:
         # The newest state has just begun: the completed states are all but the last.
@@ -209,7 +246,7 @@ def settled_pattern(modes_history: np.ndarray, repeats: int = DEFAULT_REPEATS,
     masks = hist.astype(np.int64) @ (1 << np.arange(LEG_COUNT))
     change = np.flatnonzero(np.diff(masks)) + 1
     starts = np.concatenate([[0], change])
-    seq = masks[starts].tolist()
+    seq, starts = support_sequence(masks[starts].tolist(), starts.tolist())
     # the last state may be incomplete: leave it out of the unit search
     body = seq[:-1]
     n = len(body)
@@ -230,5 +267,5 @@ def settled_pattern(modes_history: np.ndarray, repeats: int = DEFAULT_REPEATS,
     return None
 
 
-__all__ = ['ConvergenceDetector', 'DEFAULT_REPEATS', 'Pattern', 'TRIPOD_GROUPS', 'classify',
-           'detect', 'legs_of', 'mode_mask', 'settled_pattern']
+__all__ = ['ConvergenceDetector', 'DEFAULT_REPEATS', 'Pattern', 'TRIPOD_GROUPS', 'between', 'classify',
+           'detect', 'legs_of', 'mode_mask', 'settled_pattern', 'support_sequence']

@@ -280,7 +280,7 @@ class PeriodicGait:
         # Lift-off: a stance leg whose swing window has come lifts if both neighbours are down.
         psi = phi + self._offsets
         frac = psi - np.floor(psi)
-        window = np.floor(psi - beta)
+        window = np.floor(psi - beta + _EPS)              # the same tolerance as ``frac`` below
         if walking:
             due = (modes == STANCE) & (frac >= beta - _EPS) & (last_swung < window)
             for k in np.flatnonzero(due):
@@ -334,7 +334,7 @@ class PeriodicGait:
         beta = self.pattern.duty_factor
         psi = phi + self._offsets
         frac = psi - np.floor(psi)
-        window = np.floor(psi - beta)                    # index of each leg's latest swing window
+        window = np.floor(psi - beta + _EPS)             # index of each leg's latest swing window
         in_window = frac >= beta - _EPS
         stance = modes == STANCE
         # A leg in stance inside its window has not swung there yet: it may still lift (late).
