@@ -10,7 +10,7 @@ import pytest
 from tigerbug.controller import Controller, ControllerConfig
 from tigerbug.convergence import (ConvergenceDetector, detect, legs_of, mode_mask,
                                   settled_pattern)
-from tigerbug.demo import SHORT_COURSE
+from tigerbug.demo import Segment
 from tigerbug.gait.base import BodyStep
 from tigerbug.gait.periodic import PATTERNS, PeriodicGait
 from tigerbug.model import TIGERBUG
@@ -20,6 +20,10 @@ from tigerbug.workspace import STANDING_HEIGHT, home_feet
 RATE = 50.0
 PARAMS = ControllerConfig(rate_hz=RATE).effective_gait_params()   # swings of 12.5 .. 40 cycles
 SPEEDS = (0.01, 0.03, 0.05)                                       # m/s
+#: `tigerbug demo --short`'s course when the report said "did not converge" (tigerbug.demo)
+SHORT_COURSE = (Segment('forward', 0.05, 0.0, 0.0, 150),
+                Segment('sideways', 0.0, 0.05, 0.0, 100),
+                Segment('turn', 0.0, 0.0, 0.3, 100))
 
 
 def m(*legs):
