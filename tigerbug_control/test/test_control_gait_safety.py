@@ -138,10 +138,16 @@ def test_integer_rate_parameters_validated_diagnostics(gait_controller, gait_che
     assert not r.successful and 'min_swing_time' in r.reason
     r = _set(node, stride_length=0.5)
     assert not r.successful and 'out of range' in r.reason
-    # a valid change takes effect on the next cycles: lower swings, another rate (integer again)
+    # a valid change takes effect on the next cycles: lower swings, another rate (integer again).
+    # A swing already in the air when the change arrives finishes at its old height (no jump), so
+    # look only after the longest swing (max_swing_time 0.8 s = 40 cycles at 50 Hz) has landed,
+    # counted in published cycles, not wall-clock time (a loaded machine runs the timer late).
     r = _set(node, foot_height=0.015, rate_hz=50)
     assert r.successful, r.reason
-    t0 = node.drive(0.05, 0.0, 0.0, seconds=0.5)
+    n0 = len(node.samples())
+    while len(node.samples()) - n0 < 60:
+        node.drive(0.05, 0.0, 0.0, seconds=0.2)
+    t0 = node.samples()[-1].t
     t1 = node.drive(0.05, 0.0, 0.0, seconds=2.5)
     later = [s for s in node.samples() if t0 <= s.t <= t1]
     assert 0.015 < np.median(np.diff([s.t for s in later])) < 0.03      # 50 Hz now
