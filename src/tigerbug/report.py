@@ -147,17 +147,23 @@ def turned(yaw: np.ndarray) -> float:
     return float(np.unwrap(yaw)[-1] - np.unwrap(yaw)[0])
 
 
+def _odom_intervals(w: Walk) -> tuple[np.ndarray, np.ndarray]:
+    """Intervals between consecutive odom messages (s) from their header stamps, or their receive
+    times where the stamps are missing or not increasing; and the mask of usable (non-zero) ones."""
+    stamps = w.odom_stamp if len(w.odom_stamp) == len(w.odom_t) else w.odom_t
+    if not (np.all(stamps > 0) and np.all(np.diff(stamps) >= 0)):
+        stamps = w.odom_t
+    dt = np.diff(stamps)
+    return dt, dt > 1e-6
+
+
 def speed_series(w: Walk) -> tuple[np.ndarray, np.ndarray]:
     """Body speed over time (m/s) from the odom positions, over the time between the messages'
     header stamps (when the robot measured them; receive times bunch up under load), plotted at
     their receive time."""
     if len(w.odom_t) < 2:
         return np.zeros(0), np.zeros(0)
-    stamps = w.odom_stamp if len(w.odom_stamp) == len(w.odom_t) else w.odom_t
-    if not (np.all(stamps > 0) and np.all(np.diff(stamps) >= 0)):
-        stamps = w.odom_t
-    dt = np.diff(stamps)
-    ok = dt > 1e-6
+    dt, ok = _odom_intervals(w)
     v = np.linalg.norm(np.diff(w.odom_xy, axis=0), axis=1)[ok] / dt[ok]
     return w.odom_t[1:][ok], v
 
@@ -166,11 +172,7 @@ def yaw_rate_series(w: Walk) -> tuple[np.ndarray, np.ndarray]:
     """Turn rate over time (rad/s) from the odom headings (header-stamp intervals, as speed)."""
     if len(w.odom_t) < 2:
         return np.zeros(0), np.zeros(0)
-    stamps = w.odom_stamp if len(w.odom_stamp) == len(w.odom_t) else w.odom_t
-    if not (np.all(stamps > 0) and np.all(np.diff(stamps) >= 0)):
-        stamps = w.odom_t
-    dt = np.diff(stamps)
-    ok = dt > 1e-6
+    dt, ok = _odom_intervals(w)
     return w.odom_t[1:][ok], np.diff(np.unwrap(w.odom_yaw))[ok] / dt[ok]
 
 

@@ -19,6 +19,17 @@ STANCE = 0          # GaitState.STANCE
 SWING = 1           # GaitState.SWING
 
 
+def leg_state(feet, modes) -> tuple[np.ndarray, np.ndarray]:
+    """Validated copies of a gait's starting state: feet (6, 3) finite, modes (6,) STANCE/SWING."""
+    feet = np.array(feet, dtype=float).reshape(LEG_COUNT, 3)
+    modes = np.array(modes, dtype=np.uint8).reshape(LEG_COUNT)
+    if not np.all(np.isfinite(feet)):
+        raise ValueError('feet must be finite')
+    if not np.all((modes == STANCE) | (modes == SWING)):
+        raise ValueError('modes must be STANCE (0) or SWING (1)')
+    return feet, modes
+
+
 @dataclass(frozen=True)
 class BodyStep:
     """The body's motion over one algorithm cycle, base_link: dx, dy (m) and dyaw (rad).

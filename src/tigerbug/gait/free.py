@@ -57,7 +57,7 @@ from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..restrictedness import ANTERIOR, Restrictedness
 from ..workspace import home_feet
-from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams
+from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams, leg_state
 from .swing import swing_height
 
 HOLDS = ('leg', 'body')
@@ -107,12 +107,7 @@ class FreeGait:
                  reach: float = DEFAULT_REACH, swing_progress: Iterable[float] | None = None,
                  lru_order: Iterable[int] | None = None, convergence_repeats: int = 4,
                  yield_to_restricted: bool = True, stagger: bool = True):
-        feet = np.array(feet, dtype=float).reshape(LEG_COUNT, 3)
-        modes = np.array(modes, dtype=np.uint8).reshape(LEG_COUNT)
-        if not np.all(np.isfinite(feet)):
-            raise ValueError('feet must be finite')
-        if not np.all((modes == STANCE) | (modes == SWING)):
-            raise ValueError('modes must be STANCE (0) or SWING (1)')
+        feet, modes = leg_state(feet, modes)
         if hold not in HOLDS:
             raise ValueError(f'hold must be one of {HOLDS}, got {hold!r}')
         for name, v in (('near_band', near_band), ('reach', reach)):

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..workspace import home_feet
-from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams
+from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams, leg_state
 from .swing import swing_point
 
 _ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])     # 0-based: leg k+1
@@ -102,12 +102,7 @@ class PeriodicGait:
                  ground_z: float | None = None, phase: float | None = None):
         if isinstance(pattern, str):
             pattern = PATTERNS[pattern]
-        feet = np.array(feet, dtype=float).reshape(LEG_COUNT, 3)
-        modes = np.array(modes, dtype=np.uint8).reshape(LEG_COUNT)
-        if not np.all(np.isfinite(feet)):
-            raise ValueError('feet must be finite')
-        if not np.all((modes == STANCE) | (modes == SWING)):
-            raise ValueError('modes must be STANCE (0) or SWING (1)')
+        feet, modes = leg_state(feet, modes)
         self.pattern = pattern
         self.name = pattern.name
         self.params = params if params is not None else GaitParams()
