@@ -92,6 +92,11 @@ def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
     t0 = time.monotonic()
     assert probe.wait_for(lambda: tilt_deg(odom[-1]) < 1.0, 30), tilt_deg(odom[-1])
     print(f'\n10 deg slope: within 1 deg of level {time.monotonic() - t0:.1f} s after standing')
+    # settled: the last second of odom (50 Hz) all within 1 deg (the first crossing may still be
+    # on the way through; under load the loop's ticks bunch up), then it must stay there
+    assert probe.wait_for(lambda: len(odom) > 50 and max(tilt_deg(m) for m in odom[-50:]) < 1.0, 30), \
+        max(tilt_deg(m) for m in odom[-50:])
+    print(f'settled {time.monotonic() - t0:.1f} s after standing')
     n = len(odom)
     hold(probe, 3.0)
     standing = [tilt_deg(m) for m in odom[n:]]
