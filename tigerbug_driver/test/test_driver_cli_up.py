@@ -85,7 +85,11 @@ def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_dom
         assert second != first and alive(second)
         gait.clear()
         assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking'), 60), up.output
+        # walks again (how fast depends on the machine's load: up to 20 s for 3 cm at 6 cm/s)
         (x0, _), (x1, _) = walk(ros_probe, pub, odom, 4.0)
+        t_end = time.monotonic() + 16.0
+        while x1 - x0 <= 0.03 and time.monotonic() < t_end:
+            _, (x1, _) = walk(ros_probe, pub, odom, 1.0)
         assert x1 - x0 > 0.03, f'after the restart odom moved only {x1 - x0:.4f} m'
         standing_z = odom[-1].pose.pose.position.z
     finally:

@@ -128,7 +128,8 @@ def test_commands_follow_eq_b1_tables_and_limits(ros_probe, ssc32_emulator, star
     wire.send(JOINT_NAMES, [0.0] * 18)
     n = emu.line_count
     assert node.stop(signal.SIGINT) == 0
-    assert emu.lines(n) == [] and emu.pulse_widths().any()
+    # no servo command after the stop (a QP read-back query may still have gone out)
+    assert moves(emu, n) == [] and emu.pulse_widths().any()
 
 
 def test_custom_calibration_and_relax_on_exit(ros_probe, ssc32_emulator, start_ssc32_driver, tmp_path):
