@@ -155,6 +155,7 @@ def test_relax_and_exit_actions(rig):
     assert rig.wait_moves(3)[2] == ({17: 1470}, None)
     n = rig.emu.line_count
     rig.driver.stop('relax')
+    assert rig.emu.wait_for(lambda e: e.line_count > n, 2)       # the emulator reads in its own thread
     assert rig.moves(n) == [({ch: 0 for ch in sorted(CAL.channels)}, None)]
 
 

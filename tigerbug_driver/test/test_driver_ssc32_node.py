@@ -149,6 +149,7 @@ def test_custom_calibration_and_relax_on_exit(ros_probe, ssc32_emulator, start_s
     assert group == {0: round(1500 + 10 - 286.48 * 0.3), 17: 1600}
     n = emu.line_count
     assert node.stop(signal.SIGINT) == 0
+    assert emu.wait_for(lambda e: e.line_count > n, 2)             # the emulator reads in its own thread
     assert emu.lines(n)[-1][1] == b''.join(b'#%dP0' % c for c in sorted(PINS.values())) + b'\r'
     assert 'on exit: servos powered down' in node.output
 
