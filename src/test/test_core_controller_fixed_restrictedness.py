@@ -7,29 +7,17 @@ import numpy as np
 import pytest
 
 from tigerbug.body import BodyPose
-from tigerbug.controller import Controller, ControllerConfig
 from tigerbug.kinematics import inverse_kinematics
 from tigerbug.restrictedness import LegReadings, Restrictedness
+from tigerbug.testing import standing_controller
 
 DT = 1.0 / 50.0
-
-
-def standing(gait, **cfg):
-    c = Controller(ControllerConfig(gait=gait, rate_hz=50.0, stand_time=0.5, **cfg))
-    t = 0.0
-    c.request_stand()
-    for _ in range(200):
-        if c.tick(t).state == 'standing':
-            break
-        t += DT
-    assert c.state == 'standing'
-    return c, t
 
 
 @pytest.mark.parametrize('gait', ['tripod', 'ripple', 'wave'])
 @pytest.mark.parametrize('pose', [None, BodyPose(y=0.01, roll=0.06, pitch=-0.04)], ids=['level', 'posed'])
 def test_fixed_gait_reports_eq13_of_the_commanded_angles(gait, pose):
-    c, t = standing(gait)
+    c, t = standing_controller(gait)
     out = c.tick(t)
     np.testing.assert_allclose(out.restrictedness, 0.4, atol=1e-9)        # 4 x 0.1 at home
     if pose is not None:
@@ -55,7 +43,7 @@ def test_fixed_gait_reports_eq13_of_the_commanded_angles(gait, pose):
 
 
 def test_fixed_gait_restrictedness_follows_the_smoothing_parameter():
-    c, t = standing('ripple')
+    c, t = standing_controller('ripple')
     cfg = c.config
     c.configure(replace(cfg, gait_params=replace(cfg.gait_params, smoothing=0.4)))
     out = c.tick(t + DT)
@@ -63,7 +51,7 @@ def test_fixed_gait_restrictedness_follows_the_smoothing_parameter():
 
 
 def test_the_free_gait_keeps_its_own_restrictedness():
-    c, t = standing('free')
+    c, t = standing_controller('free')
     for _ in range(100):
         t += DT
         c.set_cmd_vel(0.1, 0.0, 0.0, t)

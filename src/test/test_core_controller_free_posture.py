@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from tigerbug.body import BodyPose
-from tigerbug.controller import Controller, ControllerConfig
 from tigerbug.kinematics import inverse_kinematics
 from tigerbug.restrictedness import LegReadings, Restrictedness
+from tigerbug.testing import standing_controller
 
 DT = 1.0 / 50.0
 
@@ -22,14 +22,7 @@ def eq13(feet, angles, motion, modes):
 @pytest.mark.parametrize('pose', [BodyPose(y=0.02), BodyPose(roll=math.radians(5.0))],
                          ids=['shifted 20 mm in y', 'rolled 5 deg'])
 def test_free_gait_restrictedness_reads_the_posed_joint_angles(pose):
-    c = Controller(ControllerConfig(gait='free', rate_hz=50.0, stand_time=0.5))
-    t = 0.0
-    c.request_stand()
-    for _ in range(200):
-        if c.tick(t).state == 'standing':
-            break
-        t += DT
-    assert c.state == 'standing'
+    c, t = standing_controller('free')
     c.set_body_pose(pose)
     outs = []
     for i in range(400):                # ~0.5 s to reach the posture standing, then walk
@@ -61,13 +54,7 @@ def test_free_gait_walks_on_under_a_strong_posture(pose, cmd):
     """Under a posture of ~10 deg the legs' workspaces move: the free gait lands its swings where
     the leg can reach under that posture, so the walk never stalls on a foot that cannot come
     down (without that, these walks froze: the controller held the last pose for good)."""
-    c = Controller(ControllerConfig(gait='free', rate_hz=50.0, stand_time=0.5))
-    t = 0.0
-    c.request_stand()
-    for _ in range(200):
-        if c.tick(t).state == 'standing':
-            break
-        t += DT
+    c, t = standing_controller('free')
     c.set_body_pose(pose)
     held = 0
     landings = 0

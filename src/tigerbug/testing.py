@@ -234,5 +234,20 @@ def ros_probe(ros_domain):
     probe.close()
 
 
+def standing_controller(gait: str = 'tripod', rate_hz: float = 50.0, stand_time: float = 0.5, **config):
+    """A ``tigerbug.controller.Controller`` ticked from rest until it stands; returns (controller, t),
+    t being the time of the first standing tick."""
+    from .controller import Controller, ControllerConfig
+    c = Controller(ControllerConfig(gait=gait, rate_hz=rate_hz, stand_time=stand_time, **config))
+    t = 0.0
+    c.request_stand()
+    for _ in range(int(10 * rate_hz)):
+        if c.tick(t).state == 'standing':
+            break
+        t += 1.0 / rate_hz
+    assert c.state == 'standing', c.state
+    return c, t
+
+
 def python_executable() -> str:
     return sys.executable
