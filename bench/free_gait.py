@@ -11,8 +11,9 @@ the "differential leg motion" (5 or 6 mm, i.e. 0.1 or 0.12 m/s at 20 Hz), so cyc
 with the thesis directly.
 
 Table 3: from standing, 250 cycles forward; the distance is the virtual body's odometry
-(tigerbug.sim.VirtualBody fed the inverse kinematics of the gait's feet), which includes the
-slide of stance feet the gait holds in place (4.5.2). Table 4: all 64 starting combinations; a leg
+(tigerbug.experiment.run_walk on the kinematic body: the inverse kinematics of the gait's feet),
+which includes the slide of stance feet the gait holds in place (4.5.2). `tigerbug experiment`
+runs the thesis' experiments like for like (both virtual robots, both rule sets). Table 4: all 64 starting combinations; a leg
 "starting in swing" is in the middle of its swing (above its home position at the apex, half a
 swing to go); where two neighbours start in the air the body waits until their swings have
 landed (no leg may lift next to a leg in the air), then walks. "Cycles to converge" is the first
@@ -41,10 +42,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from tigerbug.convergence import settled_pattern  # noqa: E402
 from tigerbug.gait.base import SWING, BodyStep, GaitParams  # noqa: E402
+from tigerbug.experiment import run_walk  # noqa: E402
 from tigerbug.gait.free import DEFAULT_NEAR_BAND, FreeGait  # noqa: E402
 from tigerbug.kinematics import inverse_kinematics  # noqa: E402
 from tigerbug.restrictedness import Restrictedness, parameter_restrictedness  # noqa: E402
-from tigerbug.sim import VirtualBody  # noqa: E402
 from tigerbug.workspace import home_feet  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / 'out'
@@ -77,24 +78,10 @@ def forward(params, axis='x'):
 # ---- Table 3 ----
 def table3_run(max_r, step_mm, swing_mm, hold='leg', cycles=250):
     p = GaitParams(step_length=step_mm / 1000, swing_distance=swing_mm / 1000, max_restrictedness=max_r)
-    g = start((0,) * 6, p, hold=hold)
-    body = VirtualBody()
-    dt = 0.05
-    body.step(inverse_kinematics(g.feet).angles, dt)
-    x0 = body.state.position.copy()
-    hist = np.empty((cycles, 6), dtype=np.uint8)
-    fed = 0.0
-    dragged = 0
-    for i in range(cycles):
-        out = g.step(forward(p))
-        hist[i] = out.modes
-        fed += g.body_moved.dx
-        dragged += int(g.dragged.sum())
-        s = body.step(inverse_kinematics(out.feet).angles, dt)
-    pat = settled_pattern(hist)
-    return dict(distance=float(s.position[0] - x0[0]), fed=fed, dragged=dragged,
-                slip=float(s.slip_total.sum()), falls=s.falls, pattern=pat.name if pat else '-',
-                onset=pat.onset if pat else None)
+    r = run_walk('free', p, forward(p), cycles, physics='kinematic', gait_options=dict(hold=hold),
+                 traces=False)
+    return dict(distance=r.displacement[0], fed=r.fed, dragged=r.dragged, slip=r.slip, falls=r.falls,
+                pattern=r.pattern or '-', onset=r.onset)
 
 
 def table3():
@@ -127,18 +114,14 @@ def table4(axis='x', params=DEFAULTS, cycles=400, verbose=True, **kw):
     worst_start = None
     t0 = time.perf_counter()
     for bits in itertools.product((0, 1), repeat=6):
-        g = start(bits, params, **kw)
-        step = forward(params, axis)
-        hist = np.empty((cycles, 6), dtype=np.uint8)
-        for i in range(cycles):
-            hist[i] = g.step(step).modes
-        pat = settled_pattern(hist)
-        name = pat.name if pat else 'none'
+        r = run_walk('free', params, forward(params, axis), cycles, physics='none', start=bits,
+                     start_reading='apex', gait_options=kw, traces=False)
+        name = r.pattern or 'none'
         names[name] = names.get(name, 0) + 1
         if name == 'tripod':
-            per_count[sum(bits)].append((pat.onset, pat.detected_at, bits))
-            if worst_start is None or pat.onset > worst_start[0]:
-                worst_start = (pat.onset, bits)
+            per_count[sum(bits)].append((r.onset, r.recognised_cycle, bits))
+            if worst_start is None or r.onset > worst_start[0]:
+                worst_start = (r.onset, bits)
     wall = time.perf_counter() - t0
     if verbose:
         print(f'Table 4 ({"+x" if axis == "x" else "+y"}): cycles to converge from all 64 starts '
@@ -180,13 +163,8 @@ def figure21(path):
 
 
 def gait_diagram(bits, path, params=DEFAULTS, cycles=220):
-    g = start(bits, params)
-    modes = np.empty((cycles, 6), dtype=np.uint8)
-    rr = np.empty((cycles, 6))
-    for i in range(cycles):
-        out = g.step(forward(params))
-        modes[i] = out.modes
-        rr[i] = out.restrictedness
+    r = run_walk('free', params, forward(params), cycles, physics='none', start=bits, start_reading='apex')
+    modes, rr = r.traces['modes'], r.traces['restrictedness']
     pat = settled_pattern(modes)
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(11, 5.5), sharex=True,
                                   gridspec_kw={'height_ratios': [1.1, 1]})

@@ -1,0 +1,378 @@
+"""The headless walk runner: one walk of a core gait on a virtual body, measured.
+
+    from tigerbug.experiment import run_walk
+    from tigerbug.gait.base import BodyStep, GaitParams
+    r = run_walk('free', GaitParams(step_length=0.005), BodyStep(0.0, 0.005, 0.0), cycles=250)
+    r.distance, r.falls, r.min_margin, r.slip, r.pattern, r.recognised_cycle
+
+Everything ``tigerbug tune`` and ``tigerbug experiment`` measure goes through ``run_walk``; there
+is no second runner. A walk is (thesis 5.1):
+
+1. the body rises from the resting pose to the starting pose over ``stand_time`` (the feet at
+   home; legs that start in swing are lifted to where they start), then holds it ``hold_time`` s
+   ("hold them there for two seconds while the robot was adjusted to the correct starting
+   position");
+2. ``cycles`` algorithm cycles of the gait (``tigerbug.gait.make_gait``): each cycle the gait
+   moves the feet by the cycle's ``BodyStep`` (one "differential leg motion"), the feet are put
+   under the body posture (``posture``), turned into the 18 joint angles by the closed-form IK
+   (or by the thesis' differential IK, Eq. 8, re-homed every ``rehome_every`` cycles), and the
+   body (``tigerbug.sim``, kinematic or MuJoCo) takes them for 1 / ``rate_hz`` s;
+3. the distance is measured from where the body stood after the hold ("a line was struck ...
+   the distance was measured with a tape measure": the straight line in the ground plane).
+
+The result is deterministic for a given set of arguments (``seed`` goes to the body: terrain,
+noise); all arguments and the result pickle, so walks run in worker processes (``run_walks``,
+``concurrent.futures``, Dask).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..body import BodyPose
+from ..convergence import TRIPOD_GROUPS, settled_pattern, support_sequence
+from ..gait import make_gait
+from ..gait.base import STANCE, SWING, BodyStep, GaitParams, stability_margin
+from ..kinematics import KinematicsError, differential_ik, inverse_kinematics
+from ..model import LEG_COUNT, TIGERBUG
+from ..workspace import STANDING_HEIGHT, home_feet, resting_feet
+
+#: bodies a walk runs on; 'none': the gait alone (no body, no IK: fast convergence sweeps; the
+#: distance is then what the gait fed, ``fed``)
+PHYSICS = ('kinematic', 'mujoco', 'none')
+IK_METHODS = ('closed', 'differential')
+#: Where a leg that "starts in swing" (Table 4) is when the walk begins:
+#:   ground  on the ground at home, in swing mode, its swing not yet begun (the thesis' robot
+#:           stood on all six feet while it was held at its starting position: the only reading
+#:           under which a start with five or six legs in swing can stand; primary)
+#:   apex    in the middle of its swing, at the apex above home (half a swing to go)
+START_READINGS = ('ground', 'apex')
+#: The thesis' own rate (Table 4: 367 cycles in 138.5 s ... 101 in 40 s): about 2.6 cycles/s.
+THESIS_RATE_HZ = 2.6
+DEFAULT_RATE_HZ = 20.0
+RESTING_HEIGHT = 0.04
+
+
+@dataclass(frozen=True)
+class Velocity:
+    """A body velocity (m/s, m/s, rad/s, base_link); becomes one ``BodyStep`` per cycle of
+    1 / rate_hz."""
+    vx: float = 0.0
+    vy: float = 0.0
+    wz: float = 0.0
+
+    def step(self, rate_hz: float) -> BodyStep:
+        return BodyStep(self.vx / rate_hz, self.vy / rate_hz, self.wz / rate_hz)
+
+
+@dataclass
+class WalkResult:
+    """What one walk measured. Distances in m, angles in rad, ``cycles`` algorithm cycles."""
+    gait: str
+    cycles: int
+    displacement: tuple[float, float, float]   # x, y (m) and yaw (rad) of the body after the
+    #                                            hold -> end, in the start frame (base_link then)
+    distance: float                 # m: straight line walked in the ground plane
+    fed: float                      # m: what the gait moved the body (sum of body_moved), ideal
+    falls: int                      # fall events of the body during the walk
+    min_margin: float               # m: least static stability margin (4.2.2) of the commanded feet
+    slip: float                     # m: the stance feet's slide on the ground, all legs (body model)
+    dragged: int                    # leg-cycles a blocked stance leg was held while the body moved
+    support_sequence: tuple[int, ...]   # masks of legs in the air (bit k = leg k+1), 5.4.1
+    support_starts: tuple[int, ...]     # cycle each state of the sequence began
+    pattern: str                    # tripod | wave | ripple | periodic | '' (none settled)
+    pattern_unit: tuple[int, ...]   # one period of the settled pattern's support sequence
+    period_cycles: int              # cycles of one period of it (0: none)
+    onset: int | None               # first cycle of the settled pattern (looking back)
+    recognised_cycle: int | None    # cycle its ``repeats``-th whole period completed (5.4.1)
+    recognised_step_cycle: int | None   # ... its ``repeats``-th tripod step (half period) instead
+    wall_time: float                # s the walk took to compute
+    traces: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    #: per-cycle traces (when ``traces=True``): modes (n, 6), restrictedness (n, 6), pose (n, 6:
+    #: x, y, z, roll, pitch, yaw in the start frame), margin (n,), moved (n, 3: the BodyStep made),
+    #: contacts (n, 6), slip (n,), angles (n, 6, 3)
+
+    def efficiency(self, step_length: float) -> float:
+        """distance / (cycles x step_length): the share of the nominal travel made (5.3.2)."""
+        return self.distance / (self.cycles * step_length) if self.cycles and step_length > 0 else math.nan
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (no traces)."""
+        d = {k: v for k, v in self.__dict__.items() if k != 'traces'}
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+
+
+def make_body(physics: str = 'kinematic', terrain: Any = None, seed: int = 0):
+    """The body a walk runs on (``tigerbug.sim``): 'kinematic' (quasi-static VirtualBody) or
+    'mujoco'. Uses ``tigerbug.sim.make_body`` where the simulator package provides it."""
+    if physics not in PHYSICS or physics == 'none':
+        raise ValueError(f"physics must be one of {PHYSICS[:2]}, got {physics!r}")
+    from .. import sim
+    factory = getattr(sim, 'make_body', None)
+    if factory is not None:
+        return factory(physics=physics, terrain=terrain, seed=seed)
+    if physics != 'kinematic' or terrain is not None:
+        raise ValueError(f'physics {physics!r} / terrain {terrain!r} need tigerbug.sim.make_body, '
+                         'which this installation does not have')
+    return sim.VirtualBody()
+
+
+def start_state(start: Sequence[int] | None, params: GaitParams, reading: str = 'ground',
+                ground_z: float = -STANDING_HEIGHT) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Feet (6, 3), modes (6,) and swing progress (6,) of a starting combination (1 = the leg
+    starts in swing), under ``reading`` (``START_READINGS``)."""
+    if reading not in START_READINGS:
+        raise ValueError(f'start reading must be one of {START_READINGS}, got {reading!r}')
+    modes = np.zeros(LEG_COUNT, dtype=np.uint8) if start is None else \
+        np.array([SWING if b else STANCE for b in start], dtype=np.uint8).reshape(LEG_COUNT)
+    feet = home_feet(TIGERBUG, ground_z)
+    progress = np.zeros(LEG_COUNT)
+    if reading == 'apex':
+        feet[modes == SWING, 2] += params.foot_height
+        progress[modes == SWING] = 0.5
+    return feet, modes, progress
+
+
+def _cosine(u: float) -> float:
+    u = min(max(u, 0.0), 1.0)
+    return 0.5 - 0.5 * math.cos(math.pi * u)
+
+
+def _planar(rot: np.ndarray) -> float:
+    return math.atan2(rot[1, 0], rot[0, 0])
+
+
+def run_walk(gait: str = 'free', params: GaitParams | None = None,
+             command: BodyStep | Velocity | Sequence[BodyStep] = BodyStep(0.005, 0.0, 0.0),
+             cycles: int = 250, physics: str = 'kinematic', terrain: Any = None, seed: int = 0, *,
+             start: Sequence[int] | None = None, start_reading: str = 'ground',
+             gait_options: dict | None = None, posture: BodyPose | None = None,
+             rate_hz: float = DEFAULT_RATE_HZ, stand_time: float = 1.0, hold_time: float = 2.0,
+             ik: str = 'closed', rehome_every: int = 0, repeats: int = 4,
+             traces: bool = True) -> WalkResult:
+    """One walk (see the module docstring).
+
+    gait            a registered gait (``tigerbug.gait.gait_names``)
+    params          GaitParams (default: GaitParams())
+    command         the body's motion per cycle: a BodyStep (every cycle), a Velocity (m/s, rad/s:
+                    / rate_hz per cycle) or a sequence of BodyStep, one per cycle (the last repeats)
+    physics         'kinematic' | 'mujoco'; ``terrain`` and ``seed`` go to the body
+    start           the modes at the start, 1 = swing (Table 4's combinations); None: all stance
+    start_reading   where a leg starting in swing is (``START_READINGS``)
+    gait_options    keywords for the gait's constructor (the free gait: ``rules=...`` etc.)
+    posture         body posture to walk under (5.2.1), None: neutral
+    ik              'closed' (exact) | 'differential' (Eq. 8, the thesis' 3.2.4; with
+                    ``rehome_every`` > 0 the angles are reset from the closed form every that many
+                    cycles, the thesis' 3.3 remedy)
+    repeats         repetitions that make a pattern recognised (5.4.1: 4)
+    traces          keep the per-cycle traces (``WalkResult.traces``)
+    """
+    t_wall = time.perf_counter()
+    if physics not in PHYSICS:
+        raise ValueError(f'physics must be one of {PHYSICS}, got {physics!r}')
+    if ik not in IK_METHODS:
+        raise ValueError(f'ik must be one of {IK_METHODS}, got {ik!r}')
+    if not (isinstance(cycles, int) and cycles >= 0):
+        raise ValueError(f'cycles must be an integer >= 0, got {cycles!r}')
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f'rate_hz must be > 0, got {rate_hz!r}')
+    params = params if params is not None else GaitParams()
+    steps = _steps(command, rate_hz)
+    pose = posture if posture is not None else BodyPose()
+    ground_z = -STANDING_HEIGHT
+    feet0, modes0, progress0 = start_state(start, params, start_reading, ground_z)
+    kw = dict(gait_options or {})
+    if gait == 'free':
+        kw.setdefault('swing_progress', progress0)
+    g = make_gait(gait, feet0, modes0, params, TIGERBUG, ground_z=ground_z, **kw)
+    if hasattr(g, 'posture'):
+        g.posture = posture
+    body = make_body(physics, terrain, seed) if physics != 'none' else _NoBody(rate_hz)
+    dt = 1.0 / rate_hz
+
+    # 1. rise (all feet down at home) and lift the legs that start in the air, then hold
+    rest = resting_feet(RESTING_HEIGHT)
+    stand = home_feet(TIGERBUG, ground_z)
+    start_feet = np.array(g.feet)
+    n_rise = max(1, int(round(stand_time * rate_hz)))
+    for i in range(n_rise):
+        w = _cosine((i + 1) / n_rise)
+        feet = rest + (stand - rest) * w
+        body.step(inverse_kinematics(BodyPose(*(np.array(_vec(pose)) * w)).feet_in_body(feet)).angles, dt)
+    n_lift = max(1, int(round(0.25 * rate_hz)))
+    for i in range(n_lift):
+        feet = stand + (start_feet - stand) * _cosine((i + 1) / n_lift)
+        body.step(inverse_kinematics(pose.feet_in_body(feet)).angles, dt)
+    angles = inverse_kinematics(pose.feet_in_body(start_feet)).angles
+    for _ in range(max(0, int(round(hold_time * rate_hz)))):
+        state = body.step(angles, dt)
+    state = body.state
+    p0 = np.array(state.position, dtype=float)
+    r0 = np.array(state.rotation, dtype=float)
+    yaw0 = _planar(r0)
+    falls0 = int(state.falls)
+    slip0 = float(np.sum(state.slip_total))
+
+    # 2. the walk
+    n = cycles
+    modes_t = np.empty((n, LEG_COUNT), dtype=np.uint8)
+    r_t = np.empty((n, LEG_COUNT))
+    pose_t = np.empty((n, 6))
+    margin_t = np.empty(n)
+    moved_t = np.empty((n, 3))
+    contacts_t = np.empty((n, LEG_COUNT), dtype=bool)
+    slip_t = np.empty(n)
+    angles_t = np.empty((n, LEG_COUNT, 3)) if traces else None
+    fed = 0.0
+    dragged = 0
+    body_feet_prev = pose.feet_in_body(start_feet)
+    q = angles
+    for i in range(n):
+        out = g.step(steps[min(i, len(steps) - 1)])
+        fb = pose.feet_in_body(out.feet)
+        if physics == 'none' and ik == 'closed':
+            pass                                # no body: the angles are not needed
+        elif ik == 'closed' or (rehome_every and (i + 1) % rehome_every == 0):
+            q = inverse_kinematics(fb).angles
+        else:
+            try:
+                q = differential_ik(q, fb - body_feet_prev)
+            except KinematicsError:             # a singular Jacobian (3.3): re-home this cycle
+                q = inverse_kinematics(fb).angles
+        body_feet_prev = fb
+        moved = getattr(g, 'body_moved', steps[min(i, len(steps) - 1)])
+        if isinstance(body, _NoBody):
+            body.advance(moved)
+        state = body.step(q, dt)
+        fed += math.hypot(moved.dx, moved.dy)
+        dr = getattr(g, 'dragged', None)
+        if dr is not None:
+            dragged += int(np.sum(dr))
+        modes_t[i] = out.modes
+        r_t[i] = out.restrictedness
+        rel = r0.T @ (np.asarray(state.position) - p0)
+        roll, pitch, _ = state.rpy
+        pose_t[i] = (rel[0], rel[1], float(state.position[2]), roll, pitch,
+                     _wrap(_planar(np.asarray(state.rotation)) - yaw0))
+        margin_t[i] = stability_margin(out.feet, out.modes, (pose.x, pose.y))
+        moved_t[i] = (moved.dx, moved.dy, moved.dyaw)
+        contacts_t[i] = state.contacts
+        slip_t[i] = float(np.sum(state.slip_total)) - slip0
+        if angles_t is not None:
+            angles_t[i] = q
+
+    # 3. measure
+    if n:
+        disp = (float(pose_t[-1, 0]), float(pose_t[-1, 1]), float(pose_t[-1, 5]))
+    else:
+        disp = (0.0, 0.0, 0.0)
+    seq, begins = _sequence(modes_t)
+    pat = settled_pattern(modes_t, repeats=repeats) if n else None
+    step_rec = None
+    if pat is not None and pat.name == 'tripod' and repeats % 2 == 0 and repeats >= 4:
+        # a tripod period is two steps: the repeats-th step completes with the (repeats/2)-th period
+        half = settled_pattern(modes_t, repeats=repeats // 2)
+        step_rec = half.detected_at if half is not None and half.name == 'tripod' else None
+    result = WalkResult(
+        gait=gait, cycles=n, displacement=disp, distance=math.hypot(disp[0], disp[1]), fed=fed,
+        falls=int(state.falls) - falls0, min_margin=float(np.min(margin_t)) if n else math.nan,
+        slip=float(slip_t[-1]) if n else 0.0, dragged=dragged,
+        support_sequence=tuple(seq), support_starts=tuple(begins),
+        pattern=pat.name if pat else '', pattern_unit=tuple(pat.unit) if pat else (),
+        period_cycles=int(pat.cycles) if pat else 0, onset=pat.onset if pat else None,
+        recognised_cycle=pat.detected_at if pat else None, recognised_step_cycle=step_rec,
+        wall_time=time.perf_counter() - t_wall)
+    if traces:
+        result.traces = dict(modes=modes_t, restrictedness=r_t, pose=pose_t, margin=margin_t,
+                             moved=moved_t, contacts=contacts_t, slip=slip_t, angles=angles_t)
+    return result
+
+
+def run_walks(walks: Sequence[dict], workers: int = 1) -> list[WalkResult]:
+    """Several walks (each a dict of ``run_walk`` keywords), in ``workers`` processes (1: here)."""
+    if workers <= 1 or len(walks) <= 1:
+        return [run_walk(**w) for w in walks]
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        return list(ex.map(_run_kw, walks, chunksize=max(1, len(walks) // (4 * workers))))
+
+
+def _run_kw(kw: dict) -> WalkResult:
+    return run_walk(**kw)
+
+
+class _NoBody:
+    """``physics='none'``: the body goes exactly where the gait moved it (dead reckoning of the
+    BodyStep made), never falls, never slips."""
+
+    def __init__(self, rate_hz: float):
+        from ..sim import SimState
+        self._make = SimState
+        self.x = self.y = self.yaw = 0.0
+        self.time = 0.0
+        self.state = self._now()
+
+    def _now(self):
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        z6 = np.zeros(LEG_COUNT)
+        return self._make(self.time, np.array([self.x, self.y, STANDING_HEIGHT]), rot, np.zeros(3),
+                          np.zeros(3), np.ones(LEG_COUNT, dtype=bool), False, math.nan, z6, z6.copy(),
+                          False, 0, np.ones(LEG_COUNT, dtype=bool))
+
+    def advance(self, moved: BodyStep) -> None:
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        self.x += c * moved.dx - s * moved.dy
+        self.y += s * moved.dx + c * moved.dy
+        self.yaw += moved.dyaw
+
+    def step(self, angles, dt: float):
+        self.time += dt
+        self.state = self._now()
+        return self.state
+
+
+def _steps(command, rate_hz: float) -> list[BodyStep]:
+    if isinstance(command, BodyStep):
+        steps = [command]
+    elif isinstance(command, Velocity):
+        steps = [command.step(rate_hz)]
+    else:
+        steps = list(command)
+        if not steps or not all(isinstance(s, BodyStep) for s in steps):
+            raise ValueError('command must be a BodyStep, a Velocity or a non-empty sequence of BodyStep')
+    for s in steps:
+        if not s.is_finite():
+            raise ValueError(f'command {s} is not finite')
+    return steps
+
+
+def _sequence(modes: np.ndarray) -> tuple[list[int], list[int]]:
+    if not len(modes):
+        return [], []
+    masks = modes.astype(np.int64) @ (1 << np.arange(LEG_COUNT))
+    change = np.flatnonzero(np.diff(masks)) + 1
+    starts = np.concatenate([[0], change])
+    return support_sequence(masks[starts].tolist(), starts.tolist())
+
+
+def _vec(p: BodyPose) -> tuple[float, ...]:
+    return (p.x, p.y, p.z, p.roll, p.pitch, p.yaw)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def is_clean_tripod(modes: Sequence[int]) -> bool:
+    """The legs in the air are exactly one of the two tripods."""
+    air = frozenset(k for k, m in enumerate(modes) if m == SWING)
+    return air in TRIPOD_GROUPS
+
+
+__all__ = ['DEFAULT_RATE_HZ', 'IK_METHODS', 'PHYSICS', 'START_READINGS', 'THESIS_RATE_HZ', 'Velocity',
+           'WalkResult', 'is_clean_tripod', 'make_body', 'run_walk', 'run_walks', 'start_state']
