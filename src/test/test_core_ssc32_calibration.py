@@ -37,16 +37,17 @@ def test_default_is_the_thesis_tables(cal):
     ('leg1_hip', 0.5, 1643),       # 1500 + 286.48 * 0.5 = 1643.24
     ('leg2_hip', -0.3, 1384),      # 1470 - 85.94 = 1384.06
     ('leg3_knee', 0.7, 1676),      # 1475 + 200.54 = 1675.54 -> 1676
-    ('leg6_ankle', -0.785, 1275),  # 1500 - 224.89 = 1275.11
+    ('leg6_ankle', -0.78, 1277),   # 1500 - 223.45 = 1276.55 (at -0.785 see the rounding test)
 ])
 def test_equation_b1(cal, name, angle, pulse):
     assert cal.to_pulse(name, angle) == pulse == round(286.48 * angle + cal.joint(name).centre_us)
 
 
 def test_clamped_to_table1_limits_before_the_pulse(cal):
-    # knee limit 0.785 rad (Table 1): 1.2 rad gives the pulse of 0.785, not of 1.2
-    assert cal.to_pulse('leg1_knee', 1.2) == cal.to_pulse('leg1_knee', 0.785) == 1695
-    assert cal.to_pulse('leg1_hip', -3.0) == cal.to_pulse('leg1_hip', -1.05) == 1199
+    # knee limit 0.785 rad (Table 1): 1.2 rad gives the pulse of 0.785, not of 1.2; 1470 + 224.89
+    # rounds to 1695 us = 0.7854 rad, past the limit: the pulse inside it is 1694 us
+    assert cal.to_pulse('leg1_knee', 1.2) == cal.to_pulse('leg1_knee', 0.785) == 1694
+    assert cal.to_pulse('leg1_hip', -3.0) == cal.to_pulse('leg1_hip', -1.05) == 1200   # not 1199.2 -> 1199
     assert cal.joint('leg1_knee').clamps(1.2) and not cal.joint('leg1_knee').clamps(0.5)
 
 
@@ -148,7 +149,7 @@ def test_yaml_block_style_points_at_the_bad_value():
 
 @pytest.mark.parametrize('mutate,line_needle,words', [
     (lambda t: t.replace('joints:', 'joints: [', 1), None, 'not valid YAML'),
-    (lambda t: t.replace('pwm_per_rad: 286.48', 'pwm_per_rad: -3'), 'pwm_per_rad', 'positive'),
+    (lambda t: t.replace('pwm_per_rad: 286.48', 'pwm_per_rad: -3'), 'pwm_per_rad', 'us/rad in 100..2000'),
     (lambda t: t.replace('channel:  5', 'channel: 40'), 'leg6_ankle', 'channel must be an integer 0..31'),
     (lambda t: t.replace('leg1_knee:   {channel:  1, centre_us: 1470',
                          'leg1_knee:   {channel:  1, centre: 1470'), 'leg1_knee', "unknown key 'centre'"),
@@ -178,3 +179,54 @@ def test_yaml_empty_and_unreadable(tmp_path):
     with pytest.raises(CalibrationError) as info:
         Calibration.load(f)
     assert str(info.value).startswith(f'{f}:{line_of(GOOD, "leg2_ankle")}: ')
+
+
+def test_rounding_never_steps_past_a_limit(cal):
+    for name in cal.names:
+        j = cal.joint(name)
+        for angle in (j.lower_rad, j.upper_rad, -5.0, 5.0):
+            back = j.to_angle(j.to_pulse(angle))
+            assert j.lower_rad <= back <= j.upper_rad, (name, angle, j.to_pulse(angle), back)
+    flipped = cal.with_joint('leg1_knee', direction=-1, offset_us=0.4)
+    j = flipped.joint('leg1_knee')
+    for angle in np.linspace(-1, 1, 2001):
+        assert j.lower_rad <= j.to_angle(j.to_pulse(angle)) <= j.upper_rad
+    # inside the limits rounding is still to the nearest microsecond
+    assert cal.to_pulse('leg1_knee', 0.7) == round(1470 + 286.48 * 0.7)
+
+
+@pytest.mark.parametrize('mutate,line_needle,words', [
+    (lambda t: t.replace('pwm_per_rad: 286.48', 'pwm_per_rad: 1.0e+308'), 'pwm_per_rad', 'us/rad in 100..2000'),
+    (lambda t: t.replace('pwm_per_rad: 286.48', 'pwm_per_rad: 1.0e-300'), 'pwm_per_rad', 'us/rad in 100..2000'),
+    (lambda t: t.replace('offset_us: 0}\n  leg1_knee', 'offset_us: 0, min_rad: -1.0e+308, max_rad: 1.0e+308}\n  leg1_knee'),
+     'leg1_hip', 'min_rad -1e+308 is beyond the Table 1 limit -1.05 rad'),
+    (lambda t: t.replace('offset_us: 0}\n  leg1_knee', 'offset_us: 0, min_rad: -3, max_rad: 3}\n  leg1_knee'),
+     'leg1_hip', 'beyond the Table 1 limit'),
+    (lambda t: t.replace('offset_us: 0}\n  leg1_knee', 'offset_us: 0, max_rad: 4.05}\n  leg1_knee'),
+     'leg1_hip', 'max_rad 4.05 is beyond the Table 1 limit 1.05 rad'),
+    (lambda t: t.replace('offset_us: 0}\n  leg1_knee', 'offset_us: 0, min_rad: 0.2, max_rad: 1.0}\n  leg1_knee'),
+     'leg1_hip', 'the standing pose (0 rad) is outside min_rad..max_rad (0.2..1)'),
+    (lambda t: t.replace('min_us: 1050, max_us: 1950, direction:  1, offset_us: 0}\n  leg1_knee',
+                         'min_us: 1600, max_us: 1950, direction:  1, offset_us: 0}\n  leg1_knee'),
+     'leg1_hip', 'centre_us 1500 is outside min_us..max_us'),
+    (lambda t: t.replace('leg1_knee:   {channel:  1, centre_us: 1470, min_us: 1050, max_us: 1950',
+                         'leg1_knee:   {channel:  1, centre_us: 1470, min_us: 1050, max_us: 1600'),
+     'leg1_knee', 'the resting pose (0.6809 rad = 1665 us) is outside min_us..max_us (1050..1600)'),
+])
+def test_yaml_unsafe_values_are_refused_with_their_line(mutate, line_needle, words):
+    text = mutate(GOOD)
+    assert text != GOOD
+    e = refused(text)
+    assert words in str(e), str(e)
+    assert e.line == line_of(text, line_needle), str(e)
+
+
+def test_constructor_refuses_unsafe_values_too(cal):
+    with pytest.raises(CalibrationError, match='beyond the Table 1 limit'):
+        cal.with_joint('leg2_ankle', lower_rad=-3.0)
+    with pytest.raises(CalibrationError, match='standing pose'):
+        cal.with_joint('leg2_hip', lower_rad=0.1)
+    with pytest.raises(CalibrationError, match='us/rad'):
+        cal.with_joint('leg2_hip', pwm_per_rad=1e-300)
+    assert cal.with_joint('leg2_hip', lower_rad=-0.5, upper_rad=0.5).to_pulse('leg2_hip', 1.0) == \
+        math.floor(1470 + 286.48 * 0.5)

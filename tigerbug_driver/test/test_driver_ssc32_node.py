@@ -20,9 +20,12 @@ LIMITS = {'hip': 1.05, 'knee': 0.785, 'ankle': 0.785}
 
 
 def eq_b1(name, angle):
+    """Eq. B1 rounded to the nearest us, but never to a pulse past the joint limit."""
     lim = LIMITS[name.split('_')[1]]
     a = min(max(angle, -lim), lim)
-    return min(max(math.floor(286.48 * a + CENTRES[name] + 0.5), 1050), 1950)
+    pw = math.floor(286.48 * a + CENTRES[name] + 0.5)
+    pw = min(max(pw, math.ceil(CENTRES[name] - 286.48 * lim)), math.floor(CENTRES[name] + 286.48 * lim))
+    return min(max(pw, 1050), 1950)
 
 
 def moves(emu, since=0):
@@ -84,7 +87,8 @@ def test_commands_follow_eq_b1_tables_and_limits(ros_probe, ssc32_emulator, star
     (group, t), = wire.send(names, [angles[n] for n in names])
     assert t == 20                                                   # move_time_ms default
     assert group == {PINS[n]: eq_b1(n, angles[n]) for n in JOINT_NAMES}
-    assert group[PINS['leg2_knee']] == 1500 + 225 and group[PINS['leg4_hip']] == 1500 - 301
+    # 1500 + 224.9 and 1500 - 300.8, rounded inwards (1725 and 1199 would be past the limits)
+    assert group[PINS['leg2_knee']] == 1500 + 224 and group[PINS['leg4_hip']] == 1500 - 300
     # only what changed goes out next time
     (group, t), = wire.send(['leg6_ankle', 'leg1_hip'], [0.5, angles['leg1_hip']])
     assert group == {5: 1643}
@@ -167,6 +171,32 @@ def test_broken_calibration_is_refused_naming_the_line(ros_domain, ssc32_emulato
     assert f'calibration refused: {path}:{line}: leg2_knee: duplicate channel 17' in node.output
     assert 'Traceback' not in node.output
     assert not moves(ssc32_emulator) and ssc32_emulator.received == b''   # the port was never touched
+
+
+@pytest.mark.parametrize('case', ['not a file', 'slope', 'hip range'])
+def test_unusable_calibration_is_refused_and_nothing_sent(ros_domain, ssc32_emulator, start_ssc32_driver,
+                                                          tmp_path, case):
+    from tigerbug.ssc32.calibration import Calibration
+    text = Calibration.default().to_yaml()
+    path = tmp_path / 'cal.yaml'
+    if case == 'not a file':
+        value, expect = '123', 'calibration'        # an integer, not a path: no default file instead
+    elif case == 'slope':
+        path.write_text(text.replace('pwm_per_rad: 286.48', 'pwm_per_rad: 1.0e+308'))
+        value, expect = str(path), f'{path}:5: pwm_per_rad must be a number of us/rad in 100..2000'
+    else:
+        path.write_text(text.replace('leg3_hip:    {channel: 20, centre_us: 1500, min_us: 1050, max_us: 1950,'
+                                     ' direction:  1, offset_us: 0}',
+                                     'leg3_hip:    {channel: 20, centre_us: 1500, min_us: 1050, max_us: 1950,'
+                                     ' direction:  1, offset_us: 0, min_rad: 0.3, max_rad: 1.0}'))
+        line = next(i for i, s in enumerate(text.splitlines(), 1) if s.strip().startswith('leg3_hip'))
+        value, expect = str(path), f'{path}:{line}: leg3_hip: the standing pose (0 rad) is outside min_rad..max_rad'
+    node = start_ssc32_driver(ssc32_emulator.port, calibration=value)
+    node.proc.wait(30)
+    assert node.proc.returncode == 1, node.output
+    assert expect in node.output and 'refused' in node.output
+    assert 'Traceback' not in node.output
+    assert ssc32_emulator.received == b''            # the port was never touched
 
 
 def test_reconnects_when_the_pty_comes_back(ros_probe, tmp_path, start_ssc32_driver):

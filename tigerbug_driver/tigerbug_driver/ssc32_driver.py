@@ -24,7 +24,7 @@ from rclpy.node import Node
 
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import run_node
-from tigerbug.ros.params import Param, ParameterSet
+from tigerbug.ros.params import Param, ParameterError, ParameterSet
 from tigerbug.ssc32.calibration import CalibrationError
 from tigerbug.ssc32.driver import EXIT_ACTIONS, DriverConfig, Ssc32Driver
 
@@ -58,7 +58,9 @@ PARAMS = [
 class Ssc32DriverNode(Node):
     def __init__(self):
         super().__init__('ssc32_driver')
-        self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
+        # strict: a value the driver was given but cannot use stops it (exit 1), no fallback to a
+        # default port or calibration that would drive some other servos
+        self.params = ParameterSet(self, PARAMS, on_change=self._on_params, strict=True)
         prm = self.params
         self.calibration = load_calibration(prm.calibration, self.get_logger())
         self._states = self.create_publisher(JointState, 'joint_states', 10)
@@ -162,6 +164,9 @@ def main(args=None) -> int:
         return run_node(Ssc32DriverNode, args=args, on_shutdown=lambda node: node.shutdown())
     except CalibrationError as exc:
         print(f'ssc32_driver: calibration refused: {exc}', file=sys.stderr, flush=True)
+        return 1
+    except ParameterError as exc:
+        print(f'ssc32_driver: parameter refused, nothing sent: {exc}', file=sys.stderr, flush=True)
         return 1
 
 

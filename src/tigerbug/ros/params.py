@@ -9,7 +9,9 @@
 
 A float parameter accepts an integer (users type `-p rate_hz:=20`). Values out of range or of the
 wrong type are refused with a reason: at run time the set request fails with that reason; at
-start-up the node logs an error and keeps the default instead of crashing.
+start-up the node logs an error and keeps the default instead of crashing -- or, with
+``strict=True`` (a node that must not run on a value it was not given, e.g. the servo driver),
+raises ParameterError, which the node's main turns into a one-line error and exit status 1.
 """
 from __future__ import annotations
 
@@ -91,11 +93,19 @@ class Param:
         return d
 
 
+def _one_line(exc: Exception) -> str:
+    return ' '.join(str(exc).split())
+
+
+class ParameterError(ValueError):
+    """A start-up parameter value refused by a strict ParameterSet."""
+
+
 class ParameterSet:
     """The node's declared parameters; attribute access gives the current (coerced) values."""
 
     def __init__(self, node, params: Sequence[Param],
-                 on_change: Callable[[dict[str, Any]], str | None] | None = None):
+                 on_change: Callable[[dict[str, Any]], str | None] | None = None, strict: bool = False):
         self._node = node
         self._params = {p.name: p for p in params}
         self._values: dict[str, Any] = {}
@@ -106,11 +116,15 @@ class ParameterSet:
             except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
                 # rclpy refuses an override outside the descriptor's range or of the wrong type
                 # by raising: log it and keep the default, as for values coerce() refuses.
+                if strict:
+                    raise ParameterError(_one_line(exc)) from None
                 node.get_logger().error(f'{exc}; using the default {p.default!r}')
                 declared = node.declare_parameter(p.name, p.default, p.descriptor(), ignore_override=True)
             try:
                 self._values[p.name] = p.coerce(declared.value)
             except ValueError as exc:
+                if strict:
+                    raise ParameterError(str(exc)) from None
                 node.get_logger().error(f'{exc}; using the default {p.default!r}')
                 self._values[p.name] = p.default
         node.add_on_set_parameters_callback(self._on_set)

@@ -3,7 +3,9 @@
     pulse_us = centre_us + offset_us + direction * pwm_per_rad * angle      (Eq. B1, plus trim)
 
 with ``angle`` first clamped to the joint's limits (Table 1) and the pulse then clamped to the
-servo's min..max (Table B2). ``direction`` (+1/-1) and ``offset_us`` are for re-calibration (a servo
+servo's min..max (Table B2). Rounding to whole microseconds never steps past a limit: the pulse is
+the nearest one whose angle (the inverse of Eq. B1) is inside the limits (a knee at its 0.785 rad
+limit goes out as 1694 us = 0.7819 rad, not 1695 us = 0.7854 rad). ``direction`` (+1/-1) and ``offset_us`` are for re-calibration (a servo
 mounted the other way, a horn a few degrees off); the thesis values are +1 and 0.
 
 The calibration lives in a YAML file (the shipped default: tigerbug_driver/config/calibration.yaml):
@@ -13,7 +15,11 @@ The calibration lives in a YAML file (the shipped default: tigerbug_driver/confi
       leg1_hip: {channel: 0, centre_us: 1500, min_us: 1050, max_us: 1950, direction: 1, offset_us: 0}
       ...                              # all 18 joints; optional per joint: min_rad, max_rad, pwm_per_rad
 
-A broken file is refused with ``CalibrationError`` naming the file, the line and the problem.
+A broken file is refused with ``CalibrationError`` naming the file, the line and the problem. Besides
+types and ranges that includes values that would drive a servo unsafely: ``pwm_per_rad`` outside
+PWM_PER_RAD_RANGE (us/rad), joint limits (``min_rad``/``max_rad``) wider than Table 1 (narrower is
+fine), and limits or pulse ranges that exclude the standing pose (every servo at its centre, 0 rad)
+or the default resting pose (the first pose the gait controller sends).
 """
 from __future__ import annotations
 
@@ -25,7 +31,7 @@ from typing import Iterable, Mapping
 import numpy as np
 import yaml
 
-from ..model import JOINT_NAMES, JOINTS, TIGERBUG, RobotModel
+from ..model import JOINT_NAMES, JOINTS, STANDING_ANGLES, TIGERBUG, RobotModel
 from .protocol import CHANNELS, PULSE_HIGH, PULSE_MAX_US, PULSE_MIN_US, PULSE_OFF
 
 
@@ -58,12 +64,23 @@ class JointCalibration:
     direction: int = 1
     offset_us: float = 0.0
 
+    def _exact(self, angle: float) -> float:
+        return self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * angle
+
+    def pulse_range(self) -> tuple[int, int]:
+        """The whole-microsecond pulses whose angles are inside the limits and min_us..max_us."""
+        a, b = sorted((self._exact(self.lower_rad), self._exact(self.upper_rad)))
+        lo = max(math.ceil(a - 1e-9), self.min_us)      # 1e-9 us: a limit exactly on a whole us
+        hi = min(math.floor(b + 1e-9), self.max_us)
+        return int(lo), int(hi)
+
     def to_pulse(self, angle: float) -> int:
-        """Eq. B1 with trim, clamped to the joint limits and then to min_us..max_us."""
+        """Eq. B1 with trim, clamped to the joint limits and then to min_us..max_us; rounded to
+        whole microseconds (half up) without stepping past a limit."""
         a = min(max(float(angle), self.lower_rad), self.upper_rad)
-        pw = self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * a
-        pw = math.floor(pw + 0.5)                     # round half up, to whole microseconds
-        return int(min(max(pw, self.min_us), self.max_us))
+        pw = math.floor(self._exact(a) + 0.5)
+        lo, hi = self.pulse_range()
+        return int(min(max(pw, lo), hi))
 
     def to_angle(self, pulse_us: float) -> float:
         """Inverse of Eq. B1: the angle a pulse width stands for (NaN for 0 = off or held high)."""
@@ -73,7 +90,7 @@ class JointCalibration:
 
     def clamps(self, angle: float) -> bool:
         """True when ``to_pulse(angle)`` is not Eq. B1 of ``angle`` itself (a limit bit)."""
-        exact = self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * angle
+        exact = self._exact(angle)
         return (not self.lower_rad <= angle <= self.upper_rad) or not self.min_us <= exact <= self.max_us
 
 
@@ -83,6 +100,18 @@ class JointCalibration:
 _REQUIRED = ('channel', 'centre_us', 'min_us', 'max_us')
 _OPTIONAL = ('direction', 'offset_us', 'min_rad', 'max_rad', 'pwm_per_rad')
 _TOP_KEYS = ('pwm_per_rad', 'joints')
+#: Plausible Eq. B1 slopes (us/rad): RC servos turn 90..180 degrees over 1000 us (318..637 us/rad);
+#: the thesis' 286.48 is 180 degrees over 900 us. Outside this range a servo barely moves or jumps.
+PWM_PER_RAD_RANGE = (100.0, 2000.0)
+_LIMIT_TOL = 1e-9
+
+
+def _resting_angles() -> tuple[float, float, float]:
+    """hip, knee, ankle of the default resting pose (the first pose the gait controller sends)."""
+    from ..kinematics import inverse_kinematics
+    from ..workspace import resting_feet
+    ik = inverse_kinematics(resting_feet(0.04, TIGERBUG), TIGERBUG)    # ControllerConfig default
+    return tuple(float(a) for a in ik.angles[0])
 
 
 def _is_int(v) -> bool:
@@ -125,8 +154,43 @@ def _field_problems(fields: Mapping[str, object]) -> list[tuple[str, str]]:
     if _is_number(a) and _is_number(b) and a >= b:
         out.append(('max_rad', f'max_rad {b} must be above min_rad {a}'))
     k = fields.get('pwm_per_rad')
-    if k is not None and not (_is_number(k) and k > 0):
-        out.append(('pwm_per_rad', f'pwm_per_rad must be a positive number, got {k!r}'))
+    if k is not None:
+        out += [('pwm_per_rad', r) for r in [_slope_problem(k)] if r]
+    return out
+
+
+def _slope_problem(k) -> str | None:
+    lo, hi = PWM_PER_RAD_RANGE
+    if not (_is_number(k) and lo <= k <= hi):
+        return f'pwm_per_rad must be a number of us/rad in {lo:g}..{hi:g}, got {k!r}'
+    return None
+
+
+def _safety_problems(j: JointCalibration, model: RobotModel = TIGERBUG) -> list[tuple[str, str]]:
+    """(key, problem) for a joint that is well-formed but would drive its servo unsafely: limits
+    wider than Table 1, or limits / pulse range excluding the standing or the resting pose."""
+    out = []
+    lo, hi = _table1_limits(j.name, model)
+    if j.lower_rad < lo - _LIMIT_TOL:
+        out.append(('min_rad', f'min_rad {j.lower_rad:g} is beyond the Table 1 limit {lo:g} rad'))
+    if j.upper_rad > hi + _LIMIT_TOL:
+        out.append(('max_rad', f'max_rad {j.upper_rad:g} is beyond the Table 1 limit {hi:g} rad'))
+    if out:
+        return out
+    kind = JOINTS.index(j.name.split('_', 1)[1])
+    standing = float(STANDING_ANGLES[0, kind])
+    for pose, angle in (('standing', standing), ('resting', _resting_angles()[kind])):
+        if not j.lower_rad - _LIMIT_TOL <= angle <= j.upper_rad + _LIMIT_TOL:
+            key = 'min_rad' if angle < j.lower_rad else 'max_rad'
+            out.append((key, f'the {pose} pose ({angle:.4g} rad) is outside min_rad..max_rad '
+                             f'({j.lower_rad:g}..{j.upper_rad:g})'))
+            break
+        exact = j._exact(angle)
+        if not j.min_us <= exact <= j.max_us:
+            key = 'min_us' if exact < j.min_us else 'max_us'
+            out.append((key, f'the {pose} pose ({angle:.4g} rad = {exact:.0f} us) is outside '
+                             f'min_us..max_us ({j.min_us}..{j.max_us})'))
+            break
     return out
 
 
@@ -140,6 +204,9 @@ class Calibration:
 
     def __init__(self, joints: Iterable[JointCalibration], pwm_per_rad: float = TIGERBUG.pwm_per_rad,
                  source: str | None = None):
+        problem = _slope_problem(pwm_per_rad)
+        if problem:
+            raise CalibrationError(problem, source)
         self.pwm_per_rad = float(pwm_per_rad)
         self.source = source
         by_name: dict[str, JointCalibration] = {}
@@ -152,7 +219,7 @@ class Calibration:
             fields = dict(channel=j.channel, centre_us=j.centre_us, min_us=j.min_us, max_us=j.max_us,
                           direction=j.direction, offset_us=j.offset_us, min_rad=j.lower_rad,
                           max_rad=j.upper_rad, pwm_per_rad=j.pwm_per_rad)
-            for _, problem in _field_problems(fields):
+            for _, problem in _field_problems(fields) + _safety_problems(j):
                 raise CalibrationError(f'{j.name}: {problem}', source)
             if j.channel in by_channel:
                 raise CalibrationError(
@@ -339,8 +406,9 @@ class _YamlReader:
         if 'pwm_per_rad' in keys:
             kn, vn = keys['pwm_per_rad']
             pwm_per_rad = self.value(vn)
-            if not (_is_number(pwm_per_rad) and pwm_per_rad > 0):
-                self.fail(f'pwm_per_rad must be a positive number, got {pwm_per_rad!r}', vn)
+            problem = _slope_problem(pwm_per_rad)
+            if problem:
+                self.fail(problem, vn)
             pwm_per_rad = float(pwm_per_rad)
         if 'joints' not in keys:
             self.fail("missing key 'joints' (the 18 joints' servos)", root)
@@ -368,12 +436,15 @@ class _YamlReader:
                           line=lines['channel'])
             channel_user[ch] = (name, lines['channel'])
             lo, hi = _table1_limits(name, TIGERBUG)
-            joints.append(JointCalibration(
+            joint = JointCalibration(
                 name=name, channel=ch, centre_us=fields['centre_us'], min_us=fields['min_us'],
                 max_us=fields['max_us'], lower_rad=float(fields.get('min_rad', lo)),
                 upper_rad=float(fields.get('max_rad', hi)),
                 pwm_per_rad=float(fields.get('pwm_per_rad', pwm_per_rad)),
-                direction=fields.get('direction', 1), offset_us=float(fields.get('offset_us', 0.0))))
+                direction=fields.get('direction', 1), offset_us=float(fields.get('offset_us', 0.0)))
+            for key, problem in _safety_problems(joint):
+                self.fail(f'{name}: {problem}', line=lines.get(key, vnode.start_mark.line + 1))
+            joints.append(joint)
         named = {j.name for j in joints}
         missing = [n for n in JOINT_NAMES if n not in named]
         if missing:
