@@ -33,7 +33,6 @@ States (``GaitState.state``):
 """
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field, replace
 
@@ -177,11 +176,7 @@ class Controller:
         self._restrictedness.smoothing = config.gait_params.smoothing
         self._rest_feet = resting_feet(config.resting_height, self.model)
         if self._gait is not None:
-            params = config.effective_gait_params()
-            if hasattr(self._gait, 'set_params'):
-                self._gait.set_params(params)
-            else:
-                self._gait.params = params
+            self._gait.set_params(config.effective_gait_params())
         if config.gait != old.gait:
             self.set_gait(config.gait)
 
@@ -350,19 +345,15 @@ class Controller:
         goal = cfg.standing_height + gait.ground_z
         dz = cfg.posture_linear_speed * dt
         height = self._height_offset + min(max(goal - self._height_offset, -dz), dz)
-        # A gait that reads the joint angles under the body posture (the free gait's
-        # restrictedness, ``posture``) gets each attempt's pose before it steps: the same pose
-        # the IK below uses, so its R is that of the angles commanded.
-        posed = hasattr(gait, 'posture')
+        # The gait's transition gets each attempt's pose: the same pose the IK below uses, so a
+        # gait's restrictedness (the free gait's) is that of the angles commanded.
 
         def attempt(a_step: float, a_pose: float, commanded: BodyStep = step):
             bs = BodyStep(step.dx * a_step, step.dy * a_step, step.dyaw * a_step)
             pose = _blend_pose(self._applied_pose, self._posture, a_pose)
             pose = replace(pose, z=pose.z + self._height_offset + (height - self._height_offset) * a_pose)
-            if posed:
-                gait.posture = None if pose == _NEUTRAL else pose      # None: cheaper, the same
-            trial = self._trial(gait, bs, commanded)
-            feet_body = pose.feet_in_body(trial[2].feet)
+            trial = gait.transition(bs, commanded, None if pose == _NEUTRAL else pose)  # None: cheaper
+            feet_body = pose.feet_in_body(trial.output.feet)
             ik = inverse_kinematics(feet_body, self.model)
             return bs, trial, pose, feet_body, ik
 
@@ -394,15 +385,12 @@ class Controller:
                 self._alpha = 0.0
                 return out
         alpha = min(key[:2])
-        if gait is not None and hasattr(gait, 'preview') and key != list(cache)[-1]:
-            cache[key] = attempt(*key[:2])    # the gait's pending preview must be this one
-        bs, (new_gait, commit, gout), pose, feet_body, ik = cache[key]
-        if not np.any(gout.restrictedness):           # the gait reports none (the fixed gaits)
+        bs, trial, pose, feet_body, ik = cache[key]
+        gout = gait.commit(trial)
+        if not gait.reports_restrictedness:           # the fixed gaits
             gout = replace(gout, restrictedness=self._commanded_restrictedness(gout, ik.angles))
         a_pose = key[1]
-        commit()
-        self._gait = new_gait
-        moved = getattr(new_gait, 'body_moved', bs)
+        moved = gait.body_moved
         self._v = np.array([step.dx, step.dy, step.dyaw]) / dt        # ramp state: the commanded
         self._v_moved = np.array([moved.dx, moved.dy, moved.dyaw]) / dt
         self._alpha = key[0] if not step.is_zero() else 1.0
@@ -410,7 +398,7 @@ class Controller:
         self._applied_pose = replace(pose, z=pose.z - self._height_offset)
         swinging = bool(np.any(gout.modes == SWING))
         moving = not moved.is_zero() or not step.is_zero()
-        self.state = 'walking' if (swinging or moving or getattr(new_gait, 'walking', False)) else 'standing'
+        self.state = 'walking' if (swinging or moving or gait.walking) else 'standing'
         out = self._finish(gout.feet, feet_body, ik.angles, gout, pose, alpha)
         if self.state == 'standing' and self._pending:
             self._start_pending()
@@ -529,9 +517,7 @@ class Controller:
         if step.is_zero():
             return step
         gait = self._gait
-        cap = self.config.gait_params.step_length
-        if hasattr(gait, 'max_travel_per_cycle'):
-            cap = min(cap, gait.max_travel_per_cycle())
+        cap = min(self.config.gait_params.step_length, gait.max_travel_per_cycle())
         pts = np.vstack([self._home0, gait.feet]) if gait is not None else self._home0
 
         def travel(bs: BodyStep) -> float:
@@ -546,17 +532,6 @@ class Controller:
             step = BodyStep(step.dx * k, step.dy * k, step.dyaw * k)
             t = travel(step)
         return step
-
-    @staticmethod
-    def _trial(gait, bs: BodyStep, commanded: BodyStep):
-        """(the gait to keep, how to commit the step, the step's output), ``gait`` untouched
-        until the commit: ``preview(step, commanded)`` if the gait has it (the legs keep the
-        commanded pace while the body is scaled down), else a deep copy that is stepped."""
-        if hasattr(gait, 'preview'):
-            return gait, (lambda: gait.step(bs, commanded)), gait.preview(bs, commanded)
-        twin = copy.deepcopy(gait)
-        out = twin.step(bs)
-        return twin, (lambda: None), out
 
     def _commanded_restrictedness(self, gout: GaitOutput, angles: np.ndarray) -> np.ndarray:
         """Each leg's total R (Eq. 13, the free gait's table and smoothing) of the joint angles
@@ -600,9 +575,9 @@ class Controller:
         out = ControlOutput(
             angles=angles.copy(), feet=feet.copy(), feet_body=feet_body.copy(), modes=gout.modes.copy(),
             state=self.state, gait=self._gait_name,
-            pattern=self._pattern(gait) if walking else '',
-            cycle=int(getattr(gait, 'cycle', 0)) if gait is not None else 0,
-            converged_cycle=int(getattr(gait, 'converged_cycle', 0)) if gait is not None else 0,
+            pattern=gait.pattern_name if walking and gait is not None else '',
+            cycle=gait.cycle if gait is not None else 0,
+            converged_cycle=gait.converged_cycle if gait is not None else 0,
             phase=np.asarray(gout.phase, dtype=float).copy(),
             restrictedness=np.asarray(gout.restrictedness, dtype=float).copy(),
             stability_margin=stability_margin(feet, gout.modes, (pose.x, pose.y)),
@@ -611,14 +586,6 @@ class Controller:
             scale=alpha)
         self._last_out = out
         return out
-
-    def _pattern(self, gait) -> str:
-        if gait is None:
-            return ''
-        name = getattr(gait, 'pattern_name', None)
-        if name is None:
-            name = getattr(gait, 'pattern', '')
-        return name if isinstance(name, str) else ''
 
     def _hold(self) -> ControlOutput:
         """Nothing reachable this cycle: repeat the last output (no motion at all)."""

@@ -15,23 +15,12 @@ A factory is called as ``factory(feet, modes, params, model, **kw)`` with
     kw      optional keywords; the gait controller passes ``ground_z`` (float, z of the ground in
             the neutral frame: the stance feet's z) -- a gait must accept it
 
-and returns an object with the ``tigerbug.gait.base.Gait`` protocol: ``name``, ``feet``,
-``modes``, ``step(BodyStep) -> GaitOutput``, plus ``ground_z`` (float attribute). The gait
-controller (tigerbug.controller) also uses, when present:
-
-    set_params(GaitParams)        new parameters between cycles (else it assigns ``.params``)
-    cycle                         algorithm cycles since the gait started (GaitState.cycle)
-    body_moved                    the BodyStep the stance feet really made last cycle
-    preview(step, commanded)      the output of ``step(step, commanded)`` without committing it,
-                                  and ``step(step, commanded)``; ``commanded`` is the step before
-                                  the workspace scaling (else the controller steps a deep copy)
-    max_travel_per_cycle()        m: the fastest foot travel the gait can swing for
-    walking, pattern_name / pattern, converged_cycle   for GaitState
-    GaitOutput.restrictedness, GaitOutput.phase          for GaitState (a gait that leaves
-                                  restrictedness at zeros, as the fixed gaits do, gets Eq. 13 of
-                                  the commanded joint angles from the controller)
-    posture                       attribute: the controller sets the BodyPose it applies (None:
-                                  neutral) before each step/preview (the free gait's R reads it)
+and returns a ``tigerbug.gait.base.Gait``: the whole interface the gait controller uses is
+declared there (``name``, ``params``, ``ground_z``, ``cycle``, ``feet``, ``modes``,
+``body_moved``, ``walking``, ``pattern_name``, ``converged_cycle``, ``reports_restrictedness``,
+``set_params``, ``max_travel_per_cycle``, and a cycle as a pure ``transition`` plus an explicit
+``commit``; ``step`` is both). ``tigerbug.gait.base.GaitBase`` implements the transition/commit
+mechanics for a gait that keeps its state in a ``LegsState`` dataclass, as both gaits here do.
 
 A class with the constructor ``Cls(feet, modes, params=None, model=TIGERBUG, *, ground_z=None,
 ...)`` is itself such a factory. The free gait is registered with one line:

@@ -8,12 +8,15 @@ in this frame. The gait controller applies the posture on top, then the inverse 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Protocol
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, ClassVar, Generic, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
 from ..model import LEG_COUNT
+
+if TYPE_CHECKING:
+    from ..body import BodyPose
 
 STANCE = 0          # GaitState.STANCE
 SWING = 1           # GaitState.SWING
@@ -82,10 +85,48 @@ class GaitOutput:
     phase: np.ndarray = field(default_factory=lambda: np.full(LEG_COUNT, np.nan))
 
 
+@dataclass
+class LegsState:
+    """What a gait carries from one algorithm cycle to the next. Each gait extends it with its
+    own fields (a dataclass too); a transition copies it, advances the copy and returns it."""
+    feet: np.ndarray                        # (6, 3) neutral body frame, m
+    modes: np.ndarray                       # (6,) uint8, STANCE / SWING
+    body_moved: BodyStep                    # the body's motion the stance feet made this cycle
+    walking: bool                           # the cycle was a walk (a non-zero command)
+
+    def copy(self):
+        """A copy whose arrays can be changed without touching this state."""
+        return replace(self, **{k: v.copy() for k, v in self.__dict__.items()
+                                if isinstance(v, np.ndarray)})
+
+
+S = TypeVar('S', bound=LegsState)
+
+
+@dataclass(frozen=True)
+class GaitTransition(Generic[S]):
+    """One algorithm cycle computed but not yet taken: the gait's next ``state`` and its
+    ``output``. ``Gait.commit`` takes it; until then the gait is unchanged (so a caller may try
+    several steps and keep one)."""
+    gait: object                            # the gait it was computed by
+    before: LegsState                       # the state it starts from
+    state: S                                # the state after the cycle
+    output: GaitOutput
+
+
+@runtime_checkable
 class Gait(Protocol):
-    """A gait generator. Gaits are switched at run time by building the new one from the old
-    one's ``feet`` and ``modes`` (no reset of the legs)."""
+    """Everything the gait controller (``tigerbug.controller``) uses of a gait.
+
+    Gaits are switched at run time by building the new one from the old one's ``feet`` and
+    ``modes`` (no reset of the legs, ``tigerbug.gait.make_gait``). A cycle is a pure
+    ``transition`` (no change to the gait) and an explicit ``commit``; ``step`` is both."""
     name: str
+    params: GaitParams
+    ground_z: float                         # z of the ground (the stance feet) in the neutral frame
+    cycle: int                              # algorithm cycles committed since the gait started
+    #: The gait fills GaitOutput.restrictedness (Eq. 13); else the controller computes it.
+    reports_restrictedness: ClassVar[bool]
 
     @property
     def feet(self) -> np.ndarray: ...
@@ -93,7 +134,120 @@ class Gait(Protocol):
     @property
     def modes(self) -> np.ndarray: ...
 
-    def step(self, body_step: BodyStep) -> GaitOutput: ...
+    @property
+    def body_moved(self) -> BodyStep:
+        """The BodyStep the stance feet really made in the last cycle."""
+        ...
+
+    @property
+    def walking(self) -> bool:
+        """The last cycle was a walk, or legs are still finishing their swing."""
+        ...
+
+    @property
+    def pattern_name(self) -> str:
+        """The leg pattern being walked (GaitState.pattern), '' while standing."""
+        ...
+
+    @property
+    def converged_cycle(self) -> int:
+        """Cycle at which the legs settled into the pattern (0: not yet)."""
+        ...
+
+    def set_params(self, params: GaitParams) -> None:
+        """New parameters from the next cycle on."""
+        ...
+
+    def max_travel_per_cycle(self) -> float:
+        """m: the fastest foot travel per cycle the gait's swings keep up with."""
+        ...
+
+    def transition(self, body_step: BodyStep, commanded: BodyStep | None = None,
+                   posture: 'BodyPose | None' = None) -> GaitTransition:
+        """The cycle in which the body moves by ``body_step``, without taking it. ``commanded``
+        (default the same): the step asked for before the controller scaled it down to keep the
+        feet in reach, whose pace the legs keep. ``posture``: the body posture the joint
+        angles are taken under (None: neutral)."""
+        ...
+
+    def commit(self, transition: GaitTransition) -> GaitOutput:
+        """Take a transition computed from the gait's current state (ValueError otherwise)."""
+        ...
+
+    def step(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
+        """``commit(transition(body_step, commanded, self.posture))``."""
+        ...
+
+
+class GaitBase(Generic[S]):
+    """The transition/commit mechanics shared by the gaits. A subclass sets ``name``, keeps its
+    state (a ``LegsState`` subclass) in ``self._s`` and implements ``_advance`` (pure: the state
+    after one cycle from a given state) and ``_output``; ``_committed`` is called after a commit."""
+    name: str
+    reports_restrictedness: ClassVar[bool] = False
+    _s: S
+
+    def __init__(self, params: GaitParams | None, ground_z: float):
+        self.params = params if params is not None else GaitParams()
+        self.ground_z = float(ground_z)
+        self.cycle = 0
+        #: The body posture (tigerbug.body.BodyPose) ``step`` takes the joint angles under;
+        #: None: the neutral posture.
+        self.posture: BodyPose | None = None
+
+    @property
+    def feet(self) -> np.ndarray:
+        return self._s.feet.copy()
+
+    @property
+    def modes(self) -> np.ndarray:
+        return self._s.modes.copy()
+
+    @property
+    def body_moved(self) -> BodyStep:
+        return self._s.body_moved
+
+    @property
+    def walking(self) -> bool:
+        return self._s.walking or bool(np.any(self._s.modes == SWING))
+
+    def set_params(self, params: GaitParams) -> None:
+        self.params = params
+
+    def output(self) -> GaitOutput:
+        """The output of the last cycle (of the starting state before the first)."""
+        return self._output(self._s)
+
+    def transition(self, body_step: BodyStep, commanded: BodyStep | None = None,
+                   posture: 'BodyPose | None' = None) -> GaitTransition[S]:
+        state = self._advance(self._s, body_step, commanded, posture)
+        return GaitTransition(self, self._s, state, self._output(state))
+
+    def commit(self, transition: GaitTransition) -> GaitOutput:
+        if transition.gait is not self or transition.before is not self._s:
+            raise ValueError('transition was not computed from this gait\'s current state')
+        self._s = transition.state
+        self.cycle += 1
+        self._committed(transition.state)
+        return transition.output
+
+    def step(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
+        return self.commit(self.transition(body_step, commanded, self.posture))
+
+    def preview(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
+        """The output ``step`` would give, without changing the gait."""
+        return self.transition(body_step, commanded, self.posture).output
+
+    # ---- for the subclass ----
+    def _advance(self, s: S, body_step: BodyStep, commanded: BodyStep | None,
+                 posture: 'BodyPose | None') -> S:
+        raise NotImplementedError
+
+    def _output(self, s: S) -> GaitOutput:
+        raise NotImplementedError
+
+    def _committed(self, s: S) -> None:
+        """After a commit (``self._s`` is ``s`` and ``cycle`` counted)."""
 
 
 def stability_margin(feet: np.ndarray, modes: np.ndarray, com=(0.0, 0.0)) -> float:

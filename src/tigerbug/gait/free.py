@@ -47,7 +47,7 @@ own direction of travel. Convergence (5.4.1): a ``ConvergenceDetector`` watches 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -57,7 +57,7 @@ from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..restrictedness import ANTERIOR, Restrictedness
 from ..workspace import home_feet
-from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams, leg_state
+from .base import STANCE, SWING, BodyStep, GaitBase, GaitOutput, GaitParams, LegsState, leg_state
 from .swing import swing_height
 
 HOLDS = ('leg', 'body')
@@ -70,10 +70,9 @@ _LANDING_BISECTIONS = 6         # a landing pulled back into reach: to 1/64 of i
 
 
 @dataclass
-class _State:
-    """Everything that changes from cycle to cycle (copied, then advanced, then committed)."""
-    feet: np.ndarray            # (6, 3) neutral body frame
-    modes: np.ndarray           # (6,) uint8
+class FreeState(LegsState):
+    """The free gait's state between cycles (``feet``, ``modes``, ``body_moved``, ``walking`` of
+    ``LegsState``): copied, advanced, then committed."""
     progress: np.ndarray        # (6,) fraction of the swing covered, 0..1
     share: np.ndarray           # (6,) each foot's speed over the fastest foot's (arcs: inner < 1)
     lift: np.ndarray            # (6, 3) where each swing began
@@ -85,20 +84,16 @@ class _State:
     just_landed: np.ndarray     # (6,) first stance cycle after a swing
     blocked: np.ndarray         # (6,) stance leg not allowed to move (4.5.2)
     lru: tuple[int, ...]        # legs, least recently swung first (4.5.4)
-    body_moved: BodyStep
     dragged: np.ndarray         # (6,) stance feet left behind while the body moved
     result: object              # RestrictednessResult of ``feet``
 
-    def copy(self) -> '_State':
-        return replace(self, **{k: v.copy() for k, v in self.__dict__.items()
-                                if isinstance(v, np.ndarray)})
 
-
-class FreeGait:
+class FreeGait(GaitBase[FreeState]):
     """The restrictedness free gait. Built from the current ``feet`` and ``modes`` of whatever ran
     before (no reset of the legs): a leg in the air continues its swing from its height."""
 
     name = 'free'
+    reports_restrictedness = True
 
     def __init__(self, feet: np.ndarray, modes: Sequence[int], params: GaitParams | None = None,
                  model: RobotModel = TIGERBUG, *, ground_z: float | None = None,
@@ -113,7 +108,7 @@ class FreeGait:
         for name, v in (('near_band', near_band), ('reach', reach)):
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f'{name} must be finite and >= 0, got {v!r}')
-        self.params = params if params is not None else GaitParams()
+        self.params = params if params is not None else GaitParams()   # before GaitBase: used below
         self.model = model
         self.restrictedness = restrictedness or Restrictedness(smoothing=self.params.smoothing,
                                                                model=model)
@@ -126,7 +121,7 @@ class FreeGait:
         if ground_z is None:
             ground_z = float(np.median(feet[stance, 2])) if np.any(stance) else \
                 float(home_feet(model)[0, 2])
-        self.ground_z = float(ground_z)
+        super().__init__(self.params, ground_z)
         self.home = home_feet(model, self.ground_z)
         feet[stance, 2] = self.ground_z                 # stance feet are on the ground
         if swing_progress is not None:
@@ -142,26 +137,13 @@ class FreeGait:
         direction = np.tile([1.0, 0.0, 0.0], (LEG_COUNT, 1))     # until the first command
         result = self.restrictedness.of_feet(feet, None, modes)
         false6 = np.zeros(LEG_COUNT, dtype=bool)
-        self._s = _State(feet, modes, progress, np.ones(LEG_COUNT), lift, ~stance, direction,
-                         result.total.copy(),
-                         false6.copy(), false6.copy(), false6.copy(), false6.copy(), order,
-                         BodyStep(), false6.copy(), result)
-        self._preview = None
-        #: Body posture (tigerbug.body.BodyPose) the joint angles are taken under, if the caller
-        #: sets it; None: the neutral posture (feet as the gait holds them).
-        self.posture = None
-        self.cycle = 0
+        self._s = FreeState(feet, modes, BodyStep(), False, progress, np.ones(LEG_COUNT), lift,
+                            ~stance, direction, result.total.copy(),
+                            false6.copy(), false6.copy(), false6.copy(), false6.copy(), order,
+                            false6.copy(), result)
         self.detector = ConvergenceDetector(repeats=convergence_repeats)
-        self._walking = False
 
-    # ---- the Gait protocol and what the controller reads ----
-    @property
-    def feet(self) -> np.ndarray:
-        return self._s.feet.copy()
-
-    @property
-    def modes(self) -> np.ndarray:
-        return self._s.modes.copy()
+    # ---- the Gait protocol (feet, modes, body_moved, walking: GaitBase) and more ----
 
     @property
     def restrictedness_values(self) -> np.ndarray:
@@ -199,15 +181,6 @@ class FreeGait:
         return self._s.dragged.copy()
 
     @property
-    def body_moved(self) -> BodyStep:
-        """The body's motion the stance feet made last cycle (zero while it waited)."""
-        return self._s.body_moved
-
-    @property
-    def walking(self) -> bool:
-        return self._walking or bool(np.any(self._s.modes == SWING))
-
-    @property
     def pattern(self):
         """The recognised ``tigerbug.convergence.Pattern`` or None."""
         return self.detector.pattern
@@ -226,53 +199,32 @@ class FreeGait:
         """New parameters from the next cycle on (a swing keeps its fraction of progress)."""
         self.params = params
         self.restrictedness.smoothing = params.smoothing
-        self._preview = None
 
     def max_travel_per_cycle(self) -> float:
         """Largest foot travel per cycle the swing keeps up with (a swing of min_swing_cycles)."""
         return self.params.swing_distance / max(self.params.min_swing_cycles, 1.0)
 
-    def output(self) -> GaitOutput:
-        s = self._s
+    def _output(self, s: FreeState) -> GaitOutput:
         return GaitOutput(s.feet.copy(), s.modes.copy(), s.r.copy(), _NAN6.copy())
 
     # ---- one algorithm cycle ----
-    def step(self, body_step: BodyStep, commanded=None) -> GaitOutput:
-        """One algorithm cycle; the body moves by ``body_step``. ``commanded`` (optional): the
-        step asked for before the controller scaled it down to keep the feet in reach -- the
-        swings keep its pace and direction. A bool there (the controller's "stepping") is accepted
-        and changes nothing: the free gait lifts legs only when the body moves."""
-        pending, self._preview = self._preview, None
-        key = (body_step, commanded)
-        if pending is not None and pending[0] == key and pending[1] is self.params \
-                and pending[3] is self.posture:
-            state = pending[2]
-        else:
-            state = self._advance(body_step, commanded)
-        self._commit(state, body_step)
-        return self.output()
-
-    def preview(self, body_step: BodyStep, commanded=None) -> GaitOutput:
-        """The output ``step(body_step, commanded)`` would give, without changing the gait."""
-        s = self._advance(body_step, commanded)
-        self._preview = ((body_step, commanded), self.params, s, self.posture)
-        return GaitOutput(s.feet.copy(), s.modes.copy(), s.r.copy(), _NAN6.copy())
-
-    def _commit(self, s: _State, body_step: BodyStep) -> None:
-        self._s = s
-        self.cycle += 1
-        moving = isinstance(body_step, BodyStep) and not body_step.is_zero()
-        self._walking = moving
-        if not moving and not np.any(s.modes == SWING):
+    # step(body_step, commanded): GaitBase. ``commanded`` (optional): the step asked for before
+    # the controller scaled it down to keep the feet in reach -- the swings keep its pace and
+    # direction.
+    def _committed(self, s: FreeState) -> None:
+        if not s.walking and not np.any(s.modes == SWING):
             self.detector.reset()           # standing: a walk that starts again starts afresh
         self.detector.update(s.modes)
 
-    def _advance(self, body_step: BodyStep, commanded=None) -> _State:
+    def _advance(self, s0: FreeState, body_step: BodyStep, commanded: BodyStep | None = None,
+                 posture=None) -> FreeState:
+        """The state after one cycle from ``s0`` under body ``posture`` (pure)."""
         p = self.params
         if not isinstance(body_step, BodyStep) or not body_step.is_finite():
             body_step = BodyStep()
         pace = commanded if isinstance(commanded, BodyStep) and commanded.is_finite() else body_step
-        s = self._s.copy()
+        s = s0.copy()
+        s.walking = not body_step.is_zero()
         feet, modes = s.feet, s.modes
         old_r = s.r
 
@@ -352,7 +304,7 @@ class FreeGait:
             left = 1.0 - prog
             advance = np.minimum(du, left)
             frac = np.clip(advance / np.maximum(left, _TINY), 0.0, 1.0)
-            target = self._landing(s)
+            target = self._landing(s, posture)
             step_xy = (target[:, :2] - feet[:, :2]) * frac[:, None]
             # a re-aimed swing (the command turned) speeds up at most to twice its pace: if its
             # new landing point is further, the foot lands short of it
@@ -377,7 +329,7 @@ class FreeGait:
             new[:, 2] = self.ground_z
 
         # Restrictedness of the new pose (Eq. 13) and its trend (4.5.1).
-        body_feet = None if self.posture is None else self.posture.feet_in_body(new)
+        body_feet = None if posture is None else posture.feet_in_body(new)
         result = self.restrictedness.of_feet(new, motion, modes, body_feet=body_feet)
         r = result.total
         diff = r - old_r
@@ -398,7 +350,7 @@ class FreeGait:
         s.result = result
         return s
 
-    def _landing(self, s: _State) -> np.ndarray:
+    def _landing(self, s: FreeState, posture) -> np.ndarray:
         """Touch-down point of each leg's swing: ``swing_distance`` (times the foot's share of the
         fastest foot's speed) from its lift point along its direction of travel (4.5.3), pulled
         back to within ``reach`` of home."""
@@ -409,17 +361,17 @@ class FreeGait:
         if far.any():
             target[far, :2] = self.home[far, :2] + off[far] * (self.reach / dist[far])[:, None]
         target[:, 2] = self.ground_z
-        if self.posture is not None:
-            self._reachable_under_posture(target, s.modes == SWING)
+        if posture is not None:
+            self._reachable_under_posture(target, s.modes == SWING, posture)
         return target
 
-    def _reachable_under_posture(self, target: np.ndarray, legs: np.ndarray) -> None:
+    def _reachable_under_posture(self, target: np.ndarray, legs: np.ndarray, posture) -> None:
         """Under a body posture a leg's workspace moves: a landing point of ``legs`` the leg
         could not reach under ``posture`` is pulled back towards home (bisection, in place) to
         the furthest point it can reach, so a swing never descends out of reach."""
         if not legs.any():
             return
-        reach = inverse_kinematics(self.posture.feet_in_body(target), self.model).reachable
+        reach = inverse_kinematics(posture.feet_in_body(target), self.model).reachable
         bad = legs & ~reach
         if not bad.any():
             return
@@ -428,7 +380,7 @@ class FreeGait:
         for _ in range(_LANDING_BISECTIONS):
             mid = 0.5 * (lo + hi)
             trial = self.home + span * mid[:, None]
-            ok = inverse_kinematics(self.posture.feet_in_body(trial), self.model).reachable
+            ok = inverse_kinematics(posture.feet_in_body(trial), self.model).reachable
             lo = np.where(ok, mid, lo)
             hi = np.where(ok, hi, mid)
         target[bad] = (self.home + span * lo[:, None])[bad]

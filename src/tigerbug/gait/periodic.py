@@ -43,7 +43,7 @@ import numpy as np
 
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..workspace import home_feet
-from .base import STANCE, SWING, BodyStep, GaitOutput, GaitParams, leg_state
+from .base import STANCE, SWING, BodyStep, GaitBase, GaitOutput, GaitParams, LegsState, leg_state
 from .swing import swing_point
 
 _ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])     # 0-based: leg k+1
@@ -94,7 +94,21 @@ WAVE = PeriodicPattern.from_lift_order('wave', 5.0 / 6.0, _sequence([1, 2, 3, 4,
 PATTERNS = {p.name: p for p in (TRIPOD, RIPPLE, WAVE)}
 
 
-class PeriodicGait:
+@dataclass
+class PeriodicState(LegsState):
+    """A periodic gait's state between cycles (``feet``, ``modes``... of ``LegsState``)."""
+    start: np.ndarray           # (6, 3) swing start (body frame)
+    target: np.ndarray          # (6, 3) swing touch-down target
+    progress: np.ndarray        # (6,) swing time progress 0..1
+    span: np.ndarray            # (6,) phase span each leg in the air swings over
+    amp: np.ndarray             # (6,) swing apex
+    last_swung: np.ndarray      # (6,) index of the swing window each leg last swung in
+    phi: float                  # gait phase (not wrapped)
+    phase_out: np.ndarray       # (6,) leg phases 0..1
+    fresh: bool                 # the phase is still to be fitted to the first walk's direction
+
+
+class PeriodicGait(GaitBase[PeriodicState]):
     """The periodic gait generator (see the module docstring). Implements ``tigerbug.gait.base.Gait``."""
 
     def __init__(self, pattern: PeriodicPattern | str, feet: np.ndarray, modes: Sequence[int],
@@ -105,69 +119,42 @@ class PeriodicGait:
         feet, modes = leg_state(feet, modes)
         self.pattern = pattern
         self.name = pattern.name
-        self.params = params if params is not None else GaitParams()
         self.model = model
         stance = modes == STANCE
         if ground_z is None:
             ground_z = float(np.median(feet[stance, 2])) if np.any(stance) else float(home_feet(model)[0, 2])
-        self.ground_z = float(ground_z)
+        super().__init__(params, ground_z)
         self.home = home_feet(model, self.ground_z)
         self._offsets = np.asarray(pattern.offsets, dtype=float)
         beta = pattern.duty_factor
         feet[stance, 2] = self.ground_z                  # stance feet are on the ground
 
-        self._feet = feet
-        self._modes = modes
-        self._start = feet.copy()                        # swing start (body frame)
-        self._target = feet.copy()                       # swing touch-down target
-        self._progress = np.zeros(LEG_COUNT)             # swing time progress 0..1
-        self._amp = np.full(LEG_COUNT, self.params.foot_height)
+        target = feet.copy()                             # swing touch-down target
         for k in np.flatnonzero(~stance):                # continue swings from where they are
-            self._target[k] = self.home[k]
-        self._walking = False
-        self.cycle = 0
+            target[k] = self.home[k]
         self.converged_cycle = 0
-        self.body_moved = BodyStep()
-        self._preview = None
         # The phase: fitted to the modes now, fitted again to the stance feet's positions along
         # their strokes once the first step shows which way the body walks (unless given).
-        self._fresh = phase is None
-        self._phi = self._best_phase(feet, modes) if phase is None else float(phase)
-        self._last_swung, self._span = self._phase_state(self._phi, modes)
-        self._phase_out = self.pattern.leg_phases(self._phi)
+        phi = self._best_phase(feet, modes) if phase is None else float(phase)
+        last_swung, span = self._phase_state(phi, modes)
+        self._s = PeriodicState(feet, modes, BodyStep(), False, start=feet.copy(), target=target,
+                                progress=np.zeros(LEG_COUNT), span=span,
+                                amp=np.full(LEG_COUNT, self.params.foot_height), last_swung=last_swung,
+                                phi=phi, phase_out=self.pattern.leg_phases(phi), fresh=phase is None)
 
-    # ---- the Gait protocol ----
-    @property
-    def feet(self) -> np.ndarray:
-        return self._feet.copy()
-
-    @property
-    def modes(self) -> np.ndarray:
-        return self._modes.copy()
-
+    # ---- the Gait protocol (feet, modes, body_moved, walking, set_params: GaitBase) ----
     @property
     def phase(self) -> float:
         """The gait phase Phi in [0, 1)."""
-        return self._phi % 1.0
-
-    @property
-    def walking(self) -> bool:
-        """True while the last step was a walk (or legs are still finishing their swing)."""
-        return self._walking or bool(np.any(self._modes == SWING))
+        return self._s.phi % 1.0
 
     @property
     def pattern_name(self) -> str:
         """Periodic pattern the legs follow ("" while standing)."""
         return self.name if self.walking else ''
 
-    def set_params(self, params: GaitParams) -> None:
-        """New parameters, used from the next cycle on (a swing in progress keeps its height)."""
-        self.params = params
-        self._preview = None
-
-    def output(self) -> GaitOutput:
-        return GaitOutput(self._feet.copy(), self._modes.copy(), np.zeros(LEG_COUNT),
-                          self._phase_out.copy())
+    def _output(self, s: PeriodicState) -> GaitOutput:
+        return GaitOutput(s.feet.copy(), s.modes.copy(), np.zeros(LEG_COUNT), s.phase_out.copy())
 
     # ---- timing ----
     def phase_bounds(self) -> tuple[float, float]:
@@ -185,27 +172,13 @@ class PeriodicGait:
         return np.hypot(moved[:, 0], moved[:, 1])
 
     # ---- one algorithm cycle ----
-    def step(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
-        """One algorithm cycle: the body moves by ``body_step``. ``commanded`` (default: the
-        same) is the step that was asked for before the controller scaled it down to keep the
-        feet in reach: the legs keep its pace (phase, swings, touch-down points), so a foot at
-        the edge of its workspace still gets to swing while the body slows or waits."""
-        pending, self._preview = self._preview, None
-        key = (body_step, commanded)
-        if pending is not None and pending[0] == key and pending[1] is self.params:
-            state = pending[2]                           # computed by preview() of this very step
-        else:
-            state = self._advance(body_step, commanded)
-        self._commit(state)
-        return self.output()
-
-    def preview(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
-        """The output ``step(body_step, commanded)`` would give, without changing the gait."""
-        s = self._advance(body_step, commanded)
-        self._preview = ((body_step, commanded), self.params, s)
-        return GaitOutput(s['feet'].copy(), s['modes'].copy(), np.zeros(LEG_COUNT), s['phase_out'].copy())
-
-    def _advance(self, body_step: BodyStep, commanded: BodyStep | None = None) -> dict:
+    # step(body_step, commanded): GaitBase. ``commanded`` (default: the same) is the step that was
+    # asked for before the controller scaled it down to keep the feet in reach: the legs keep its
+    # pace (phase, swings, touch-down points), so a foot at the edge of its workspace still gets
+    # to swing while the body slows or waits.
+    def _advance(self, s0: PeriodicState, body_step: BodyStep, commanded: BodyStep | None = None,
+                 posture=None) -> PeriodicState:
+        """The state after one cycle from ``s0`` (pure; the posture does not matter here)."""
         p = self.params
         beta = self.pattern.duty_factor
         if not body_step.is_finite():
@@ -213,16 +186,14 @@ class PeriodicGait:
         if commanded is None or not commanded.is_finite():
             commanded = body_step
         moving = not body_step.is_zero()
-        feet = self._feet.copy()
-        modes = self._modes.copy()
-        start, target = self._start.copy(), self._target.copy()
-        progress, span, amp = self._progress.copy(), self._span.copy(), self._amp.copy()
-        last_swung = self._last_swung.copy()
+        s = s0.copy()
+        feet, modes, start, target = s.feet, s.modes, s.start, s.target
+        progress, span, amp, last_swung = s.progress, s.span, s.amp, s.last_swung
         walking = moving or not commanded.is_zero()
         swinging = modes == SWING
         lo, hi = self.phase_bounds()
-        phi0 = self._phi
-        fresh = self._fresh
+        phi0 = s.phi
+        fresh = s.fresh
         if fresh and walking:                             # now the direction is known: re-fit
             motion = commanded.ground_motion(self.home) - self.home
             phi0 = self._best_phase(feet, modes, motion)
@@ -293,21 +264,14 @@ class PeriodicGait:
                     else:                                # late (a transition): a quicker swing
                         span[k] = max(1.0 - frac[k], MIN_LATE_SWING * (1.0 - beta))
                         progress[k] = 0.0
-        phase_out = self.pattern.leg_phases(phi)
-        return dict(feet=feet, modes=modes, start=start, target=target, progress=progress, span=span,
-                    amp=amp, last_swung=last_swung, phi=phi, walking=walking, phase_out=phase_out, fresh=fresh,
-                    body_step=body_step if moving else BodyStep())
+        s.last_swung, s.span = last_swung, span          # re-fitted above when fresh
+        s.phi, s.fresh, s.walking = phi, fresh, walking
+        s.phase_out = self.pattern.leg_phases(phi)
+        s.body_moved = body_step if moving else BodyStep()
+        return s
 
-    def _commit(self, s: dict) -> None:
-        self._feet, self._modes = s['feet'], s['modes']
-        self._start, self._target = s['start'], s['target']
-        self._progress, self._span, self._amp = s['progress'], s['span'], s['amp']
-        self._last_swung, self._phi, self._walking = s['last_swung'], s['phi'], s['walking']
-        self._phase_out = s['phase_out']
-        self._fresh = s['fresh']
-        self.body_moved = s['body_step']
-        self.cycle += 1
-        if self.converged_cycle == 0 and self._walking and self.in_sync():
+    def _committed(self, s: PeriodicState) -> None:
+        if self.converged_cycle == 0 and s.walking and self.in_sync():
             self.converged_cycle = self.cycle
 
     # ---- helpers ----
@@ -315,11 +279,12 @@ class PeriodicGait:
         """The legs' modes are those the pattern schedules (within one cycle's phase)."""
         lo, hi = self.phase_bounds()
         tol = max(hi, 1e-6)
+        phi, modes = self._s.phi, self._s.modes
         for k in range(LEG_COUNT):
-            psi = self._phi + self._offsets[k]
+            psi = phi + self._offsets[k]
             frac = psi - math.floor(psi)
             near_edge = (abs(frac - self.pattern.duty_factor) < tol or frac < tol or frac > 1.0 - tol)
-            if not near_edge and self._modes[k] != (frac >= self.pattern.duty_factor):
+            if not near_edge and modes[k] != (frac >= self.pattern.duty_factor):
                 return False
         return True
 
