@@ -126,7 +126,6 @@ class PeriodicGait(GaitBase[PeriodicState]):
         super().__init__(params, ground_z)
         self.home = home_feet(model, self.ground_z)
         self._offsets = np.asarray(pattern.offsets, dtype=float)
-        beta = pattern.duty_factor
         feet[stance, 2] = self.ground_z                  # stance feet are on the ground
 
         target = feet.copy()                             # swing touch-down target
