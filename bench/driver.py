@@ -34,12 +34,13 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'src'))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'src' / 'test_support'))  # tigerbug_testing
 
 from tigerbug.model import JOINT_NAMES  # noqa: E402
 from tigerbug.ssc32 import protocol as p  # noqa: E402
 from tigerbug.ssc32.calibration import Calibration  # noqa: E402
 from tigerbug.ssc32.emulator import Ssc32Emulator  # noqa: E402
-from tigerbug.testing import DomainLease, NodeProcess, RosProbe  # noqa: E402
+from tigerbug_testing import DomainLease, NodeProcess, RosProbe  # noqa: E402
 
 CAL = Calibration.default()
 CENTRES = {n: CAL.joint(n).centre_us for n in JOINT_NAMES}

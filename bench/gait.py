@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'src'))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'src' / 'test_support'))  # tigerbug_testing
 
 from tigerbug.body import BodyPose  # noqa: E402
 from tigerbug.controller import Controller, ControllerConfig  # noqa: E402
@@ -118,7 +119,7 @@ def node(seconds: float, priority: int = 0) -> None:
     from sensor_msgs.msg import JointState
     from tigerbug_msgs.msg import GaitState
 
-    from tigerbug.testing import DomainLease, NodeProcess, RosProbe
+    from tigerbug_testing import DomainLease, NodeProcess, RosProbe
     lease = DomainLease.acquire()
     probe = RosProbe(lease.id, name='bench_probe')
     arrivals: list[float] = []

@@ -7,11 +7,30 @@
   <maintainer email="tigerbug@example.com">TigerBug developers</maintainer>
   <license>MIT</license>
 
+  <!-- tigerbug: the pure core (no ROS) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
+  <!-- tigerbug.ros: the rclpy glue of the nodes -->
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+
+  <!-- tigerbug.cli: the `tigerbug` command (up, run, record, report, demo) -->
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>tigerbug_msgs</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+
+  <!-- test support (src/test_support/tigerbug_testing, not installed) and the code checks -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>ruff</test_depend>
+  <test_depend>python3-mypy</test_depend>
+  <test_depend>python3-import-linter-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

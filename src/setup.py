@@ -7,19 +7,26 @@ package_name = 'tigerbug'
 setup(
     name=package_name,
     version='0.1.0',
-    packages=find_packages(exclude=['test']),
+    # tigerbug (core), tigerbug.ros (ROS glue), tigerbug.cli (the command and its tools). The test
+    # support (test_support/tigerbug_testing) is not installed.
+    packages=find_packages(include=['tigerbug', 'tigerbug.*']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*')),
     ],
-    install_requires=['setuptools'],
+    # The pure core needs numpy, pyserial and PyYAML; tigerbug.ros and tigerbug.cli need rclpy and the
+    # message packages (from ROS, see package.xml), the tools rosbags and matplotlib.
+    install_requires=['setuptools', 'numpy', 'pyserial', 'PyYAML'],
     zip_safe=True,
     maintainer='TigerBug developers',
     maintainer_email='tigerbug@example.com',
     description='ROS-free core library of the TigerBug hexapod: robot model, kinematics, gaits, SSC-32 protocol and emulator, simulation; and the `tigerbug` command.',
     license='MIT',
-    extras_require={'test': ['pytest']},
+    extras_require={
+        'tools': ['rosbags', 'matplotlib'],
+        'test': ['pytest', 'pytest-timeout', 'hypothesis', 'ruff', 'mypy', 'import-linter'],
+    },
     entry_points={
         'console_scripts': [
             'tigerbug = tigerbug.cli:main',

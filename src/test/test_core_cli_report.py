@@ -16,8 +16,8 @@ import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 import tigerbug
-from tigerbug.record import typestore_for
-from tigerbug.report import load, report, summarize
+from tigerbug.cli.record import typestore_for
+from tigerbug.cli.report import load, report, summarize
 
 REPO = Path(__file__).resolve().parents[2]
 GAIT_MSG = REPO / 'tigerbug_msgs' / 'msg' / 'GaitState.msg'

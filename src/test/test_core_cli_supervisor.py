@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from tigerbug.supervisor import NodeSpec, StartError, Supervisor
+from tigerbug.cli.supervisor import NodeSpec, StartError, Supervisor
 
 NODE = textwrap.dedent('''
     import os, signal, sys, time
@@ -185,7 +185,7 @@ def test_run_forwards_sigterm_and_returns_0_when_all_nodes_stop_cleanly(node_scr
     driver.write_text(textwrap.dedent(f'''
         import sys
         sys.path.insert(0, {str(os.path.dirname(os.path.dirname(__import__("tigerbug").__file__)))!r})
-        from tigerbug.supervisor import NodeSpec, Supervisor
+        from tigerbug.cli.supervisor import NodeSpec, Supervisor
         n = {str(node_script)!r}; log = {str(log)!r}
         specs = [NodeSpec(x, [sys.executable, n, x, log]) for x in ('one', 'two')]
         sys.exit(Supervisor(specs).run())

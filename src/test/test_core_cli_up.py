@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 import tigerbug
-from tigerbug.supervisor import parse_node_param, tigerbug_graph
+from tigerbug.cli.supervisor import parse_node_param, tigerbug_graph
 
 STANDIN = textwrap.dedent('''\
     #!{python}

@@ -9,7 +9,7 @@ import pytest
 from tigerbug.body import BodyPose
 from tigerbug.kinematics import inverse_kinematics
 from tigerbug.restrictedness import LegReadings, Restrictedness
-from tigerbug.testing import standing_controller
+from tigerbug_testing import standing_controller
 
 DT = 1.0 / 50.0
 

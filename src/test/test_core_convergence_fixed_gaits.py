@@ -10,17 +10,17 @@ import pytest
 from tigerbug.controller import Controller, ControllerConfig
 from tigerbug.convergence import (ConvergenceDetector, detect, legs_of, mode_mask,
                                   settled_pattern)
-from tigerbug.demo import Segment
+from tigerbug.cli.demo import Segment
 from tigerbug.gait.base import BodyStep
 from tigerbug.gait.periodic import PATTERNS, PeriodicGait
 from tigerbug.model import TIGERBUG
-from tigerbug.report import Walk, convergence
+from tigerbug.cli.report import Walk, convergence
 from tigerbug.workspace import STANDING_HEIGHT, home_feet
 
 RATE = 50.0
 PARAMS = ControllerConfig(rate_hz=RATE).effective_gait_params()   # swings of 12.5 .. 40 cycles
 SPEEDS = (0.01, 0.03, 0.05)                                       # m/s
-#: `tigerbug demo --short`'s course when the report said "did not converge" (tigerbug.demo)
+#: `tigerbug demo --short`'s course when the report said "did not converge" (tigerbug.cli.demo)
 SHORT_COURSE = (Segment('forward', 0.05, 0.0, 0.0, 150),
                 Segment('sideways', 0.0, 0.05, 0.0, 100),
                 Segment('turn', 0.0, 0.0, 0.3, 100))

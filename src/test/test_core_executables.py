@@ -9,8 +9,8 @@ import time
 
 import pytest
 
-from tigerbug.ament import ExecutableNotFound, find_executable, package_prefix
-from tigerbug.testing import NodeProcess
+from tigerbug.ros.ament import ExecutableNotFound, find_executable, package_prefix
+from tigerbug_testing import NodeProcess
 
 EXECUTABLES = [
     ('tigerbug_teleop', 'teleop_keyboard'),

@@ -1,4 +1,4 @@
-"""Fixtures of the tigerbug_control tests: a leased ROS domain and probe (tigerbug.testing), and
+"""Fixtures of the tigerbug_control tests: a leased ROS domain and probe (tigerbug_testing), and
 ``gait_controller``: start the real node exactly as `ros2 run` does and read what it publishes.
 
 What the node's joint targets do to the feet is read back through the forward kinematics
@@ -16,7 +16,7 @@ import pytest
 
 from tigerbug.kinematics import foot_positions
 from tigerbug.model import JOINT_NAMES
-from tigerbug.testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
+from tigerbug_testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
 
 GROUND = -0.106
 AIR = 1e-6                                  # m above the ground: a foot counts as in the air

@@ -12,8 +12,8 @@ import shutil
 import numpy as np
 from rosbags.highlevel import AnyReader
 
-from tigerbug.demo import SHORT_COURSE
-from tigerbug.testing import NodeProcess, ros_domain  # noqa: F401
+from tigerbug.cli.demo import SHORT_COURSE
+from tigerbug_testing import NodeProcess, ros_domain  # noqa: F401
 
 TOPICS = ('cmd_vel', 'imu', 'body_pose', 'joint_targets', 'joint_states', 'gait_state', 'odom', 'diagnostics')
 FIGURES = ('gait_diagram.png', 'restrictedness.png', 'path.png', 'speed.png', 'stability.png')

@@ -20,7 +20,7 @@ from tigerbug_msgs.msg import GaitState
 
 from tigerbug.body import rpy_from_quaternion
 from tigerbug.model import JOINT_NAMES, TIGERBUG
-from tigerbug.testing import NodeProcess
+from tigerbug_testing import NodeProcess
 
 
 def tilt_deg(msg: Odometry) -> float:

@@ -11,7 +11,7 @@ from sensor_msgs.msg import Imu
 
 from tigerbug.body import BodyPose, quaternion_from_rpy, rpy_from_quaternion
 from tigerbug.posture import Reach
-from tigerbug.testing import NodeProcess
+from tigerbug_testing import NodeProcess
 
 
 def start(ros_domain, *params):

@@ -2,7 +2,7 @@
 import pytest
 
 from tigerbug.ssc32.emulator import Ssc32Emulator
-from tigerbug.testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
+from tigerbug_testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
 
 
 @pytest.fixture

@@ -19,10 +19,10 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 from tigerbug_msgs.msg import GaitState
 
-from tigerbug.ament import share_directory
+from tigerbug.ros.ament import share_directory
 from tigerbug.model import JOINT_NAMES
-from tigerbug.record import DEFAULT_TOPICS
-from tigerbug.testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
+from tigerbug.cli.record import DEFAULT_TOPICS
+from tigerbug_testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
 
 
 def tigerbug_exe():

@@ -22,7 +22,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from tigerbug_msgs.msg import GaitState
 
-from tigerbug.testing import ros_domain, ros_probe  # noqa: F401
+from tigerbug_testing import ros_domain, ros_probe  # noqa: F401
 
 CONTROLLING_TTY = ('import fcntl, os, sys, termios; fcntl.ioctl(0, termios.TIOCSCTTY, 0); '
                    'os.execv(sys.argv[1], sys.argv[1:])')

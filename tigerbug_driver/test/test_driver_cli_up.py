@@ -17,7 +17,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from tigerbug_msgs.msg import GaitState
 
-from tigerbug.testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
+from tigerbug_testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
 
 NODES = ('virtual_tigerbug', 'ssc32_driver', 'posture_controller', 'gait_controller')
 

@@ -2,7 +2,7 @@
 and is installed where ssc32_driver looks for it by default."""
 from pathlib import Path
 
-from tigerbug.ament import share_directory
+from tigerbug.ros.ament import share_directory
 from tigerbug.ssc32.calibration import Calibration
 
 SOURCE = Path(__file__).resolve().parents[1] / 'config' / 'calibration.yaml'

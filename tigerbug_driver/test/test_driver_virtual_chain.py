@@ -18,7 +18,7 @@ from nav_msgs.msg import Odometry
 from tigerbug_msgs.msg import GaitState
 
 from tigerbug.body import rpy_from_quaternion
-from tigerbug.testing import NodeProcess
+from tigerbug_testing import NodeProcess
 
 RATE = 50.0
 

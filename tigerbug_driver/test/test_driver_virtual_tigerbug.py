@@ -13,7 +13,7 @@ from sensor_msgs.msg import Imu, JointState
 from tigerbug.body import rpy_from_quaternion
 from tigerbug.kinematics import foot_positions, inverse_kinematics
 from tigerbug.model import JOINT_NAMES, STANDING_ANGLES
-from tigerbug.testing import NodeProcess
+from tigerbug_testing import NodeProcess
 
 
 def body_status(diag):

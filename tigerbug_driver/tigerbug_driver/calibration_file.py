@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tigerbug.ament import ExecutableNotFound, share_directory
+from tigerbug.ros.ament import ExecutableNotFound, share_directory
 from tigerbug.ssc32.calibration import Calibration
 
 PACKAGE = 'tigerbug_driver'

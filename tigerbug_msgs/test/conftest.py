@@ -1,1 +1,1 @@
-from tigerbug.testing import ros_domain, ros_probe  # noqa: F401
+from tigerbug_testing import ros_domain, ros_probe  # noqa: F401

@@ -2,7 +2,7 @@
 import pytest
 
 from teleop_pty import PtyTeleop
-from tigerbug.testing import ros_domain, ros_probe  # noqa: F401
+from tigerbug_testing import ros_domain, ros_probe  # noqa: F401
 
 
 @pytest.fixture

@@ -18,7 +18,7 @@ import termios
 import threading
 import time
 
-from tigerbug.ament import find_executable
+from tigerbug.ros.ament import find_executable
 
 ROWS, COLS = 24, 80
 

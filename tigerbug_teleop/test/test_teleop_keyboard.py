@@ -18,7 +18,7 @@ from std_srvs.srv import Trigger
 from tigerbug_msgs.msg import GaitState
 from tigerbug_msgs.srv import SetGait
 
-from tigerbug.ament import find_executable
+from tigerbug.ros.ament import find_executable
 
 READY = r'service\s+none yet'
 RAW_OFF = termios.ICANON | termios.ECHO | termios.ISIG

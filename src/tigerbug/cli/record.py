@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
-from .ament import ExecutableNotFound, share_directory
+from ..ros.ament import ExecutableNotFound, share_directory
 
 # Every topic of INTERFACE.md with its type (relative names: they live in the recorder's namespace).
 DEFAULT_TOPICS: dict[str, str] = {

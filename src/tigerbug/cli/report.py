@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import LEG_COUNT
+from ..model import LEG_COUNT
 
 STANCE, SWING = 0, 1
 
@@ -178,7 +178,7 @@ def yaw_rate_series(w: Walk) -> tuple[np.ndarray, np.ndarray]:
 
 def convergence(w: Walk) -> dict:
     """When the free gait's legs settled into a periodic gait (thesis 5.4.1)."""
-    from .convergence import ConvergenceDetector
+    from ..convergence import ConvergenceDetector
     out = {'pattern': '', 'onset_cycle': None, 'detected_cycle': None, 'cycles_to_converge': None,
            'controller_pattern': '', 'controller_converged_cycle': None, 'period_cycles': None}
     walking = walking_mask(w)

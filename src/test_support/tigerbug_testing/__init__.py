@@ -1,17 +1,21 @@
-"""Helpers for the test suites of the TigerBug packages (and the demo's process isolation).
+"""Test support of the TigerBug packages (not installed, not part of the ``tigerbug`` library).
 
-ROS-free at import time; rclpy is imported inside the fixtures that need it. Package test suites
-import the fixtures into their conftest.py:
+The pytest fixtures and helpers every package's tests and the benchmarks under bench/ share: a leased
+ROS domain (``ros_domain``), an rclpy probe node on it (``ros_probe``, ``RosProbe``), a node in its
+own process with its output collected (``NodeProcess``), polling (``wait_until``) and a standing
+``Controller`` (``standing_controller``). It lives in src/test_support/ and is put on sys.path by
+pytest.ini (``pythonpath``); package test suites import the fixtures into their conftest.py:
 
-    from tigerbug.testing import ros_domain, ros_probe  # noqa: F401
+    from tigerbug_testing import ros_domain, ros_probe  # noqa: F401
+
+ROS-free at import time; rclpy is imported inside the fixtures that need it.
 
 Isolation: every test that uses DDS leases a ROS_DOMAIN_ID no other process on this machine holds
-(an flock'ed file per id), and discovery is limited to localhost, so two runs of the suite in
-parallel on one machine never see each other's topics.
+(``tigerbug.ros.domain.DomainLease``), and discovery is limited to localhost, so two runs of the
+suite in parallel on one machine never see each other's topics.
 """
 from __future__ import annotations
 
-import fcntl
 import os
 import re
 import signal
@@ -24,51 +28,11 @@ from typing import Callable, Iterable
 
 import pytest
 
-from .ament import find_executable
+from tigerbug.ros.ament import find_executable
+from tigerbug.ros.domain import DomainLease
 
-DOMAIN_LOCK_DIR = Path(os.environ.get('TIGERBUG_DOMAIN_LOCK_DIR', '/tmp/tigerbug-ros-domains'))
-DOMAIN_RANGE = range(1, 102)     # 0..101 are safe domain ids on Linux; 0 is everybody's default
-
-
-class DomainLease:
-    """A ROS_DOMAIN_ID held exclusively by this process until ``release``."""
-
-    def __init__(self, domain_id: int, fd: int):
-        self.id = domain_id
-        self._fd = fd
-
-    @classmethod
-    def acquire(cls, timeout: float = 60.0) -> 'DomainLease':
-        DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
-        deadline = time.monotonic() + timeout
-        start = (os.getpid() * 7) % len(DOMAIN_RANGE)
-        ids = list(DOMAIN_RANGE)
-        ids = ids[start:] + ids[:start]
-        while True:
-            for domain_id in ids:
-                fd = os.open(DOMAIN_LOCK_DIR / f'{domain_id}.lock', os.O_CREAT | os.O_RDWR, 0o666)
-                try:
-                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                except BlockingIOError:
-                    os.close(fd)
-                    continue
-                return cls(domain_id, fd)
-            if time.monotonic() > deadline:
-                raise RuntimeError('no free ROS_DOMAIN_ID on this machine')
-            time.sleep(0.2)
-
-    def release(self) -> None:
-        if self._fd >= 0:
-            fcntl.flock(self._fd, fcntl.LOCK_UN)
-            os.close(self._fd)
-            self._fd = -1
-
-    def env(self, base: dict | None = None) -> dict:
-        env = dict(os.environ if base is None else base)
-        env['ROS_DOMAIN_ID'] = str(self.id)
-        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        env.setdefault('PYTHONUNBUFFERED', '1')
-        return env
+__all__ = ['DomainLease', 'NodeProcess', 'RosProbe', 'ros_domain', 'ros_probe', 'standing_controller',
+           'wait_until']
 
 
 class NodeProcess:
@@ -237,7 +201,7 @@ def ros_probe(ros_domain):
 def standing_controller(gait: str = 'tripod', rate_hz: float = 50.0, stand_time: float = 0.5, **config):
     """A ``tigerbug.controller.Controller`` ticked from rest until it stands; returns (controller, t),
     t being the time of the first standing tick."""
-    from .controller import Controller, ControllerConfig
+    from tigerbug.controller import Controller, ControllerConfig
     c = Controller(ControllerConfig(gait=gait, rate_hz=rate_hz, stand_time=stand_time, **config))
     t = 0.0
     c.request_stand()

@@ -1,13 +1,13 @@
 """`tigerbug demo`: the virtual TigerBug walks a small course with the free gait, recorded and reported.
 
-1. Leases a ROS_DOMAIN_ID of its own (``tigerbug.testing.DomainLease``) with localhost-only
+1. Leases a ROS_DOMAIN_ID of its own (``tigerbug.ros.domain.DomainLease``) with localhost-only
    discovery, so it never talks to another robot or another run on this machine.
 2. Starts the graph of `tigerbug up --sim --gait free --record BAG` (same supervisor, each node its
    own process; the nodes' output goes to ``<output>/nodes.log``).
 3. Once the robot stands, drives the scripted course with ``cmd_vel``: forward, sideways, turn,
    each for a fixed number of algorithm cycles (counted on ``gait_state.cycle``), showing progress.
 4. Stops, shuts the graph down cleanly (the recorder last: nothing lost), writes the report of the
-   bag (``tigerbug.report``) and prints a short summary: distance, cycles to converge, falls.
+   bag (``tigerbug.cli.report``) and prints a short summary: distance, cycles to converge, falls.
 """
 from __future__ import annotations
 
@@ -148,7 +148,7 @@ def run_demo(output: str | Path | None = None, short: bool = False, gait: str = 
              course: tuple[Segment, ...] | None = None, ready_timeout: float = 60.0,
              out=None) -> tuple[int, dict | None]:
     """Run the demo; returns (exit status, report summary or None)."""
-    from .testing import DomainLease
+    from ..ros.domain import DomainLease
     out = out or sys.stdout
     prog = _Progress(progress, out)
     course = course or (SHORT_COURSE if short else COURSE)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Iterable, Mapping, Sequence
 
-from .ament import find_executable
+from ..ros.ament import find_executable
 
 BACKOFF = (0.5, 1.0, 2.0, 4.0, 8.0)     # s before restart 1, 2, 3, ... (the last one repeats)
 SUPERVISOR = 'tigerbug'                 # the prefix of the supervisor's own lines

@@ -7,7 +7,7 @@
     tigerbug report BAG [-o DIR]
     tigerbug demo [--short] [-o DIR]
 
-Thin: argument parsing only; the work is in tigerbug.supervisor, .record, .report and .demo.
+Thin: argument parsing only; the work is in tigerbug.cli.supervisor, .record, .report and .demo.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import argparse
 import os
 import sys
 
-from .ament import ExecutableNotFound, find_executable
+from ..ros.ament import ExecutableNotFound, find_executable
 
 
 def _parser() -> argparse.ArgumentParser:
