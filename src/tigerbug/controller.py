@@ -114,6 +114,7 @@ class ControlOutput:
     velocity: tuple[float, float, float]   # vx, vy, wz applied this cycle
     scale: float = 1.0              # fraction of the cycle's step/posture change applied (1 = all)
     held: bool = False              # nothing reachable: the previous pose was held
+    posture: BodyPose = _NEUTRAL    # base_link's pose in the neutral body frame (feet_body = posture.feet_in_body(feet))
 
 
 def _smooth(u: float) -> float:
@@ -583,7 +584,7 @@ class Controller:
             stability_margin=stability_margin(feet, gout.modes, (pose.x, pose.y)),
             velocity=(float(self._v_moved[0]), float(self._v_moved[1]), float(self._v_moved[2]))
             if gait is not None else (0.0, 0.0, 0.0),
-            scale=alpha)
+            scale=alpha, posture=pose)
         self._last_out = out
         return out
 

@@ -15,8 +15,9 @@ from rosbags.highlevel import AnyReader
 from tigerbug.cli.demo import SHORT_COURSE
 from tigerbug_testing import NodeProcess, ros_domain  # noqa: F401
 
-TOPICS = ('cmd_vel', 'imu', 'body_pose', 'joint_targets', 'joint_states', 'gait_state', 'odom', 'diagnostics')
-FIGURES = ('gait_diagram.png', 'restrictedness.png', 'path.png', 'speed.png', 'stability.png')
+TOPICS = ('cmd_vel', 'imu', 'body_pose', 'joint_targets', 'joint_states', 'gait_state', 'odom',
+          'ground_truth/odom', 'diagnostics')
+FIGURES = ('gait_diagram.png', 'restrictedness.png', 'path.png', 'speed.png', 'stability.png', 'odometry.png')
 
 
 def test_demo_short_course_end_to_end(ros_domain, tmp_path):
@@ -67,3 +68,8 @@ def test_demo_short_course_end_to_end(ros_domain, tmp_path):
     assert m and float(m.group(1)) == round(summary['distance_m'], 3)
     assert re.search(r'falls\s+0$', text, re.M)
     assert re.search(r'convergence\s+\S', text)
+    # the leg odometry (gait_controller's odom) against the virtual robot's ground truth
+    drift = summary['odometry_drift']
+    assert summary['odom_source'] == 'ground truth'
+    assert drift['end_error_m'] < 0.05 * drift['distance_m'] + 0.01, drift['end_error_m']
+    assert drift['end_sigma_m'] > 0.0

@@ -83,7 +83,7 @@ def set_leveling(probe, on: bool):
 @pytest.mark.parametrize('chain', [math.radians(10)], indirect=True)
 def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
     vt, probe = chain
-    odom = probe.subscribe(Odometry, 'odom')
+    odom = probe.subscribe(Odometry, 'ground_truth/odom')
     states = probe.subscribe(GaitState, 'gait_state', qos=100)
     diag = probe.subscribe(DiagnosticArray, 'diagnostics')
     assert probe.wait_for(lambda: states and states[-1].state == 'standing' and odom
@@ -132,7 +132,7 @@ def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
 @pytest.mark.parametrize('chain', [math.radians(17)], indirect=True)
 def test_steeper_slope_levels_as_far_as_the_legs_reach(chain):
     vt, probe = chain
-    odom = probe.subscribe(Odometry, 'odom')
+    odom = probe.subscribe(Odometry, 'ground_truth/odom')
     states = probe.subscribe(GaitState, 'gait_state', qos=100)
     diag = probe.subscribe(DiagnosticArray, 'diagnostics')
     joints = probe.subscribe(JointState, 'joint_states', qos=100)

@@ -4,7 +4,9 @@ A thin node around ``tigerbug.controller.Controller`` (the ROS-free core): param
 services and a wall-clock timer. Subscribes `cmd_vel` (geometry_msgs/Twist, or TwistStamped with
 ``cmd_vel_stamped:=true``) and `body_pose` (geometry_msgs/PoseStamped); publishes `joint_targets`
 (sensor_msgs/JointState, the 18 joints of tigerbug.model.JOINT_NAMES, rad), `gait_state`
-(tigerbug_msgs/GaitState) every cycle and `diagnostics` once a second; services `~/set_gait`
+(tigerbug_msgs/GaitState) and `odom` (nav_msgs/Odometry: leg odometry, tigerbug.odometry, dead
+reckoning from the stance feet commanded, ``odom_frame`` -> ``base_frame``, with a covariance that
+grows with the distance walked and the angle turned) every cycle and `diagnostics` once a second; services `~/set_gait`
 (tigerbug_msgs/SetGait), `~/home`, `~/stand`, `~/sit` (std_srvs/Trigger).
 
 Start-up: the resting pose (body down, as after power-on) is the first thing published, so the
@@ -20,6 +22,7 @@ from collections import deque
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -31,7 +34,9 @@ from tigerbug.controller import Controller, ControllerConfig, validate_config
 from tigerbug.gait import gait_names
 from tigerbug.gait.base import GaitParams
 from tigerbug.model import JOINT_NAMES
+from tigerbug.odometry import LegOdometry, OdometryNoise
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
+from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet
 from tigerbug.workspace import STANDING_HEIGHT
@@ -40,6 +45,7 @@ from tigerbug_msgs.srv import SetGait
 
 _D = ControllerConfig()
 _G = GaitParams()
+_N = OdometryNoise()
 
 
 def _known_gait(name: str) -> str | None:
@@ -71,6 +77,15 @@ PARAMS = [
     Param('posture_linear_speed', _D.posture_linear_speed, 'm/s: how fast the body follows body_pose', min=0.001, max=1.0),
     Param('posture_angular_speed', _D.posture_angular_speed, 'rad/s: how fast the body follows body_pose', min=0.01, max=10.0),
     Param('max_joint_speed', _D.max_joint_speed, 'rad/s: no joint target moves faster (RS-1270: 9.52)', min=0.5, max=50.0),
+    Param('odom_frame', 'odom', 'frame id of odom (the leg odometry\'s fixed frame)', read_only=True),
+    Param('base_frame', 'base_link', 'child frame id of odom, frame id of gait_state', read_only=True),
+    FRAME_PREFIX,
+    Param('odom_linear_noise', _N.linear, 'm per sqrt(m) walked: growth of the odometry\'s position sigma',
+          min=0.0, max=1.0),
+    Param('odom_angular_noise', _N.angular, 'rad per sqrt(rad) turned: growth of its heading sigma',
+          min=0.0, max=1.0),
+    Param('odom_heading_noise', _N.heading_per_metre, 'rad per sqrt(m) walked: heading sigma from walking',
+          min=0.0, max=1.0),
     Param('realtime_priority', 0, 'SCHED_FIFO priority of the control thread (1-99; 0: normal scheduling)',
           min=0, max=99, read_only=True),
 ]
@@ -102,9 +117,14 @@ class GaitController(Node):
             self.get_logger().error(f'parameters rejected ({reason}); using the defaults')
             cfg = config_from({p.name: p.default for p in PARAMS})
         self.ctl = Controller(cfg)
+        self.odometry = LegOdometry(cfg.rate_hz, self._odometry_noise(self.params.as_dict()))
+        prefix = self.params.frame_prefix
+        self._odom_frame = frame(prefix, self.params.odom_frame)
+        self._base_frame = frame(prefix, self.params.base_frame)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.pub_joints = self.create_publisher(JointState, 'joint_targets', 10)
         self.pub_state = self.create_publisher(GaitState, 'gait_state', 10)
+        self.pub_odom = self.create_publisher(Odometry, 'odom', 10)
         self.create_subscription(PoseStamped, 'body_pose', self._on_body_pose, 10)
         self._cmd_sub = None
         self._stamped = None
@@ -170,6 +190,11 @@ class GaitController(Node):
             self._cmd_sub = self.create_subscription(Twist, 'cmd_vel', self._on_twist, 10)
 
     # ---- parameters ----
+    @staticmethod
+    def _odometry_noise(values: dict) -> OdometryNoise:
+        return OdometryNoise(linear=values['odom_linear_noise'], angular=values['odom_angular_noise'],
+                             heading_per_metre=values['odom_heading_noise'])
+
     def _on_params(self, values: dict) -> str | None:
         cfg = config_from(values)
         reason = validate_config(cfg)
@@ -181,6 +206,8 @@ class GaitController(Node):
             return str(exc)
         if cfg.rate_hz != self._rate:
             self._make_timer(cfg.rate_hz)
+        self.odometry.rate_hz = cfg.rate_hz
+        self.odometry.noise = self._odometry_noise(values)
         self._subscribe_cmd_vel(bool(values['cmd_vel_stamped']))
         return None
 
@@ -254,7 +281,7 @@ class GaitController(Node):
         self.pub_joints.publish(js)
         gs = GaitState()
         gs.header.stamp = stamp
-        gs.header.frame_id = 'base_link'
+        gs.header.frame_id = self._base_frame
         gs.gait = out.gait
         gs.leg_mode = [int(m) for m in out.modes]
         gs.restrictedness = [float(r) for r in out.restrictedness]
@@ -266,7 +293,22 @@ class GaitController(Node):
         gs.phase = [float(p) for p in out.phase]
         gs.converged_cycle = int(out.converged_cycle)
         self.pub_state.publish(gs)
+        self._publish_odom(self.odometry.update_from(out), stamp)
         self._last_out = out
+
+    def _publish_odom(self, est, stamp) -> None:
+        msg = Odometry()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self._odom_frame
+        msg.child_frame_id = self._base_frame
+        p = msg.pose.pose
+        p.position.x, p.position.y, p.position.z = est.x, est.y, est.z
+        p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = est.quaternion
+        msg.pose.covariance = list(est.pose_covariance)
+        t = msg.twist.twist
+        t.linear.x, t.linear.y, t.angular.z = est.vx, est.vy, est.wz
+        msg.twist.covariance = list(est.twist_covariance)
+        self.pub_odom.publish(msg)
 
     def _maybe_stand(self, now: float) -> None:
         if self.pub_joints.get_subscription_count() == 0:
@@ -304,7 +346,9 @@ class GaitController(Node):
                       jitter_p99_ms=f'{t["jitter_p99_ms"]:.4f}', jitter_max_ms=f'{t["jitter_max_ms"]:.4f}',
                       period_samples=t['samples'], held_cycles=self._held, scaled_cycles=self._scaled,
                       rejected_cmd_vel=self._rejected, failed_cycles=self._errors,
-                      stability_margin_m=f'{out.stability_margin:.4f}' if out else '')
+                      stability_margin_m=f'{out.stability_margin:.4f}' if out else '',
+                      odom_distance_m=f'{self.odometry.distance:.4f}',
+                      odom_unobserved_cycles=self.odometry.unobserved_cycles)
         self._held_reported = self._held
         return status('gait_controller', level, msg, **values)
 

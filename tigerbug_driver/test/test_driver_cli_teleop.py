@@ -92,7 +92,7 @@ def test_up_teleop_drives_the_virtual_robot_from_the_keyboard_and_q_stops_everyt
     term = Terminal([exe, 'up', '--sim', '--teleop', '--log', str(log)], env=ros_domain.env())
     try:
         gait = ros_probe.subscribe(GaitState, 'gait_state')
-        odom = ros_probe.subscribe(Odometry, 'odom')
+        odom = ros_probe.subscribe(Odometry, 'ground_truth/odom')
         cmd = ros_probe.subscribe(Twist, 'cmd_vel')
         term.wait_for(r'TigerBug teleop_keyboard')
         assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking') and odom, 60), \

@@ -64,7 +64,7 @@ def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_dom
         for name in NODES:
             up.wait_for_output(rf'started {name} \(pid \d+\)', timeout=60)
         gait = ros_probe.subscribe(GaitState, 'gait_state')
-        odom = ros_probe.subscribe(Odometry, 'odom')
+        odom = ros_probe.subscribe(Odometry, 'ground_truth/odom')
         joints = ros_probe.subscribe(JointState, 'joint_states')
         pub = ros_probe.publisher(Twist, 'cmd_vel')
         assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking') and joints, 60), \

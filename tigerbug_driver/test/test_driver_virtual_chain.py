@@ -1,5 +1,6 @@
 """The whole chain over DDS and a real pseudo-terminal: gait_controller -> ssc32_driver -> pty ->
-virtual_tigerbug. Walking forward, turning, and an arc, seen in the virtual robot's odometry.
+virtual_tigerbug. Walking forward, turning, and an arc, seen in the virtual robot's ground truth
+(`ground_truth/odom`); the gait controller's leg odometry (`odom`) follows it.
 
 Tolerance: the gait controller moves the stance feet by the applied velocity / rate_hz each
 cycle, and GaitState reports that applied velocity every cycle, so the distance the legs commanded
@@ -89,11 +90,16 @@ def drive(probe, pub, states, vx, wz, seconds):
 
 def test_walk_turn_and_arc(chain):
     vt, probe = chain
-    odom = probe.subscribe(Odometry, 'odom')
+    odom = probe.subscribe(Odometry, 'ground_truth/odom')
+    legs = probe.subscribe(Odometry, 'odom')
     states = probe.subscribe(GaitState, 'gait_state', qos=100)
     diag = probe.subscribe(DiagnosticArray, 'diagnostics')
     pub = probe.publisher(Twist, 'cmd_vel')
     wait_standing(probe, odom, states)
+    assert legs, 'gait_controller publishes no leg odometry'
+    start_truth, start_legs = odom[-1].pose.pose, legs[-1].pose.pose
+    assert legs[-1].header.frame_id == 'odom' and legs[-1].child_frame_id == 'base_link'
+    assert legs[-1].pose.covariance[0] == 0.0           # standing up moved it nowhere
 
     # forward: 0.02 m/s for 10 s
     p0, y0 = odom[-1].pose.pose.position, yaw_of(odom[-1])
@@ -133,6 +139,17 @@ def test_walk_turn_and_arc(chain):
     assert fx == pytest.approx(radius * math.sin(dyaw), rel=0.1, abs=0.005)
     assert fy == pytest.approx(radius * (1 - math.cos(dyaw)), rel=0.15, abs=0.005)
     assert fy > 0.01                                  # an arc, not a straight line
+
+    # the leg odometry (both started at the origin, heading 0) after 0.35 m and 1.7 rad of walking
+    tp, lp = odom[-1].pose.pose.position, legs[-1].pose.pose.position
+    err = math.hypot(tp.x - lp.x, tp.y - lp.y)
+    sigma = math.sqrt(legs[-1].pose.covariance[0] + legs[-1].pose.covariance[7])
+    print(f'leg odometry: {err * 1000:.1f} mm off the ground truth, 1 sigma {sigma * 1000:.1f} mm, '
+          f'heading {math.degrees(yaw_of(legs[-1]) - yaw_of(odom[-1])):.2f} deg')
+    assert (start_truth.position.x, start_legs.position.x) == pytest.approx((0.0, 0.0), abs=2e-3)
+    assert err < 0.02 and err < 2 * sigma, (err, sigma)
+    assert abs(math.remainder(yaw_of(legs[-1]) - yaw_of(odom[-1]), 2 * math.pi)) < 0.05
+    assert lp.z == pytest.approx(tp.z, abs=0.005)
 
     # no falls, anywhere
     diag.clear()

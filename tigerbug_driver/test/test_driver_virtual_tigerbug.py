@@ -71,7 +71,7 @@ def stand(probe, pub, odom, timeout=30.0):
 
 def test_lies_until_the_first_pose_then_stands_on_the_slope(robot):
     vt, drv, probe = robot
-    odom = probe.subscribe(Odometry, 'odom')
+    odom = probe.subscribe(Odometry, 'ground_truth/odom')
     imu = probe.subscribe(Imu, 'imu')
     diag = probe.subscribe(DiagnosticArray, 'diagnostics')
     assert probe.wait_for(lambda: len(odom) > 5 and body_status(diag) is not None, 30)
@@ -109,7 +109,7 @@ def test_lies_until_the_first_pose_then_stands_on_the_slope(robot):
 
 def test_moving_the_body_over_the_feet_moves_the_odometry(robot):
     vt, drv, probe = robot
-    odom = probe.subscribe(Odometry, 'odom')
+    odom = probe.subscribe(Odometry, 'ground_truth/odom')
     pub = probe.publisher(JointState, 'joint_targets')
     stand(probe, pub, odom)
     start = odom[-1].pose.pose.position
@@ -127,7 +127,7 @@ def test_moving_the_body_over_the_feet_moves_the_odometry(robot):
 def test_a_fall_is_reported(robot):
     vt, drv, probe = robot
     diag = probe.subscribe(DiagnosticArray, 'diagnostics')
-    odom = probe.subscribe(Odometry, 'odom')
+    odom = probe.subscribe(Odometry, 'ground_truth/odom')
     pub = probe.publisher(JointState, 'joint_targets')
     stand(probe, pub, odom)
     feet = foot_positions(STANDING_ANGLES)

@@ -8,9 +8,10 @@ that the feet on the ground stay put. Until the board has received its first pos
 off) the body lies on the ground; the diagnostics say so.
 
 Topics (relative names):
-  pub odom         nav_msgs/Odometry: frame `odom` (gravity-aligned, z up, origin on the ground
-                   under the start position) -> child `base_link`; pose, and twist in base_link.
-                   Ground truth of the simulation: covariances are 0.
+  pub ground_truth/odom  nav_msgs/Odometry: frame `odom` (gravity-aligned, z up, origin on the
+                   ground under the start position) -> child `base_link`; pose, and twist in
+                   base_link. The simulation's exact pose (covariances 0); the robot's own estimate,
+                   the leg odometry, is gait_controller's `odom`.
   pub imu          sensor_msgs/Imu at `imu_rate_hz`, frame base_link: orientation = the body's
                    attitude w.r.t. gravity (slope included; roll/pitch with Gaussian noise of
                    `imu_noise_stddev` rad: the inclinometer; yaw is the simulation's heading),
@@ -88,7 +89,7 @@ class VirtualTigerBug(Node):
                                 belly_height=prm.belly_height)
         self.state = self.body.state
         self._rng = np.random.default_rng(prm.seed or None)
-        self._odom = self.create_publisher(Odometry, 'odom', 10)
+        self._odom = self.create_publisher(Odometry, 'ground_truth/odom', 10)
         self._imu = self.create_publisher(Imu, 'imu', 10)
         self.emulator = Ssc32Emulator(link_path=prm.port_link, baud=prm.baud)
         self.emulator.start()

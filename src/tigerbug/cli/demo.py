@@ -109,7 +109,8 @@ class _Driver:
         self.odom = None
         self.gait_count = 0
         self.node.create_subscription(GaitState, 'gait_state', self._on_gait, 50)
-        self.node.create_subscription(Odometry, 'odom', self._on_odom, 50)
+        # the virtual robot's exact pose (the leg odometry, `odom`, is in the bag beside it)
+        self.node.create_subscription(Odometry, 'ground_truth/odom', self._on_odom, 50)
 
     def _on_gait(self, msg) -> None:
         self.gait = msg
@@ -273,6 +274,11 @@ def run_demo(output: str | Path | None = None, short: bool = False, gait: str = 
                   f'turned {math.degrees(summary["turned_rad"]):.0f} deg)')
         prog.line(f'  convergence       {convergence_text(conv)}')
         prog.line(f'  falls             {falls}')
+        drift = summary.get('odometry_drift')
+        if drift:
+            per = drift['drift_per_m']
+            prog.line(f'  leg odometry      {drift["end_error_m"] * 1000:.1f} mm off the ground truth after '
+                      f'{drift["distance_m"]:.3f} m' + (f' ({per * 1000:.1f} mm/m)' if per is not None else ''))
         margin = summary['stability_margin_min_m']
         prog.line(f'  stability margin  min {"n/a" if margin is None else f"{margin * 1000:.1f} mm"}')
         prog.line(f'  report            {report_dir / "report.md"}')

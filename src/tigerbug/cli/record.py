@@ -35,6 +35,7 @@ DEFAULT_TOPICS: dict[str, str] = {
     'joint_states': 'sensor_msgs/msg/JointState',
     'gait_state': 'tigerbug_msgs/msg/GaitState',
     'odom': 'nav_msgs/msg/Odometry',
+    'ground_truth/odom': 'nav_msgs/msg/Odometry',
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 

@@ -7,8 +7,11 @@ with matplotlib (Agg):
                          convergence onset marked
 - ``restrictedness.png`` total restrictedness R of each leg per cycle (Eq. 13) against the
                          maximum restrictedness
-- ``path.png``           the body's path in odom (x, y), with its heading
+- ``path.png``           the body's path in odom (x, y), with its heading: the virtual robot's ground
+                         truth (``ground_truth/odom``) where recorded, and the leg odometry (``odom``)
 - ``speed.png``          body speed from odom and the commanded speed from gait_state over time
+- ``odometry.png``       where both were recorded: the leg odometry's position error against the
+                         ground truth over the distance walked (its drift per metre)
 - ``stability.png``      static stability margin per cycle (negative: statically unstable)
 - ``report.md``          a one-page summary with the figures, and ``summary.json`` (the numbers)
 
@@ -50,6 +53,11 @@ class Walk:
     odom_yaw: np.ndarray = field(default_factory=lambda: np.zeros(0))
     odom_z: np.ndarray = field(default_factory=lambda: np.zeros(0))
     odom_twist: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))    # vx, vy (base_link), wz
+    odom_source: str = ''               # 'ground truth' or 'leg odometry': what odom_* above are
+    leg_t: np.ndarray = field(default_factory=lambda: np.zeros(0))              # leg odometry beside
+    leg_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))        # the ground truth
+    leg_yaw: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    leg_sigma: np.ndarray = field(default_factory=lambda: np.zeros(0))          # its position 1 sigma, m
     falls: int | None = None            # from the virtual robot's diagnostics, if it reports them
     topics: dict = field(default_factory=dict)                                 # topic -> message count
     duration: float = 0.0
@@ -65,10 +73,11 @@ def _get(msg, name, default=None):
 
 
 def load(bag: str | Path, namespace_suffix: bool = True) -> Walk:
-    """Read gait_state, odom and diagnostics of ``bag`` (any namespace: matched by the last name)."""
+    """Read gait_state, odom, ground_truth/odom and diagnostics of ``bag`` (any namespace: matched
+    by the end of the name)."""
     from rosbags.highlevel import AnyReader
     w = Walk()
-    gait_rows, odom_rows = [], []
+    gait_rows, odom_rows, truth_rows = [], [], []
     falls = []
     with AnyReader([Path(bag)]) as reader:
         w.topics = {}
@@ -84,6 +93,8 @@ def load(bag: str | Path, namespace_suffix: bool = True) -> Walk:
             msg = reader.deserialize(raw, conn.msgtype)
             if name == 'gait_state':
                 gait_rows.append((t, msg))
+            elif conn.topic.endswith('ground_truth/odom'):
+                truth_rows.append((t, msg))
             elif name == 'odom':
                 odom_rows.append((t, msg))
             elif name == 'diagnostics':
@@ -111,6 +122,16 @@ def load(bag: str | Path, namespace_suffix: bool = True) -> Walk:
         w.state = [_get(m, 'state', '') for _, m in gait_rows]
         w.converged_cycle = np.array([_get(m, 'converged_cycle', 0) for _, m in gait_rows], dtype=np.int64)
         w.cmd = np.array([[_get(m, 'vx', 0.0), _get(m, 'vy', 0.0), _get(m, 'wz', 0.0)] for _, m in gait_rows])
+    if truth_rows:
+        if odom_rows:
+            w.leg_t = np.array([t for t, _ in odom_rows])
+            w.leg_xy = np.array([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m in odom_rows])
+            w.leg_yaw = np.array([_yaw(m.pose.pose.orientation) for _, m in odom_rows])
+            w.leg_sigma = np.array([math.sqrt(max(0.0, m.pose.covariance[0] + m.pose.covariance[7]))
+                                    for _, m in odom_rows])
+        odom_rows, w.odom_source = truth_rows, 'ground truth'
+    elif odom_rows:
+        w.odom_source = 'leg odometry'
     if odom_rows:
         w.odom_t = np.array([t for t, _ in odom_rows])
         w.odom_stamp = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _, m in odom_rows])
@@ -201,6 +222,42 @@ def convergence(w: Walk) -> dict:
     return out
 
 
+def odometry_drift(w: Walk) -> dict | None:
+    """The leg odometry against the ground truth (both recorded): its start aligned on the truth's,
+    position error over the distance the truth walked. None unless both are in the bag."""
+    if len(w.leg_t) < 2 or len(w.odom_t) < 2:
+        return None
+    t0, t1 = max(w.leg_t[0], w.odom_t[0]), min(w.leg_t[-1], w.odom_t[-1])
+    if t1 <= t0:
+        return None
+    keep = (w.odom_t >= t0) & (w.odom_t <= t1)
+    tt, txy, tyaw = w.odom_t[keep], w.odom_xy[keep], np.unwrap(w.odom_yaw[keep])
+    lx = np.interp(tt, w.leg_t, w.leg_xy[:, 0])
+    ly = np.interp(tt, w.leg_t, w.leg_xy[:, 1])
+    lyaw = np.interp(tt, w.leg_t, np.unwrap(w.leg_yaw))
+    sigma = np.interp(tt, w.leg_t, w.leg_sigma) if len(w.leg_sigma) == len(w.leg_t) else np.zeros(len(tt))
+    # the leg odometry's start pose put on the truth's (SE(2)): compare what each did since then
+    d = tyaw[0] - lyaw[0]
+    c, s_ = math.cos(d), math.sin(d)
+    px, py = lx - lx[0], ly - ly[0]
+    ax = txy[0, 0] + c * px - s_ * py
+    ay = txy[0, 1] + s_ * px + c * py
+    err = np.hypot(ax - txy[:, 0], ay - txy[:, 1])
+    walked = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(txy, axis=0), axis=1))])
+    dist = float(walked[-1])
+    return {
+        'distance_m': dist,
+        'end_error_m': float(err[-1]),
+        'max_error_m': float(err.max()),
+        'heading_error_rad': float((lyaw[-1] + d) - tyaw[-1]),
+        'drift_per_m': float(err[-1] / dist) if dist > 0.05 else None,
+        'end_sigma_m': float(sigma[-1]),
+        'walked_m': walked.tolist()[::max(1, len(walked) // 400)],
+        'error_m': err.tolist()[::max(1, len(err) // 400)],
+        'sigma_m': sigma.tolist()[::max(1, len(sigma) // 400)],
+    }
+
+
 def duty_factors(w: Walk) -> list[float]:
     """Fraction of the walking cycles each leg spent in stance (beta)."""
     walking = walking_mask(w)
@@ -229,6 +286,8 @@ def summarize(w: Walk) -> dict:
         'unstable_cycles': int((margins < 0).sum()) if len(margins) else 0,
         'falls': w.falls,
         'convergence': convergence(w),
+        'odom_source': w.odom_source,
+        'odometry_drift': odometry_drift(w),
     }
     if len(v):
         moving_t = w.gait_t[walking] if walking.any() else w.gait_t
@@ -306,10 +365,14 @@ def plot(w: Walk, summary: dict, outdir: Path) -> list[str]:
         ax.set_title('Static stability margin (centre of mass to the support polygon edge)')
         save(fig, 'stability.png')
 
+    drift = summary.get('odometry_drift')
     if len(w.odom_xy):
         fig, ax = plt.subplots(figsize=(6, 6))
         xy = w.odom_xy
-        ax.plot(xy[:, 0], xy[:, 1], lw=1.2)
+        ax.plot(xy[:, 0], xy[:, 1], lw=1.2, label=w.odom_source or 'odom')
+        if len(w.leg_xy):
+            ax.plot(w.leg_xy[:, 0], w.leg_xy[:, 1], lw=1.0, ls='--', color='tab:orange',
+                    label='leg odometry (odom)')
         ax.plot(*xy[0], 'go', label='start')
         ax.plot(*xy[-1], 'rs', label='end')
         step = max(1, len(xy) // 15)
@@ -318,10 +381,24 @@ def plot(w: Walk, summary: dict, outdir: Path) -> list[str]:
         ax.set_aspect('equal', adjustable='datalim')
         ax.set_xlabel('x (m)')
         ax.set_ylabel('y (m)')
-        ax.set_title(f"Body path in odom: {summary['distance_m']:.3f} m")
+        ax.set_title(f"Body path in odom ({w.odom_source or 'odom'}): {summary['distance_m']:.3f} m")
         ax.legend(loc='best')
         ax.grid(True, lw=0.3)
         save(fig, 'path.png')
+    if drift:
+        fig, ax = plt.subplots(figsize=(8, 3.4))
+        walked, err, sig = (np.array(drift[k]) for k in ('walked_m', 'error_m', 'sigma_m'))
+        ax.plot(walked, err * 1000.0, label='leg odometry position error')
+        if len(sig) == len(walked) and sig.any():
+            ax.plot(walked, sig * 1000.0, ls='--', color='0.5', label='its 1 sigma (odom covariance)')
+        ax.set_xlabel('distance walked (m, ground truth)')
+        ax.set_ylabel('error (mm)')
+        per = drift['drift_per_m']
+        ax.set_title('Leg odometry against the ground truth' +
+                     (f': {per * 1000:.1f} mm per metre walked' if per is not None else ''))
+        ax.legend(loc='best')
+        ax.grid(True, lw=0.3)
+        save(fig, 'odometry.png')
 
     t_speed, v = speed_series(w)
     t_rate, rate = yaw_rate_series(w)
@@ -366,13 +443,21 @@ def markdown(summary: dict, figures: list[str], bag: str) -> str:
         f'Bag: `{bag}` -- {summary["duration_s"]:.1f} s, gait(s): {", ".join(summary["gaits"]) or "n/a"}.', '',
         '| figure | value |', '|---|---|',
         f'| algorithm cycles (walking) | {summary["cycles"]} ({summary["walking_cycles"]}) |',
-        f'| distance walked (odom path) | {_fmt(summary["distance_m"], " m")} |',
+        f'| distance walked (odom path{", " + summary["odom_source"] if summary.get("odom_source") else ""}) '
+        f'| {_fmt(summary["distance_m"], " m")} |',
         f'| net displacement | {_fmt(summary["displacement_m"], " m")} |',
         f'| turned | {_fmt(math.degrees(summary["turned_rad"]), " deg", 1)} |',
         f'| mean / 95% speed | {_fmt(summary["mean_speed_m_s"] and summary["mean_speed_m_s"] * 1000, " mm/s", 1)}'
         f' / {_fmt(summary["max_speed_m_s"] and summary["max_speed_m_s"] * 1000, " mm/s", 1)} |',
         f'| convergence (5.4.1) | {convergence_text(conv)} |',
     ]
+    drift = summary.get('odometry_drift')
+    if drift:
+        per = drift['drift_per_m']
+        lines.append(f'| leg odometry vs ground truth | {_fmt(drift["end_error_m"] * 1000, " mm", 1)} after '
+                     f'{_fmt(drift["distance_m"], " m")} ({_fmt(per and per * 1000, " mm/m", 1)}; '
+                     f'1 sigma {_fmt(drift["end_sigma_m"] * 1000, " mm", 1)}), heading '
+                     f'{_fmt(math.degrees(drift["heading_error_rad"]), " deg", 2)} |')
     if conv.get('controller_pattern'):
         lines.append(f'| controller reported | {conv["controller_pattern"]} at cycle {conv["controller_converged_cycle"]} |')
     lines += [
