@@ -112,7 +112,18 @@ underlay() {
     export TIGERBUG_UNDERLAY
 }
 
-PKG_DIRS=(src tigerbug_msgs tigerbug_control tigerbug_driver tigerbug_teleop)
+PKG_DIRS=(src tigerbug_msgs tigerbug_control tigerbug_driver tigerbug_teleop vendor)
+
+underlay_has() {
+    # Is package $1 in the underlay's ament index (this workspace's install/ not counted)?
+    local p
+    IFS=: read -ra prefixes <<< "${AMENT_PREFIX_PATH:-}"
+    for p in "${prefixes[@]}"; do
+        case "$p" in "$ROOT/install"*) continue ;; esac
+        [ -e "$p/share/ament_index/resource_index/packages/$1" ] && return 0
+    done
+    return 1
+}
 
 build() {
     local stamp="$ROOT/install/.tigerbug-build-stamp"
@@ -127,7 +138,16 @@ build() {
     local log="$ROOT/log/bootstrap-colcon.log"
     mkdir -p "$ROOT/log" "$ROOT/install"
     touch "$stamp.new"
-    if ! colcon build --metas colcon.meta --event-handlers console_cohesion- summary+ > "$log" 2>&1; then
+    # tf2_msgs (TFMessage, for /tf) from vendor/ only where the underlay lacks it (the PyPI wheels);
+    # vendor/COLCON_IGNORE keeps a plain `colcon build` from shadowing a system tf2_msgs.
+    local extra=()
+    if underlay_has tf2_msgs; then
+        rm -rf "$ROOT/install/tf2_msgs" "$ROOT/build/tf2_msgs"
+    else
+        say "the underlay has no tf2_msgs: building its TFMessage from vendor/tf2_msgs"
+        extra=(--base-paths "$ROOT" --paths "$ROOT/vendor/tf2_msgs")
+    fi
+    if ! colcon build --metas colcon.meta "${extra[@]}" --event-handlers console_cohesion- summary+ > "$log" 2>&1; then
         tail -n 40 "$log" >&2
         die "colcon build failed; the full output is in $log"
     fi
