@@ -189,6 +189,12 @@ case "$cmd" in
         export PYTHONDONTWRITEBYTECODE=1
         python3 -c "import pytest, hypothesis, pytest_timeout" 2>/dev/null ||
             die "the test tools are missing." "Fix: pip install pytest hypothesis pytest-timeout  (or: sudo apt-get install python3-pytest python3-hypothesis python3-pytest-timeout)"
+        # The suite mostly waits on DDS, serial lines and processes: spread it over a few workers
+        # (pytest-xdist; TIGERBUG_TEST_WORKERS=0 runs it in one process).
+        workers="${TIGERBUG_TEST_WORKERS:-3}"
+        if [ "$workers" != 0 ] && python3 -c "import xdist" 2>/dev/null; then
+            exec pytest -p no:cacheprovider -n "$workers" "$@"
+        fi
         exec pytest -p no:cacheprovider "$@"
         ;;
     run)
