@@ -34,9 +34,22 @@ import numpy as np
 from ..body import BodyPose, rotation_rpy, rpy_from_rotation
 from ..kinematics import foot_positions
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
-from .contact import ContactTolerances, support_facet, touching, worst_lifted
+from ..urdf import BODY_MASS, SERVO_MASS
+from .contact import (
+    ContactTolerances,
+    static_normal_forces,
+    support_facet,
+    touching,
+    worst_lifted,
+)
 from .ground import GRAVITY, Ground
 from .support import edge_distances, stability_margin, support_polygon
+from .terrain import Terrain, TerrainError
+
+#: kg per carbon-fibre leg link (coxa bracket, shin pair, foot link): an estimate for this build.
+LINK_MASS = 0.015
+#: kg, the whole robot: body (estimate) + 18 RS-1270 servos at 70 g (thesis 2.2.2) + 18 links.
+ROBOT_MASS = BODY_MASS + 3 * LEG_COUNT * (SERVO_MASS + LINK_MASS)
 
 _DOWN = GRAVITY / np.linalg.norm(GRAVITY)
 
@@ -103,6 +116,17 @@ class SimState:
     falls: int                          # fall events since reset
     powered: np.ndarray                 # (6,) bool, leg k-1 has all three servos driven
     feet: np.ndarray = field(repr=False, default=None)     # (6, 3) feet in odom
+    #: (6,) N, normal force on foot k-1 (0 when it does not touch). Kinematic body: the static
+    #: load share (``contact.static_normal_forces``); MuJoCo body: the contact solver's force.
+    forces: np.ndarray = field(repr=False, default=None)
+    #: (18,) rad, the joints' actual angles (JOINT_NAMES order): ground truth, which the SSC-32
+    #: cannot report. Kinematic body: = ``commanded`` (ideal servos; NaN where limp).
+    joint_angles: np.ndarray = field(repr=False, default=None)
+    #: (18,) rad, the angles the last step was given (NaN = relaxed channel).
+    commanded: np.ndarray = field(repr=False, default=None)
+    #: (3,) m/s^2 in base_link: the specific force an accelerometer at the body reads (noise-free).
+    #: Kinematic body: quasi-static R^T (0, 0, g).
+    specific_force: np.ndarray = field(repr=False, default=None)
 
     @property
     def rpy(self) -> tuple[float, float, float]:
@@ -129,19 +153,43 @@ class SimState:
     def slipping(self) -> np.ndarray:
         return self.slip > 0.0
 
+    @property
+    def powered_down(self) -> bool:
+        """Every servo is relaxed (no pulse): the robot is powered down, a resting body is no fall."""
+        return not self.powered.any()
+
+    @property
+    def stall(self) -> np.ndarray:
+        """(18,) rad, commanded minus actual joint angle (NaN where relaxed): a stalled or lagging
+        servo shows here."""
+        return self.commanded - self.joint_angles
+
 
 class VirtualBody:
-    """Takes the 18 joint angles each step and returns where the body is (``SimState``).
+    """The kinematic body (``physics='kinematic'``, a ``tigerbug.sim.Body``): takes the 18 joint
+    angles each step and returns where the body is (``SimState``).
 
     ``angles``: (18,) in ``JOINT_NAMES`` order or (6, 3), servo angles in rad; NaN = that servo is
     off: its leg is limp and carries nothing. Until the first pose the body lies on the ground.
+    Terrain: a plane only (``flat`` or ``slope``); ``ground`` or ``terrain`` gives it.
+    ``mass`` (kg) only scales the reported foot forces.
     """
+    physics = 'kinematic'
 
     def __init__(self, model: RobotModel = TIGERBUG, ground: Ground | None = None,
                  tolerances: ContactTolerances = ContactTolerances(), belly_height: float = 0.03,
-                 com=(0.0, 0.0, 0.0), max_settle: int = 32):
+                 com=(0.0, 0.0, 0.0), max_settle: int = 32, terrain: Terrain | None = None,
+                 mass: float = ROBOT_MASS):
         self.model = model
+        if terrain is not None:
+            if ground is not None:
+                raise TypeError('VirtualBody: give ground or terrain, not both')
+            if not terrain.planar:
+                raise TerrainError(f'terrain: the kinematic body supports only a plane (flat, slope), '
+                                   f'not {terrain.kind!r}: use physics=mujoco')
+            ground = Ground(terrain.roll, terrain.pitch)
         self.ground = ground if ground is not None else Ground()
+        self.mass = float(mass)
         self.tol = tolerances
         self.belly_height = belly_height
         self.com = np.asarray(com, dtype=float)
@@ -152,6 +200,13 @@ class VirtualBody:
         self._pts = np.vstack([np.zeros((LEG_COUNT, 3)), self._belly])
         self._active = np.ones(2 * LEG_COUNT, dtype=bool)
         self.reset()
+
+    @property
+    def terrain(self) -> Terrain:
+        """The plane the body stands on, as a terrain description."""
+        g = self.ground
+        kind = 'flat' if g.slope_roll == 0.0 and g.slope_pitch == 0.0 else 'slope'
+        return Terrain(kind, roll=float(g.slope_roll), pitch=float(g.slope_pitch))
 
     # ---- state ----
     def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> None:
@@ -169,15 +224,26 @@ class VirtualBody:
         self.falls = 0
         self._falling = False
         self.slip_total = np.zeros(LEG_COUNT)
+        nan18 = np.full(3 * LEG_COUNT, math.nan)
         self.state = self._make_state(np.zeros(3), np.zeros(3), math.nan, np.zeros(LEG_COUNT), False,
                                       np.zeros(LEG_COUNT, dtype=bool),
-                                      self._belly[:0], )
+                                      self._belly[:0], nan18)
 
-    def _make_state(self, v, w, margin, slip, fell, powered, feet) -> SimState:
+    def _make_state(self, v, w, margin, slip, fell, powered, feet, q) -> SimState:
+        contact = self._contact
+        forces = np.zeros(LEG_COUNT)
+        if contact.any():
+            com_xy = self.ground.to_plane(self.ground.project_along_gravity(self._R @ self.com + self._t))
+            share = static_normal_forces(self.ground.to_plane(self._anchors[contact]), com_xy,
+                                         self.mass * float(np.linalg.norm(GRAVITY)))
+            every = np.zeros(2 * LEG_COUNT)
+            every[contact] = share
+            forces = every[:LEG_COUNT]
         return SimState(self.time, self._t.copy(), self._R.copy(), v, w,
-                        self._contact[:LEG_COUNT].copy(), bool(self._contact[LEG_COUNT:].any()),
+                        contact[:LEG_COUNT].copy(), bool(contact[LEG_COUNT:].any()),
                         margin, slip, self.slip_total.copy(), fell, self.falls, powered,
-                        feet if len(feet) else None)
+                        feet if len(feet) else None, forces=forces, joint_angles=q.copy(),
+                        commanded=q.copy(), specific_force=self._R.T @ -GRAVITY)
 
     # ---- one step ----
     def step(self, angles, dt: float) -> SimState:
@@ -276,7 +342,7 @@ class VirtualBody:
         v = (t - t_old) / dt if dt > 0 else np.zeros(3)
         w = rotation_vector(r_old.T @ r) / dt if dt > 0 else np.zeros(3)
         self.state = self._make_state(v, w, math.nan if margin is None else float(margin), slide,
-                                      fell, powered, world[:LEG_COUNT])
+                                      fell, powered, world[:LEG_COUNT], q.reshape(-1))
         return self.state
 
     def _hull(self, idx: np.ndarray, anchors: np.ndarray) -> np.ndarray:
@@ -298,7 +364,7 @@ class VirtualBody:
         if len(hull) == 0:                       # nothing touches: drop until something does
             lowest = np.min(np.where(active, h, np.inf))
             return r, t - n * lowest, contact, float(lowest)
-        to3d = lambda q2: g.rotation @ np.array([q2[0], q2[1], 0.0])   # noqa: E731
+        to3d = lambda q2: g.rotation @ np.array([q2[0], q2[1], 0.0])
         if len(hull) == 1:
             a = to3d(hull[0])
             u = np.cross(com_w - a, _DOWN)

@@ -10,7 +10,7 @@ resting on the plane does not chatter in and out of contact.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from itertools import combinations
 
 import numpy as np
@@ -24,7 +24,7 @@ class ContactTolerances:
     fall: float = 0.003         # m: tipping onto a point this much higher than the lowest is a fall
 
     @classmethod
-    def scaled(cls, touch: float) -> 'ContactTolerances':
+    def scaled(cls, touch: float) -> ContactTolerances:
         """Tolerances for feet known to within about ``touch`` m (e.g. angles quantised to the
         SSC-32's 1 us: 3.5 mrad per step, up to ~0.8 mm at the foot): lift 2x, slip 2x, fall 5x.
         Touching stays strict (0.1x): a swing foot must not count as down while it still moves
@@ -47,7 +47,7 @@ def touching(heights: np.ndarray, contact: np.ndarray, active: np.ndarray, touch
     return active & ~contact & (heights <= touch)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _triples(n: int) -> np.ndarray:
     return np.array(list(combinations(range(n), 3)), dtype=int).reshape(-1, 3)
 
@@ -81,3 +81,33 @@ def support_facet(xy: np.ndarray, h: np.ndarray, com_xy) -> np.ndarray | None:
     value = coef[:, 0] + coef[:, 1] * com_xy[0] + coef[:, 2] * com_xy[1]
     value = np.where(good, value, -np.inf)
     return coef[int(np.argmax(value))]
+
+
+def static_normal_forces(points_xy: np.ndarray, com_xy, weight: float) -> np.ndarray:
+    """Normal forces (n,) in N with which contact points at ``points_xy`` (n, 2) carry ``weight``
+    (N) with the centre of mass over ``com_xy``: the least-norm non-negative solution of the static
+    equilibrium sum f = W, sum f (p - c) = 0 (forces and moments; a statically indeterminate
+    stance shares the load as evenly as equilibrium allows). Where no non-negative solution exists
+    (the centre of mass outside the support) the points nearest to it carry the weight."""
+    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    n = len(p)
+    f = np.zeros(n)
+    if n == 0 or weight <= 0.0:
+        return f
+    active = np.ones(n, dtype=bool)
+    d = p - np.asarray(com_xy, dtype=float)
+    for _ in range(n):
+        idx = np.flatnonzero(active)
+        a = np.vstack([np.ones(len(idx)), d[idx].T])                    # (3, m)
+        sol, *_ = np.linalg.lstsq(a, np.array([weight, 0.0, 0.0]), rcond=None)
+        if (sol >= -1e-9).all():
+            f[:] = 0.0
+            f[idx] = np.maximum(sol, 0.0)
+            return f
+        active[idx[np.argmin(sol)]] = False
+        if not active.any():
+            break
+    near = np.argmin(np.einsum('ij,ij->i', d, d))
+    f[:] = 0.0
+    f[near] = weight
+    return f

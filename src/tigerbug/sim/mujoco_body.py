@@ -1,0 +1,536 @@
+"""The physics-based virtual TigerBug: the robot model in MuJoCo (``physics='mujoco'``).
+
+    body = MujocoBody(terrain=load_terrain('rubble', seed=1), friction=0.9)
+    state = body.step(angles18, dt=0.02)           # a SimState, like the kinematic VirtualBody's
+
+The MJCF is GENERATED (``mjcf``) from the one robot model (``tigerbug.model``: Table C1 lengths,
+Table 1 limits, Table 2 frames with the zero offsets; the link frames are ``tigerbug.urdf``'s
+``joint_origins``), so foot positions at any joint angles equal ``kinematics.foot_positions``
+(tested). What the thesis gives is used as given, the rest is a parameter (``MujocoParams``) whose
+default and its source are stated there.
+
+Servos (RS-1270, thesis 2.2.2): each joint is a position servo whose output torque is
+clip(kp (target - angle) - kv velocity, +-stall) minus the motor's back-EMF damping
+stall/no-load-speed times velocity: a DC motor at its voltage limit, so under no load it turns at
+most 545.5 deg/s, under load slower, and it stalls at 3.43 N m (a stalled servo shows as
+``SimState.stall``, commanded minus actual). A NaN angle (a relaxed channel, the SSC-32's P0) makes
+that servo limp: no torque, only gear friction. Gear play (2.3) is an optional free play of
+``backlash`` rad in series with each servo; the ankle link's deflection (6.3.1) a passive hinge of
+``ankle_stiffness`` N m/rad in the foot link at the ankle.
+
+Contacts: the feet are spheres of ``foot_radius`` whose lowest point is the foot tip when the foot
+link is vertical (the standing pose); the femur, foot link and body plate collide with the ground
+too; the legs do not collide with each other. Coulomb friction ``friction`` (carpet by default).
+Each foot has a touch sensor: the normal force (N) on it; it is in contact above
+``contact_threshold`` N.
+
+Terrain: ``flat``/``slope`` a plane; ``steps`` and ``gap`` boxes (a height field would bevel their
+edges over one grid cell); ``rubble`` and ``ramp`` a MuJoCo height field; all inside a terrain
+frame tilted by the terrain's roll/pitch, with a catch floor below the extent.
+
+Falls: the body has fallen when, with at least one servo powered, the centre of mass is outside the
+support polygon of the feet in contact (margin < 0) and the body has rotated more than
+``fall_angle`` away from its attitude the last time it was statically supported (it tipped over),
+or it is tilted more than 60 deg (it lies on its side or back). A body whose servos are all relaxed
+sinks onto its belly: that is ``powered_down``, never a fall.
+
+Determinism: no randomness inside (the IMU noise is ``tigerbug.sim.imu``'s, seeded); the same
+terrain, parameters and angle sequence give the same trajectory bit for bit on one machine.
+MuJoCo failures (the XML refused, the simulation diverging: MuJoCo warnings or non-finite state)
+raise ``PhysicsError`` naming the parameters that set it up.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+
+import mujoco
+import numpy as np
+
+from ..body import rotation_rpy
+from ..kinematics import foot_positions
+from ..model import (
+    JOINT_NAMES,
+    JOINTS,
+    LEG_COUNT,
+    LEGS,
+    STANDING_ANGLES,
+    TIGERBUG,
+    RobotModel,
+)
+from ..urdf import BODY_MASS, SERVO_EFFORT, SERVO_MASS, SERVO_VELOCITY, joint_origins
+from .body_motion import LINK_MASS, SimState
+from .support import stability_margin, support_polygon
+from .terrain import FLOOR_DEPTH, Terrain, load_terrain
+
+
+#: MuJoCo's last warning text. MuJoCo's default handler prints warnings and appends them to
+#: MUJOCO_LOG.TXT in the working directory; here they are kept and go into ``PhysicsError``.
+LAST_WARNING: list[str] = ['']
+
+
+def _on_warning(text: str) -> None:
+    LAST_WARNING[0] = str(text).strip()
+
+
+mujoco.set_mju_user_warning(_on_warning)
+
+
+class PhysicsError(RuntimeError):
+    """MuJoCo refused the model or the simulation became unstable; the message names the cause
+    and the parameters to look at."""
+
+
+@dataclass(frozen=True)
+class MujocoParams:
+    """Physical parameters of the MuJoCo TigerBug. Source of each default in its comment:
+    thesis = given in the thesis; derived = computed from thesis numbers; estimate = an engineering
+    estimate for this build (carbon-fibre plates, hobby servos); assumption = a modelling choice."""
+    # -- masses (thesis 2.2.2: 70 g per RS-1270; BODY_MASS in tigerbug.urdf) --
+    body_mass: float = BODY_MASS        # kg, plates + SSC-32 + two LiPo packs, without servos (estimate)
+    com: tuple[float, float, float] = (0.0, 0.0, -0.01)  # m, body's centre of mass in base_link (assumption: symmetric, batteries low)
+    servo_mass: float = SERVO_MASS      # kg per servo (thesis 2.2.2)
+    link_mass: float = LINK_MASS        # kg per carbon-fibre leg link (estimate)
+    belly_height: float = 0.03          # m, base_link above the body plate's underside (as the kinematic body)
+    # -- servos (RS-1270 at 7.4 V, thesis 2.2.2) --
+    stall_torque: float = SERVO_EFFORT  # N m, 486 oz-in (thesis)
+    max_speed: float = SERVO_VELOCITY   # rad/s, 545.5 deg/s no-load (thesis)
+    servo_kp: float = 60.0              # N m/rad: stall torque at ~3.3 deg error (estimate for a digital servo)
+    servo_kv: float = 0.3               # N m s/rad, the servo's own derivative term (estimate: well damped)
+    armature: float = 0.004             # kg m^2, rotor inertia through the gearbox (estimate)
+    gear_friction: float = 0.02         # N m, dry friction of the gear train (estimate)
+    limp_damping: float = 0.05          # N m s/rad, a relaxed servo turned by hand (estimate)
+    backlash: float = 0.0               # rad, gear play per servo (thesis 2.3 reports play, no figure; 0 = off)
+    ankle_stiffness: float = 30.0       # N m/rad, foot-link deflection at the ankle (6.3.1; estimate: ~1.5 deg under a third of the weight); 0 = rigid
+    # -- contact --
+    friction: float = 0.9               # Coulomb coefficient foot-ground: rubber on carpet (estimate; thesis 5.1 walked on carpet)
+    foot_radius: float = 0.008          # m, the rounded foot tip (estimate)
+    contact_threshold: float = 0.5      # N, normal force above which a foot counts as touching (assumption)
+    # -- simulation --
+    timestep: float = 0.002             # s, physics step (assumption; 2 ms is stable for these gains)
+    fall_angle: float = 0.05            # rad, rotation off the last supported attitude that is a fall (assumption)
+    slip_tolerance: float = 0.0005      # m per step, a contact foot sliding further is slipping (as the kinematic body)
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            vals = v if isinstance(v, tuple) else (v,)
+            if len(vals) != (3 if f.name == 'com' else 1) or not all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in vals):
+                raise PhysicsError(f'{f.name}: must be {"3 finite numbers" if f.name == "com" else "a finite number"}, got {v!r}')
+            if f.name != 'com' and vals[0] < 0:
+                raise PhysicsError(f'{f.name}: must be >= 0, got {v!r}')
+        for name in ('body_mass', 'servo_mass', 'stall_torque', 'max_speed', 'servo_kp', 'armature',
+                     'foot_radius', 'timestep'):
+            if getattr(self, name) <= 0:
+                raise PhysicsError(f'{name}: must be > 0, got {getattr(self, name)!r}')
+        if self.timestep > 0.01:
+            raise PhysicsError(f'timestep: {self.timestep} s is too coarse for the servos (at most 0.01 s)')
+        if self.backlash > 0.2:
+            raise PhysicsError(f'backlash: {self.backlash} rad is not gear play (at most 0.2 rad)')
+
+    @property
+    def emf_damping(self) -> float:
+        """N m s/rad: the motor's back-EMF damping, stall torque / no-load speed (derived)."""
+        return self.stall_torque / self.max_speed
+
+
+PARAM_NAMES = tuple(f.name for f in fields(MujocoParams))
+
+
+# ---------------------------------------------------------------------------- MJCF generation
+def _n(v: float) -> str:
+    v = float(v)
+    if not math.isfinite(v):
+        raise PhysicsError(f'a non-finite number ({v}) would go into the MJCF: check the robot model '
+                           f'and the parameters')
+    return '0' if abs(v) < 1e-15 else repr(v)
+
+
+def _vec(v) -> str:
+    return ' '.join(_n(x) for x in v)
+
+
+def _quat(r: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(r, dtype=float).reshape(9))
+    return q
+
+
+def _frame(m: np.ndarray) -> str:
+    return f'pos="{_vec(m[:3, 3])}" quat="{_vec(_quat(m[:3, :3]))}"'
+
+
+def _terrain_xml(t: Terrain, friction: float) -> tuple[str, str, np.ndarray | None]:
+    """(asset XML, worldbody XML, height-field data or None) for the terrain."""
+    g = f'contype="0" conaffinity="1" condim="3" friction="{_n(friction)} 0.005 0.0001" rgba="0.55 0.5 0.4 1"'
+    half_y = t.breadth / 2
+    tilt = rotation_rpy(t.roll, t.pitch, 0.0)
+    head = f'<body name="terrain" quat="{_vec(_quat(tilt))}">\n'
+    floor = (f'<geom name="catch_floor" type="plane" size="0 0 0.05" pos="0 0 {_n(-FLOOR_DEPTH)}" {g}/>\n')
+    if t.planar:
+        return '', head + f'<geom name="ground" type="plane" size="0 0 0.05" {g}/>\n</body>\n', None
+    if t.kind in ('steps', 'gap'):
+        # boxes from the top surface down to the catch floor, one per constant-height piece
+        if t.kind == 'steps':
+            edges = [t.x_min] + [t.start + i * t.run for i in range(2 * t.count + 1)] + [t.x_max]
+        else:
+            edges = [t.x_min, t.start, t.start + t.width, t.x_max]
+        edges = sorted(e for e in set(min(max(e, t.x_min), t.x_max) for e in edges))
+        boxes = []
+        for i, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+            if b - a < 1e-9:
+                continue
+            top = float(t.elevation((a + b) / 2, 0.0))
+            half_z = (top + FLOOR_DEPTH) / 2
+            if half_z <= 1e-6:
+                continue
+            boxes.append(f'<geom name="ground{i}" type="box" size="{_n((b - a) / 2)} {_n(half_y)} '
+                         f'{_n(half_z)}" pos="{_n((a + b) / 2)} 0 {_n(top - half_z)}" {g}/>\n')
+        return '', head + ''.join(boxes) + floor + '</body>\n', None
+    # height field: rubble, ramp
+    hm = t.heightmap()
+    lo, hi = float(hm.min()), float(hm.max())
+    span = max(hi - lo, 1e-4)
+    data = ((hm - lo) / span).astype(np.float32)
+    nrow, ncol = hm.shape
+    cx = (t.x_min + t.x_max) / 2
+    asset = (f'<hfield name="terrain" nrow="{nrow}" ncol="{ncol}" '
+             f'size="{_n((t.x_max - t.x_min) / 2)} {_n(half_y)} {_n(span)} {_n(lo + FLOOR_DEPTH + 0.01)}"/>\n')
+    body = head + (f'<geom name="ground" type="hfield" hfield="terrain" pos="{_n(cx)} 0 {_n(lo)}" {g}/>\n'
+                   + floor + '</body>\n')
+    return asset, body, data
+
+
+def mjcf(params: MujocoParams = MujocoParams(), terrain: Terrain = Terrain(),
+         model: RobotModel = TIGERBUG) -> tuple[str, np.ndarray | None]:
+    """The MJCF of the robot on ``terrain``, and the height field's data (or None)."""
+    p = params
+    lengths = (model.coxa, model.femur, model.tibia)
+    for name in ('body_radius', 'coxa', 'femur', 'tibia'):
+        v = getattr(model, name)
+        if not (math.isfinite(v) and 0.0 < v < 1.0):
+            raise PhysicsError(f'robot model: {name} = {v!r} m is not a link length')
+    rad = 0.008                                    # m, capsule radius of the leg links (visual/collision)
+    r = model.body_radius
+    plate_half = 0.01
+    plate_z = -p.belly_height + plate_half
+    robot = 'contype="1" conaffinity="0" condim="3"'
+    fr = f'friction="{_n(p.friction)} 0.005 0.0001"'
+    # body: plate + electronics (cylinder), the six hip servos at the hips
+    # body: plate + electronics (a uniform cylinder about ``com``) and the six hip servos (point
+    # masses at the hips): one inertial, since MuJoCo ignores geom masses beside an inertial
+    m_p, m_s = p.body_mass, p.servo_mass
+    m_b = m_p + LEG_COUNT * m_s
+    com = np.asarray(p.com) * m_p / m_b
+    c = np.asarray(p.com) - com
+    ixx = m_p * (3 * r * r + (2 * plate_half) ** 2) / 12 + m_p * (c[1] ** 2 + c[2] ** 2) \
+        + 3 * m_s * r * r + LEG_COUNT * m_s * com[2] ** 2
+    izz = m_p * r * r / 2 + m_p * (c[0] ** 2 + c[1] ** 2) + LEG_COUNT * m_s * r * r
+    out = ['<mujoco model="tigerbug">\n',
+           '<!-- Generated by tigerbug.sim.mujoco_body.mjcf from tigerbug.model; do not edit. -->\n',
+           '<compiler angle="radian" autolimits="true"/>\n',
+           f'<option timestep="{_n(p.timestep)}" integrator="implicitfast" cone="pyramidal"/>\n',
+           '<visual><global offwidth="640" offheight="480"/></visual>\n']
+    asset, ground, data = _terrain_xml(terrain, p.friction)
+    out.append('<asset>\n' + asset + '</asset>\n' if asset else '')
+    out.append('<worldbody>\n<light pos="0 0 3" dir="0 0 -1" directional="true"/>\n')
+    out.append(ground)
+    out.append('<body name="base_link" pos="0 0 0.2">\n<freejoint name="base"/>\n')
+    out.append(f'<inertial pos="{_vec(com)}" mass="{_n(m_b)}" diaginertia="{_n(ixx)} {_n(ixx)} {_n(izz)}"/>\n')
+    out.append(f'<geom name="plate" type="cylinder" size="{_n(r)} {_n(plate_half)}" pos="0 0 {_n(plate_z)}" '
+               f'{robot} {fr} rgba="0.9 0.55 0.1 1"/>\n')
+    out.append('<site name="imu" pos="0 0 0" size="0.005"/>\n')
+    for k, hip in enumerate(model.hip_positions):
+        out.append(f'<geom name="leg{k + 1}_hip_servo" type="sphere" size="0.012" pos="{_vec(hip)}" '
+                   f'mass="0" contype="0" conaffinity="0" rgba="0.2 0.2 0.2 1"/>\n')
+    m_link = (p.servo_mass + p.link_mass, p.servo_mass + p.link_mass, p.link_mass)
+    com_x = (lengths[0] * 0.8, lengths[1] * 0.85, lengths[2] * 0.5)   # the next servo sits near the link's end
+    for leg in LEGS:
+        origins = joint_origins(leg, model)
+        close = []
+        for i, joint in enumerate(JOINTS):
+            name = f'leg{leg}_{joint}'
+            link = ('coxa', 'femur', 'tibia')[i]
+            lim = model.joint_limits[i]
+            hard = max(abs(lim.lower), abs(lim.upper)) + 0.5     # mechanical stop beyond Table 1
+            out.append(f'<body name="leg{leg}_{link}" {_frame(origins[i])}>\n')
+            out.append(f'<joint name="{name}" type="hinge" axis="0 0 1" range="{_n(-hard)} {_n(hard)}" '
+                       f'armature="{_n(p.armature)}" frictionloss="{_n(p.gear_friction)}" '
+                       f'damping="{_n(p.emf_damping)}"/>\n')
+            if p.backlash > 0:
+                out.append(f'<joint name="{name}_play" type="hinge" axis="0 0 1" '
+                           f'range="{_n(-p.backlash / 2)} {_n(p.backlash / 2)}" armature="2e-4" damping="0.002"/>\n')
+            if i == 2 and p.ankle_stiffness > 0:
+                out.append(f'<joint name="leg{leg}_ankle_flex" type="hinge" axis="0 0 1" '
+                           f'stiffness="{_n(p.ankle_stiffness)}" damping="0.05" armature="5e-4" range="-0.3 0.3"/>\n')
+            L = lengths[i]
+            mass = m_link[i]
+            inertia = max(mass * L * L / 12, 1e-7)
+            out.append(f'<inertial pos="{_n(com_x[i])} 0 0" mass="{_n(mass)}" '
+                       f'diaginertia="{_n(1e-6)} {_n(inertia)} {_n(inertia)}"/>\n')
+            collide = f'{robot} {fr}' if i > 0 else 'contype="0" conaffinity="0"'
+            end = L - p.foot_radius if i == 2 else L
+            out.append(f'<geom name="leg{leg}_{link}" type="capsule" fromto="0 0 0 {_n(end)} 0 0" size="{_n(rad * 0.75)}" '
+                       f'mass="0" {collide} rgba="0.25 0.25 0.25 1"/>\n')
+            close.append('</body>\n')
+        fr_foot = p.foot_radius
+        out.append(f'<geom name="leg{leg}_foot" type="sphere" size="{_n(fr_foot)}" pos="{_n(lengths[2] - fr_foot)} 0 0" '
+                   f'mass="0" {robot} {fr} rgba="0.8 0.1 0.1 1"/>\n')
+        out.append(f'<site name="leg{leg}_foot" pos="{_n(lengths[2])} 0 0" size="0.003"/>\n')
+        out.append(f'<site name="leg{leg}_touch" type="sphere" pos="{_n(lengths[2] - fr_foot)} 0 0" '
+                   f'size="{_n(fr_foot * 1.6)}" rgba="0 0 0 0"/>\n')
+        out.extend(close)
+    out.append('</body>\n</worldbody>\n<actuator>\n')
+    for name in JOINT_NAMES:
+        out.append(f'<position name="{name}" joint="{name}" kp="{_n(p.servo_kp)}" kv="{_n(p.servo_kv)}" '
+                   f'forcerange="{_n(-p.stall_torque)} {_n(p.stall_torque)}"/>\n')
+    out.append('</actuator>\n<sensor>\n<gyro name="gyro" site="imu"/>\n'
+               '<accelerometer name="accelerometer" site="imu"/>\n')
+    for leg in LEGS:
+        out.append(f'<touch name="leg{leg}_touch" site="leg{leg}_touch"/>\n')
+    out.append('</sensor>\n</mujoco>\n')
+    return ''.join(out), data
+
+
+_MODEL_CACHE: dict[tuple, mujoco.MjModel] = {}
+
+
+def compile_model(params: MujocoParams, terrain: Terrain, model: RobotModel = TIGERBUG) -> mujoco.MjModel:
+    """Compiled MjModel (cached per parameters and terrain; callers get their own copy)."""
+    key = (params, terrain, id(model))
+    base = _MODEL_CACHE.get(key)
+    if base is None:
+        xml, data = mjcf(params, terrain, model)
+        base = compile_xml(xml, f'parameters: {asdict(params)}, terrain: {terrain.describe()}')
+        if data is not None:
+            base.hfield_data[:] = data.reshape(-1)
+        if len(_MODEL_CACHE) > 16:
+            _MODEL_CACHE.clear()
+        _MODEL_CACHE[key] = base
+    return _copy_model(base)
+
+
+def compile_xml(xml: str, context: str) -> mujoco.MjModel:
+    """MuJoCo's compile of ``xml``; a refusal is a PhysicsError with MuJoCo's reason and ``context``."""
+    try:
+        return mujoco.MjModel.from_xml_string(xml)
+    except ValueError as exc:
+        raise PhysicsError(f'MuJoCo refused the generated model ({exc}); {context}') from None
+
+
+def _copy_model(m: mujoco.MjModel) -> mujoco.MjModel:
+    import copy
+    return copy.copy(m)
+
+
+# ---------------------------------------------------------------------------- the body
+class MujocoBody:
+    """The MuJoCo backend of ``tigerbug.sim.Body`` (see the module docstring).
+
+    Keyword options: every ``MujocoParams`` field (e.g. ``friction=0.05``, ``backlash=0.01``), or
+    ``params=MujocoParams(...)``; ``terrain`` a Terrain (or preset name / YAML path); ``seed``
+    fills in a random terrain's missing seed.
+    """
+    physics = 'mujoco'
+
+    def __init__(self, terrain: Terrain | str = 'flat', seed: int = 0, model: RobotModel = TIGERBUG,
+                 params: MujocoParams | None = None, **options):
+        unknown = [k for k in options if k not in PARAM_NAMES]
+        if unknown:
+            raise TypeError(f'MujocoBody: unknown option(s) {", ".join(unknown)} (known: '
+                            f'{", ".join(PARAM_NAMES)}, params, terrain, seed)')
+        if 'com' in options:
+            options['com'] = tuple(float(v) for v in options['com'])
+        self.params = replace(params or MujocoParams(), **options)
+        self._terrain = load_terrain(terrain).with_seed(seed)
+        self.model = model
+        self.m = compile_model(self.params, self._terrain, model)
+        self.d = mujoco.MjData(self.m)
+        m = self.m
+        jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in JOINT_NAMES]
+        self._qadr = np.array([m.jnt_qposadr[j] for j in jid])
+        self._dadr = np.array([m.jnt_dofadr[j] for j in jid])
+        self._base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, 'base_link')
+        self._feet = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f'leg{k}_foot') for k in LEGS])
+        foot_geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f'leg{k}_foot') for k in LEGS]
+        self._foot_geoms = np.array(foot_geoms)
+        self._plate = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, 'plate')
+        sadr = m.sensor_adr
+        self._gyro = slice(sadr[0], sadr[0] + 3)
+        self._acc = slice(sadr[1], sadr[1] + 3)
+        self._touch = np.array([sadr[2 + k] for k in range(LEG_COUNT)])
+        self._kp, self._kv = self.params.servo_kp, self.params.servo_kv
+        self._tilt = rotation_rpy(self._terrain.roll, self._terrain.pitch, 0.0)
+        self._powered = np.zeros(3 * LEG_COUNT, dtype=bool)
+        self._set_power(np.zeros(3 * LEG_COUNT, dtype=bool))
+        self.reset()
+
+    # ---- Body protocol ----
+    @property
+    def terrain(self) -> Terrain:
+        return self._terrain
+
+    def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> None:
+        """The body at rest at terrain-plane (x, y) heading ``yaw``: legs at the servo centres with
+        the feet on the ground, servos relaxed (it sinks onto its belly unless a pose comes)."""
+        m, d = self.m, self.d
+        mujoco.mj_resetData(m, d)
+        rot = self._tilt @ rotation_rpy(0.0, 0.0, yaw)
+        feet = foot_positions(STANDING_ANGLES, self.model) @ rot.T            # relative to base origin
+        origin_xy = np.array([x, y])
+        # base height in the terrain frame so that the highest ground under a foot meets that foot
+        local_feet = feet @ self._tilt                                       # in the terrain frame
+        fx = origin_xy[0] + local_feet[:, 0]
+        fy = origin_xy[1] + local_feet[:, 1]
+        ground = self._terrain.elevation(fx, fy)
+        z = float(np.max(ground - local_feet[:, 2] + self.params.foot_radius * 0.0))
+        pos = self._tilt @ np.array([x, y, z + 1e-4])
+        d.qpos[0:3] = pos
+        q = _quat(rot)
+        d.qpos[3:7] = q
+        d.qpos[self._qadr] = STANDING_ANGLES.reshape(-1)
+        d.ctrl[:] = STANDING_ANGLES.reshape(-1)
+        self._set_power(np.zeros(3 * LEG_COUNT, dtype=bool))
+        mujoco.mj_forward(m, d)
+        self._carry = 0.0
+        self.time = 0.0
+        self.falls = 0
+        self._falling = False
+        self.slip_total = np.zeros(LEG_COUNT)
+        self._stable_R = self._rotation()
+        self._last_contact = np.zeros(LEG_COUNT, dtype=bool)
+        self._last_feet = self._feet_world()
+        self._commanded = np.full(3 * LEG_COUNT, math.nan)
+        self.state = self._make_state(np.zeros(LEG_COUNT), False, math.nan)
+
+    def step(self, angles, dt: float) -> SimState:
+        q = np.asarray(angles, dtype=float).reshape(-1)
+        if q.shape != (3 * LEG_COUNT,):
+            raise ValueError(f'angles: expected 18 joint angles, got shape {np.shape(angles)}')
+        if not dt > 0 or not math.isfinite(dt):
+            raise ValueError(f'dt: must be a positive number of seconds, got {dt!r}')
+        m, d = self.m, self.d
+        powered = np.isfinite(q)
+        if not np.array_equal(powered, self._powered):
+            self._set_power(powered)
+        d.ctrl[:] = np.where(powered, q, d.ctrl)
+        self._commanded = q.copy()
+        steps = int((dt + self._carry) / m.opt.timestep + 1e-9)
+        self._carry = dt + self._carry - steps * m.opt.timestep
+        if steps:
+            mujoco.mj_step(m, d, nstep=steps)
+            self._check()
+        self.time += dt
+        return self._update(dt)
+
+    # ---- internals ----
+    def _set_power(self, powered: np.ndarray) -> None:
+        """Powered servos: position control with back-EMF damping; relaxed: limp (gear friction)."""
+        m = self.m
+        p = self.params
+        self._powered = powered.copy()
+        m.actuator_gainprm[:, 0] = np.where(powered, self._kp, 0.0)
+        m.actuator_biasprm[:, 1] = np.where(powered, -self._kp, 0.0)
+        m.actuator_biasprm[:, 2] = np.where(powered, -self._kv, 0.0)
+        m.dof_damping[self._dadr] = np.where(powered, p.emf_damping, p.limp_damping)
+
+    def _check(self) -> None:
+        d = self.d
+        bad = [mujoco.mjtWarning(i).name for i in (mujoco.mjtWarning.mjWARN_BADQACC,
+                                                    mujoco.mjtWarning.mjWARN_BADQPOS,
+                                                    mujoco.mjtWarning.mjWARN_BADQVEL)
+               if d.warning[i].number > 0]
+        if bad or not np.isfinite(d.qpos).all():
+            raise PhysicsError(
+                f'the MuJoCo simulation became unstable at t={self.time:.3f} s ({", ".join(bad) or "non-finite state"}'
+                f'{": " + LAST_WARNING[0] if LAST_WARNING[0] else ""}); '
+                f'check timestep={self.params.timestep}, servo_kp={self.params.servo_kp}, '
+                f'servo_kv={self.params.servo_kv}, armature={self.params.armature}, '
+                f'ankle_stiffness={self.params.ankle_stiffness}, backlash={self.params.backlash}')
+
+    def _rotation(self) -> np.ndarray:
+        return self.d.xmat[self._base].reshape(3, 3).copy()
+
+    def _feet_world(self) -> np.ndarray:
+        return self.d.site_xpos[self._feet].copy()
+
+    def _update(self, dt: float) -> SimState:
+        d = self.d
+        p = self.params
+        forces = d.sensordata[self._touch].copy()
+        contact = forces > p.contact_threshold
+        feet = self._feet_world()
+        # slip: a foot in contact before and after the step that slid along the ground
+        moved = feet - self._last_feet
+        moved -= np.outer(moved @ self._tilt[:, 2], self._tilt[:, 2])
+        dist = np.sqrt(np.einsum('ij,ij->i', moved, moved))
+        both = contact & self._last_contact
+        slide = np.where(both & (dist > p.slip_tolerance), dist, 0.0)
+        self.slip_total += slide
+        self._last_feet, self._last_contact = feet, contact
+        # static stability margin: centre of mass over the feet in contact (horizontal plane)
+        com = d.subtree_com[self._base]
+        if contact.any():
+            hull = support_polygon(feet[contact, :2])
+            margin = float(stability_margin(hull, com[:2]))
+        else:
+            margin = -math.inf
+        rot = self._rotation()
+        fell = False
+        if self._powered.any():
+            if margin >= 0.0 and contact.sum() >= 3:
+                self._stable_R = rot
+            else:
+                tipped = _angle(self._stable_R.T @ rot) > p.fall_angle
+                upset = rot[2, 2] < 0.5                       # tilted more than 60 deg
+                fell = (tipped and margin < 0.0) or upset
+        if fell and not self._falling:
+            self.falls += 1
+        if not fell and self._falling and margin >= 0.0:
+            self._stable_R = rot
+        self._falling = fell
+        return self._make_state(slide, fell, margin)
+
+    def _make_state(self, slide, fell, margin) -> SimState:
+        d = self.d
+        p = self.params
+        forces = d.sensordata[self._touch].copy()
+        contact = forces > p.contact_threshold
+        rot = self._rotation()
+        q = d.qpos[self._qadr].copy()
+        legs_powered = self._powered.reshape(LEG_COUNT, 3).all(axis=1)
+        belly = self._plate_touches()
+        self.state = SimState(
+            self.time, d.qpos[0:3].copy(), rot, d.qvel[0:3].copy(), d.sensordata[self._gyro].copy(),
+            contact, belly, margin, np.asarray(slide, dtype=float), self.slip_total.copy(), bool(fell),
+            self.falls, legs_powered, self._feet_world(), forces=np.where(contact, forces, 0.0),
+            joint_angles=q, commanded=self._commanded.copy(),
+            specific_force=d.sensordata[self._acc].copy())
+        return self.state
+
+    def _plate_touches(self) -> bool:
+        d = self.d
+        n = d.ncon
+        if n == 0:
+            return False
+        g1 = d.contact.geom1[:n]
+        g2 = d.contact.geom2[:n]
+        return bool(np.any((g1 == self._plate) | (g2 == self._plate)))
+
+    # ---- for tests and tools ----
+    def foot_sites(self, angles) -> np.ndarray:
+        """Foot tips (6, 3) in base_link from the MJCF's kinematic tree at ``angles`` (compliance
+        and play joints at rest): what the test against ``foot_positions`` compares."""
+        m = self.m
+        d = mujoco.MjData(m)
+        d.qpos[0:3] = 0.0
+        d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+        d.qpos[self._qadr] = np.asarray(angles, dtype=float).reshape(-1)
+        mujoco.mj_kinematics(m, d)
+        return d.site_xpos[self._feet].copy()
+
+
+def _angle(r: np.ndarray) -> float:
+    return math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
+
