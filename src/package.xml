@@ -11,6 +11,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
 
   <!-- tigerbug.ros: the rclpy glue of the nodes -->
   <exec_depend>rclpy</exec_depend>

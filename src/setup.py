@@ -15,9 +15,10 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*')),
     ],
-    # The pure core needs numpy, pyserial and PyYAML; tigerbug.ros and tigerbug.cli need rclpy and the
+    # The pure core needs numpy, pyserial and PyYAML (and MuJoCo for the physics body,
+    # tigerbug.sim.mujoco_body, imported only when used); tigerbug.ros and tigerbug.cli need rclpy and the
     # message packages (from ROS, see package.xml), the tools rosbags and matplotlib.
-    install_requires=['setuptools', 'numpy', 'pyserial', 'PyYAML'],
+    install_requires=['setuptools', 'numpy', 'pyserial', 'PyYAML', 'mujoco'],
     zip_safe=True,
     maintainer='TigerBug developers',
     maintainer_email='tigerbug@example.com',

@@ -66,14 +66,14 @@ class Body(Protocol):
 def make_body(physics: str = 'mujoco', terrain: str | Terrain | dict = 'flat', seed: int = 0,
               **options) -> Body:
     """Build a body backend (see the module docstring). ``seed`` fills in a random terrain's seed
-    when the terrain gives none, and seeds the backend's noise (the MuJoCo body's is none: the
+    when the terrain gives none (``terrain=None`` is flat), and seeds the backend's noise (the MuJoCo body's is none: the
     physics is deterministic; sensor noise belongs to ``tigerbug.sim.imu``)."""
     if physics not in PHYSICS:
         raise ValueError(f'physics: {physics!r} is not a body backend (one of {", ".join(PHYSICS)})')
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f'seed: must be a non-negative integer, got {seed!r}')
     tparams = {k: options.pop(k) for k in list(options) if k in _TERRAIN_PARAMS}
-    ter = load_terrain(terrain, **tparams).with_seed(int(seed))
+    ter = load_terrain('flat' if terrain is None else terrain, **tparams).with_seed(int(seed))
     if physics == 'kinematic':
         if not ter.planar:
             raise TerrainError(f'terrain: the kinematic body supports only a plane (flat, slope), '
