@@ -1,0 +1,175 @@
+#!/usr/bin/env python3
+"""CPU of the robot-side node graph while walking (issue 16).
+
+Starts the graph as `tigerbug up --sim` starts it (gait_controller, posture_controller,
+ssc32_driver, and the virtual TigerBug on a pseudo-terminal, each its own process), on a
+ROS_DOMAIN_ID of its own with localhost-only discovery; stands it up, walks it with cmd_vel
+(0.1 m/s forward, 0.2 rad/s turn, published at 10 Hz by this script) at the gait controller's
+rate_hz (50 Hz); then measures each node's CPU time (utime + stime of /proc/<pid>/stat, all its
+threads) over ``--seconds`` (20 s) and prints its share of one core, the sum of the three
+robot-side nodes (the virtual robot stands in for the hardware and is shown apart), and the load
+average. Target: gait_controller + posture_controller + ssc32_driver at most 15 % of one core.
+
+    python bench/nodes.py [--seconds 20] [--repeat 1] [--gait tripod] [--physics kinematic]
+
+``--physics`` is passed to virtual_tigerbug as its ``physics`` parameter where it has one (the
+kinematic body is the one measured here by default). Run inside the workspace environment
+(`./bootstrap.sh run python bench/nodes.py`). The machine's other load shows in the figures:
+compare runs made under the same conditions, and repeat.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT / 'src'), str(ROOT / 'src' / 'test_support')]
+
+from tigerbug.ros.domain import DomainLease  # noqa: E402
+from tigerbug_testing import RosProbe  # noqa: E402
+
+ROBOT_SIDE = ('gait_controller', 'posture_controller', 'ssc32_driver')
+OTHERS = ('virtual_tigerbug',)
+TICK = os.sysconf('SC_CLK_TCK')
+
+
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of a process (all its threads), s."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICK
+
+
+def children(pid: int) -> list[int]:
+    out = []
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        try:
+            out += [int(c) for c in (task / 'children').read_text().split()]
+        except OSError:
+            pass
+    return out
+
+
+def node_pids(supervisor: int) -> dict[str, int]:
+    """The graph's node processes, by executable name (the supervisor's children)."""
+    found = {}
+    for pid in children(supervisor):
+        try:
+            cmd = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        for name in ROBOT_SIDE + OTHERS:
+            if any(Path(c.decode(errors='replace')).name == name for c in cmd[:2]):
+                found[name] = pid
+    return found
+
+
+def measure(args, lease, probe, env) -> dict[str, float]:
+    from geometry_msgs.msg import Twist
+    from tigerbug_msgs.msg import GaitState
+    tmp = tempfile.mkdtemp(prefix='tb-bench-nodes-')
+    cmd = [sys.executable, '-m', 'tigerbug.cli', 'up', '--sim', '--gait', args.gait,
+           '--log', os.path.join(tmp, 'log.txt'),
+           '-p', f'gait_controller:rate_hz:={args.rate}',
+           '-p', f'virtual_tigerbug:physics:={args.physics}']
+    sup = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    states = probe.subscribe(GaitState, 'gait_state')
+    pub = probe.publisher(Twist, 'cmd_vel')
+    cmd_vel = Twist()
+    cmd_vel.linear.x, cmd_vel.angular.z = 0.1, 0.2
+    try:
+        if not probe.wait_for(lambda: states and states[-1].state == 'standing', 120):
+            raise SystemExit(f'the graph did not stand up (log: {tmp}/log.txt)')
+
+        def drive(seconds: float) -> None:
+            end = time.monotonic() + seconds
+            nxt = time.monotonic()
+            while time.monotonic() < end:
+                if time.monotonic() >= nxt:
+                    pub.publish(cmd_vel)
+                    nxt += 0.1
+                probe.spin_once(0.02)
+
+        drive(3.0)
+        if states[-1].state != 'walking':
+            raise SystemExit(f'not walking after 3 s of cmd_vel: {states[-1].state}')
+        pids = node_pids(sup.pid)
+        missing = [n for n in ROBOT_SIDE if n not in pids]
+        if missing:
+            raise SystemExit(f'node processes not found: {missing}')
+        spies = []
+        if args.profile:
+            os.makedirs(args.profile, exist_ok=True)
+            for n in ROBOT_SIDE:
+                spies.append(subprocess.Popen(
+                    ['py-spy', 'record', '--nonblocking', '--format', 'raw', '-r', '200',
+                     '-d', str(int(args.seconds)), '-p', str(pids[n]),
+                     '-o', os.path.join(args.profile, f'{n}.txt')],
+                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        n0 = len(states)
+        c0 = {n: cpu_seconds(p) for n, p in pids.items()}
+        t0 = time.monotonic()
+        load0 = os.getloadavg()
+        drive(args.seconds)
+        wall = time.monotonic() - t0
+        share = {n: (cpu_seconds(p) - c0[n]) / wall for n, p in pids.items()}
+        for spy in spies:
+            spy.wait(30)
+        walking = sum(s.state == 'walking' for s in states[n0:])
+        share['_gait_state_hz'] = (len(states) - n0) / wall
+        share['_walking'] = walking / max(1, len(states) - n0)
+        share['_load'] = (load0[0] + os.getloadavg()[0]) / 2
+        return share
+    finally:
+        sup.send_signal(2)
+        try:
+            sup.wait(30)
+        except subprocess.TimeoutExpired:
+            sup.kill()
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--seconds', type=float, default=20.0)
+    ap.add_argument('--repeat', type=int, default=1)
+    ap.add_argument('--gait', default='tripod')
+    ap.add_argument('--rate', type=float, default=50.0, help="gait_controller's rate_hz")
+    ap.add_argument('--physics', default='kinematic')
+    ap.add_argument('--profile', metavar='DIR', help='also sample each robot-side node with py-spy '
+                    '(collapsed stacks in DIR/<node>.txt; the figures then include its pauses)')
+    args = ap.parse_args()
+    lease = DomainLease.acquire()
+    env = lease.env()
+    probe = RosProbe(lease.id, name='bench_nodes')
+    print(f'robot-side graph walking ({args.gait}, cmd_vel 0.1 m/s + 0.2 rad/s, gait_controller '
+          f'{args.rate:g} Hz, virtual_tigerbug physics {args.physics}), CPU from /proc over '
+          f'{args.seconds:g} s; {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start')
+    totals = []
+    try:
+        for i in range(args.repeat):
+            s = measure(args, lease, probe, env)
+            total = sum(s[n] for n in ROBOT_SIDE)
+            totals.append(total)
+            parts = '  '.join(f'{n} {100 * s[n]:5.1f} %' for n in ROBOT_SIDE)
+            other = '  '.join(f'{n} {100 * s[n]:5.1f} %' for n in OTHERS if n in s)
+            print(f'run {i + 1}: {parts}  = {100 * total:5.1f} % of one core (target <= 15 %);  '
+                  f'[{other}]  gait_state {s["_gait_state_hz"]:.1f}/s, walking {100 * s["_walking"]:.0f} % '
+                  f'of cycles, load average {s["_load"]:.2f}')
+    finally:
+        probe.close()
+        lease.release()
+    if len(totals) > 1:
+        print(f'robot-side total over {len(totals)} runs: min {100 * min(totals):.1f} %, '
+              f'median {100 * sorted(totals)[len(totals) // 2]:.1f} %, max {100 * max(totals):.1f} %')
+    print(f'load average {os.getloadavg()[0]:.2f} after')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
