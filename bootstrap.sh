@@ -3,7 +3,8 @@
 #
 #   ./bootstrap.sh            set up only (venv or system ROS, wheel fix, colcon build)
 #   ./bootstrap.sh demo       set up, then walk the virtual TigerBug (`tigerbug demo`)
-#   ./bootstrap.sh test       set up, then run the whole test suite with pytest
+#   ./bootstrap.sh test       set up, then run the whole test suite with pytest (it includes the code
+#                             checks: ruff, mypy on the core, the import contracts; pyproject.toml)
 #   ./bootstrap.sh run CMD..  set up, then run CMD inside the workspace environment
 #
 # With a sourced system ROS 2 Jazzy (ROS_DISTRO=jazzy) that install is used as the underlay.

@@ -24,7 +24,7 @@ def test_fixed_gait_reports_eq13_of_the_commanded_angles(gait, pose):
         c.set_body_pose(pose)
     model = Restrictedness()                       # the thesis' table, smoothing 0.1
     outs = [out]
-    for i in range(500):
+    for _i in range(500):
         t += DT
         c.set_cmd_vel(0.08, 0.02, 0.15, t)
         outs.append(c.tick(t))

@@ -101,7 +101,7 @@ def test_a_one_cycle_transition_state_or_none_is_the_same_sequence(name):
              'wave': [m(k) for k in range(1, 7)]}[name]
     rng = np.random.default_rng(7)
     states, durations = [0], [20]                       # standing first
-    for period in range(6):
+    for _period in range(6):
         for a, b in zip(order, order[1:] + order[:1]):
             states.append(a)
             durations.append(9)

@@ -203,7 +203,7 @@ def test_neighbours_in_the_air_at_the_start_land_before_the_body_moves():
     next to a leg in the air, and the swings finish (half a swing: 6 cycles at 5 mm)."""
     for legs in ((4, 5), (1, 2, 3, 4, 5, 6), (2, 3, 5)):
         g = start(legs)
-        for i in range(6):
+        for _i in range(6):
             before = g.feet
             out = g.step(FWD)
             assert g.body_moved.is_zero()

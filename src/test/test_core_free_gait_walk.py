@@ -76,7 +76,7 @@ def test_direction_changes_without_resetting_the_legs():
     feet = g.feet
     biggest = 0.0
     at_home = 0
-    for i, step in enumerate(steps):
+    for _i, step in enumerate(steps):
         for _ in range(70):
             out = g.step(step)
             jump = np.linalg.norm(out.feet - feet, axis=1)

@@ -245,8 +245,8 @@ def settled_pattern(modes_history: np.ndarray, repeats: int = DEFAULT_REPEATS,
         raise ValueError('modes_history must be (cycles, 6)')
     masks = hist.astype(np.int64) @ (1 << np.arange(LEG_COUNT))
     change = np.flatnonzero(np.diff(masks)) + 1
-    starts = np.concatenate([[0], change])
-    seq, starts = support_sequence(masks[starts].tolist(), starts.tolist())
+    state_starts = np.concatenate([[0], change])
+    seq, starts = support_sequence(masks[state_starts].tolist(), state_starts.tolist())
     # the last state may be incomplete: leave it out of the unit search
     body = seq[:-1]
     n = len(body)

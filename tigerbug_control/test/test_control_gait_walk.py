@@ -15,7 +15,7 @@ PERIOD = 1.0 / 50.0
 
 def assert_reported_motion(motions):
     """What the stance feet did is exactly the body motion gait_state reports (vx, vy, wz)."""
-    for t, dx, dy, dyaw, v in motions:
+    for _t, dx, dy, dyaw, v in motions:
         assert dx == pytest.approx(v[0] * PERIOD, abs=1e-6) and dy == pytest.approx(v[1] * PERIOD, abs=1e-6)
         assert dyaw == pytest.approx(v[2] * PERIOD, abs=1e-6)
 

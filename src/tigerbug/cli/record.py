@@ -184,7 +184,7 @@ class Recorder:
     def _discover(self) -> None:
         """Subscribe to topics whose type only discovery tells; match best-effort publishers."""
         graph = dict(self.node.get_topic_names_and_types())
-        for name, wanted in self.topics.items():
+        for name, _wanted in self.topics.items():
             topic = self._resolved(name)
             types = [t for t in graph.get(topic, []) if '/msg/' in t]
             if name not in self.subs:
