@@ -51,7 +51,8 @@ def test_rubble_is_seeded_with_the_rms_and_feature_size_asked_for():
     # the feature size is the correlation length: neighbours one cell apart nearly equal,
     # points 5 features apart uncorrelated
     row = ha[len(ys) // 4]
-    lag = lambda n: np.corrcoef(row[:-n], row[n:])[0, 1]
+    def lag(n):
+        return np.corrcoef(row[:-n], row[n:])[0, 1]
     assert lag(1) > 0.9 and abs(lag(int(5 * a.feature / a.resolution))) < 0.3
     with pytest.raises(TerrainError, match='seed'):
         load_terrain('rubble').heightmap()

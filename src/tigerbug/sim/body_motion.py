@@ -364,7 +364,8 @@ class VirtualBody:
         if len(hull) == 0:                       # nothing touches: drop until something does
             lowest = np.min(np.where(active, h, np.inf))
             return r, t - n * lowest, contact, float(lowest)
-        to3d = lambda q2: g.rotation @ np.array([q2[0], q2[1], 0.0])
+        def to3d(q2):
+            return g.rotation @ np.array([q2[0], q2[1], 0.0])
         if len(hull) == 1:
             a = to3d(hull[0])
             u = np.cross(com_w - a, _DOWN)

@@ -499,7 +499,7 @@ class MujocoBody:
         contact = forces > p.contact_threshold
         rot = self._rotation()
         q = d.qpos[self._qadr].copy()
-        legs_powered = self._powered.reshape(LEG_COUNT, 3).all(axis=1)
+        legs_powered = np.asarray(self._powered.reshape(LEG_COUNT, 3).all(axis=1))
         belly = self._plate_touches()
         self.state = SimState(
             self.time, d.qpos[0:3].copy(), rot, d.qvel[0:3].copy(), d.sensordata[self._gyro].copy(),
