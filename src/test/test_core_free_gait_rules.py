@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from tigerbug.gait import make_gait
 from tigerbug.gait.base import STANCE, SWING, BodyStep, GaitParams
 from tigerbug.gait.free import FreeGait
+from tigerbug.gait.free_rules import FreeRules
 from tigerbug.gait.periodic import PATTERNS, PeriodicGait
 from tigerbug.gait.swing import swing_height
 from tigerbug.kinematics import inverse_kinematics
@@ -74,7 +75,7 @@ def test_a_leg_lifts_only_near_the_maximum_and_while_rising():
     ahead = HOME.copy()
     ahead[3, 0] += 0.045                           # the same leg 45 mm ahead
     for feet, walk, lifts in ((behind, FWD, True), (ahead, FWD, False)):
-        g = FreeGait(feet, np.zeros(6, dtype=np.uint8), p, near_band=0.15)
+        g = FreeGait(feet, np.zeros(6, dtype=np.uint8), p, rules=FreeRules(near_band=0.15))
         r0 = g.restrictedness_values[3]
         assert r0 >= p.max_restrictedness - 0.15
         g.step(walk)                               # first move: sets the trend
@@ -174,7 +175,7 @@ def test_least_recently_used_leg_is_checked_first():
     """4.5.4: of two neighbours equally ready, the one that swung longer ago goes; a leg that
     switches goes to the back of the FIFO."""
     for order, first in (([0, 1, 2, 3, 4, 5], 0), ([1, 0, 2, 3, 4, 5], 1)):
-        g = start(lru_order=order, yield_to_restricted=False, stagger=False)
+        g = start(lru_order=order, rules=FreeRules(yield_to_restricted=False, stagger=False))
         while not g.modes.any():
             g.step(BodyStep(0.0, 0.0, 0.02))       # turning in place: all six legs alike
         swung = np.flatnonzero(g.modes).tolist()
@@ -189,7 +190,7 @@ def test_a_more_restricted_neighbour_goes_first():
     feet = HOME.copy()
     feet[3, 0] -= 0.04                     # leg 4 behind: R 0.72
     feet[4, 0] -= 0.04                     # leg 5 (checked later) behind as well
-    g = FreeGait(feet, np.zeros(6, dtype=np.uint8), p, stagger=False)
+    g = FreeGait(feet, np.zeros(6, dtype=np.uint8), p, rules=FreeRules(stagger=False))
     r = g.restrictedness_values
     g.step(FWD)
     out = g.step(FWD)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, ClassVar, Generic, Protocol, TypeVar, runtime_
 import numpy as np
 
 from ..model import LEG_COUNT
+from .free_rules import FreeRules
 
 if TYPE_CHECKING:
     from ..body import BodyPose
@@ -74,6 +75,8 @@ class GaitParams:
     # from its min/max_swing_time and rate_hz). Shorter would be a snap; longer, a crawl in the air.
     min_swing_cycles: float = 8.0
     max_swing_cycles: float = 40.0
+    # The free gait's rules beyond the thesis, one switch each (FreeRules.thesis(): the thesis').
+    free_rules: FreeRules = field(default_factory=FreeRules)
 
 
 @dataclass

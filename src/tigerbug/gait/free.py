@@ -39,6 +39,12 @@ One ``FreeGait.step`` is one algorithm cycle:
    to swings of ``min_swing_cycles`` .. ``max_swing_cycles`` cycles (so a leg still lands when the
    body stops). The swing ends when the foot is back on the ground (s = swing_distance).
 
+Rules beyond the thesis are switches of ``FreeRules`` (``GaitParams.free_rules``, or ``rules=``
+for one gait): ``near_band``, ``priority`` (lru | fixed | adaptive), ``yield_to_restricted``,
+``stagger``, ``move_while_relieved`` (keep moving while R falls), ``landing_clamp`` (the landing
+point within ``reach``) and ``wait_unsupported`` (the body waits while two neighbours are in the
+air); ``FreeRules.thesis()`` turns them all to the thesis' literal reading (tigerbug.gait.free_rules).
+
 Omnidirectional: the stance motion is the ``BodyStep`` (x, y, yaw and any mix), restrictedness
 sees joint angles and foot distances whatever the direction, and the swing aims along each foot's
 own direction of travel. Convergence (5.4.1): a ``ConvergenceDetector`` watches the modes;
@@ -58,10 +64,11 @@ from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..restrictedness import ANTERIOR, Restrictedness
 from ..workspace import home_feet
 from .base import STANCE, SWING, BodyStep, GaitBase, GaitOutput, GaitParams, LegsState, leg_state
+from .free_rules import FreeRules
 from .swing import swing_height
 
 HOLDS = ('leg', 'body')
-DEFAULT_NEAR_BAND = 0.15        # "near the maximum" (4.4.3): within this much R below it
+DEFAULT_NEAR_BAND = FreeRules().near_band   # "near the maximum" (4.4.3): within this much R below it
 DEFAULT_REACH = 0.055           # m: a landing point stays this close to home (INTERFACE: +-58 mm)
 _TINY = 1e-12
 _YIELD_TOL = 1e-9
@@ -98,24 +105,25 @@ class FreeGait(GaitBase[FreeState]):
     def __init__(self, feet: np.ndarray, modes: Sequence[int], params: GaitParams | None = None,
                  model: RobotModel = TIGERBUG, *, ground_z: float | None = None,
                  restrictedness: Restrictedness | None = None, hold: str = 'leg',
-                 near_band: float = DEFAULT_NEAR_BAND,
+                 rules: FreeRules | str | None = None,
                  reach: float = DEFAULT_REACH, swing_progress: Iterable[float] | None = None,
-                 lru_order: Iterable[int] | None = None, convergence_repeats: int = 4,
-                 yield_to_restricted: bool = True, stagger: bool = True):
+                 lru_order: Iterable[int] | None = None, convergence_repeats: int = 4):
         feet, modes = leg_state(feet, modes)
         if hold not in HOLDS:
             raise ValueError(f'hold must be one of {HOLDS}, got {hold!r}')
-        for name, v in (('near_band', near_band), ('reach', reach)):
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f'{name} must be finite and >= 0, got {v!r}')
+        if not (math.isfinite(reach) and reach >= 0.0):
+            raise ValueError(f'reach must be finite and >= 0, got {reach!r}')
+        if isinstance(rules, str):
+            rules = FreeRules.preset(rules)
+        if rules is not None and not isinstance(rules, FreeRules):
+            raise ValueError(f'rules must be FreeRules, a preset name or None, got {rules!r}')
+        #: Rules fixed for this gait (None: ``params.free_rules``, which may change per cycle).
+        self.rules_override = rules
         self.params = params if params is not None else GaitParams()   # before GaitBase: used below
         self.model = model
         self.restrictedness = restrictedness or Restrictedness(smoothing=self.params.smoothing,
                                                                model=model)
         self.hold = hold
-        self.yield_ = bool(yield_to_restricted)
-        self.stagger = bool(stagger)
-        self.near_band = float(near_band)
         self.reach = float(reach)
         stance = modes == STANCE
         if ground_z is None:
@@ -142,6 +150,13 @@ class FreeGait(GaitBase[FreeState]):
                             false6.copy(), false6.copy(), false6.copy(), false6.copy(), order,
                             false6.copy(), result)
         self.detector = ConvergenceDetector(repeats=convergence_repeats)
+
+    @property
+    def rules(self) -> FreeRules:
+        """The rules in force (``FreeRules``): the override, else ``params.free_rules``."""
+        if self.rules_override is not None:
+            return self.rules_override
+        return getattr(self.params, 'free_rules', None) or FreeRules()
 
     # ---- the Gait protocol (feet, modes, body_moved, walking: GaitBase) and more ----
 
@@ -245,24 +260,25 @@ class FreeGait(GaitBase[FreeState]):
             s.lift[k, :2] = feet[k, :2] - s.direction[k, :2] * back[:, None]
             s.lift_unknown = k & ~moving
 
-        # 1. stance -> swing, least recently used first (4.4.3, 4.5.1, 4.5.4).
+        # 1. stance -> swing, in the order of ``rules.priority`` (4.4.3, 4.5.1, 4.5.4, 6.3.4).
+        rules = self.rules
         stance = modes == STANCE
-        wants = stance & (old_r >= p.max_restrictedness - self.near_band) & (s.rising | s.blocked)
+        wants = stance & (old_r >= p.max_restrictedness - rules.near_band) & (s.rising | s.blocked)
         if wants.any():
             air = [bool(m) for m in modes]
             want = wants.tolist()
             rr = old_r.tolist()
             switched = []
-            for k in s.lru:
+            for k in self._check_order(s, rr, rules.priority):
                 a, q = (k + 1) % LEG_COUNT, k - 1          # anterior, posterior (0-based)
                 if not want[k] or air[a] or air[q]:
                     continue
-                if self.yield_ and any(
+                if rules.yield_to_restricted and any(
                         want[j] and not air[j] and rr[j] > rr[k] + _YIELD_TOL
                         and not air[(j + 1) % LEG_COUNT] and not air[j - 1]
                         for j in (a, q % LEG_COUNT)):
                     continue        # 4.4.3: a more restricted neighbour needs the swing more
-                if self.stagger and (k + 3) % LEG_COUNT in switched:
+                if rules.stagger and (k + 3) % LEG_COUNT in switched:
                     continue
                 air[k] = True
                 switched.append(k)
@@ -279,10 +295,11 @@ class FreeGait(GaitBase[FreeState]):
                 stance = modes == STANCE
 
         # 2. stance motion (4.5.2).
-        may_move = stance & ((old_r < p.max_restrictedness) | s.just_landed | s.falling)
+        relieved = s.falling if rules.move_while_relieved else False
+        may_move = stance & ((old_r < p.max_restrictedness) | s.just_landed | relieved)
         blocked = stance & ~may_move
         swinging = ~stance
-        unsafe = bool((swinging & swinging[ANTERIOR]).any())       # two neighbours in the air
+        unsafe = rules.wait_unsupported and bool((swinging & swinging[ANTERIOR]).any())
         if unsafe or (self.hold == 'body' and blocked.any()):
             move = np.zeros(LEG_COUNT, dtype=bool)
         else:
@@ -304,7 +321,7 @@ class FreeGait(GaitBase[FreeState]):
             left = 1.0 - prog
             advance = np.minimum(du, left)
             frac = np.clip(advance / np.maximum(left, _TINY), 0.0, 1.0)
-            target = self._landing(s, posture)
+            target = self._landing(s, posture, rules.landing_clamp)
             step_xy = (target[:, :2] - feet[:, :2]) * frac[:, None]
             # a re-aimed swing (the command turned) speeds up at most to twice its pace: if its
             # new landing point is further, the foot lands short of it
@@ -350,11 +367,25 @@ class FreeGait(GaitBase[FreeState]):
         s.result = result
         return s
 
-    def _landing(self, s: FreeState, posture) -> np.ndarray:
+    @staticmethod
+    def _check_order(s: FreeState, r: list, priority: str) -> Sequence[int]:
+        """Legs in the order they are checked for a swing: least recently swung first (4.5.4),
+        legs 1..6, or the most restricted first (ties: least recently swung first)."""
+        if priority == 'lru':
+            return s.lru
+        if priority == 'fixed':
+            return range(LEG_COUNT)
+        rank = {k: i for i, k in enumerate(s.lru)}
+        return sorted(range(LEG_COUNT), key=lambda k: (-r[k], rank[k]))
+
+    def _landing(self, s: FreeState, posture, clamp: bool = True) -> np.ndarray:
         """Touch-down point of each leg's swing: ``swing_distance`` (times the foot's share of the
         fastest foot's speed) from its lift point along its direction of travel (4.5.3), pulled
-        back to within ``reach`` of home."""
+        back to within ``reach`` of home (``clamp``, the landing clamp rule)."""
         target = s.lift + s.direction * (self.params.swing_distance * s.share)[:, None]
+        if not clamp:
+            target[:, 2] = self.ground_z
+            return target
         off = target[:, :2] - self.home[:, :2]
         dist = np.hypot(off[:, 0], off[:, 1])
         far = dist > self.reach
