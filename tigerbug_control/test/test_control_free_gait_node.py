@@ -132,3 +132,42 @@ def test_set_gait_switches_free_and_fixed_both_ways_without_reset(gait_controlle
         assert max(np.abs(s.feet - home).max() for s in around) > 0.01
     after = [s for s in samples if t3 < s.t <= t4 and s.gait == 'free']
     assert after and any(s.modes.any() for s in after)
+
+
+def get_params(node, names):
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.parameter import parameter_value_to_python
+    req = GetParameters.Request(names=list(names))
+    res = node.probe.call(GetParameters, 'gait_controller/get_parameters', req, timeout=20.0)
+    return {n: parameter_value_to_python(v) for n, v in zip(names, res.values)}
+
+
+def test_free_rules_preset_and_rule_parameters(gait_controller):
+    """free_rules:=thesis sets every free.* rule to the thesis' reading, a rule given with -p wins
+    over the preset, a bad value is refused, and free_rules at run time resets them all."""
+    node = gait_controller('gait:=free', 'free_rules:=thesis', 'free.stagger:=true', stand=False)
+    names = ['free.near_band', 'free.yield_to_restricted', 'free.stagger', 'free.priority',
+             'free.landing_clamp', 'free.move_while_relieved', 'free.wait_unsupported']
+    got = get_params(node, names)
+    assert got == {'free.near_band': 0.0, 'free.yield_to_restricted': False, 'free.stagger': True,
+                   'free.priority': 'lru', 'free.landing_clamp': False,
+                   'free.move_while_relieved': False, 'free.wait_unsupported': False}
+    req = SetParameters.Request()
+    req.parameters.append(ParameterMsg(name='free.priority', value=ParameterValue(
+        type=ParameterType.PARAMETER_STRING, string_value='random')))
+    res = node.probe.call(SetParameters, 'gait_controller/set_parameters', req, timeout=20.0)
+    assert not res.results[0].successful and 'priority' in res.results[0].reason
+    req = SetParameters.Request()
+    req.parameters.append(ParameterMsg(name='free_rules', value=ParameterValue(
+        type=ParameterType.PARAMETER_STRING, string_value='default')))
+    res = node.probe.call(SetParameters, 'gait_controller/set_parameters', req, timeout=20.0)
+    assert res.results[0].successful
+    end = time.monotonic() + 20.0
+    while time.monotonic() < end:
+        got = get_params(node, names)
+        if got['free.near_band'] == 0.15:
+            break
+        time.sleep(0.1)
+    assert got == {'free.near_band': 0.15, 'free.yield_to_restricted': True, 'free.stagger': True,
+                   'free.priority': 'lru', 'free.landing_clamp': True,
+                   'free.move_while_relieved': True, 'free.wait_unsupported': True}

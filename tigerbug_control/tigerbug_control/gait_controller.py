@@ -33,6 +33,7 @@ from tigerbug.body import BodyPose, rpy_from_quaternion
 from tigerbug.controller import Controller, ControllerConfig, validate_config
 from tigerbug.gait import gait_names
 from tigerbug.gait.base import GaitParams
+from tigerbug.gait.free_rules import PRESETS, FreeRules, rule_fields
 from tigerbug.model import JOINT_NAMES
 from tigerbug.odometry import LegOdometry, OdometryNoise
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
@@ -91,10 +92,31 @@ PARAMS = [
 ]
 
 
+#: ``free_rules``: the preset that sets every ``free.<rule>`` at once (start-up: the rules' defaults;
+#: at run time: the node sets them all to the preset).
+PRESET_PARAM = Param('free_rules', 'default', 'free gait rules preset: default (TigerBug\'s) | thesis '
+                     '(every free.* rule at the thesis\' literal reading); sets all free.* parameters',
+                     choices=PRESETS)
+RULE_PREFIX = 'free.'
+
+
+def rule_params(rules: FreeRules) -> list[Param]:
+    """One parameter ``free.<name>`` per switch of FreeRules, its default from ``rules``."""
+    return [Param(RULE_PREFIX + name, getattr(rules, name), 'free gait rule: ' + description,
+                  **limits) for name, _, description, limits in rule_fields()]
+
+
+def rules_from(values: dict) -> FreeRules:
+    """The FreeRules of the ``free.*`` parameter values (a missing one: the default's)."""
+    return FreeRules().with_values({name: values[RULE_PREFIX + name] for name, *_ in rule_fields()
+                                    if RULE_PREFIX + name in values})
+
+
 def config_from(values: dict) -> ControllerConfig:
     gp = GaitParams(step_length=values['step_length'], stride_length=values['stride_length'],
                     swing_distance=values['swing_distance'], foot_height=values['foot_height'],
-                    max_restrictedness=values['max_restrictedness'], smoothing=values['smoothing'])
+                    max_restrictedness=values['max_restrictedness'], smoothing=values['smoothing'],
+                    free_rules=rules_from(values))
     return ControllerConfig(
         gait=values['gait'], rate_hz=values['rate_hz'], cmd_vel_timeout=values['cmd_vel_timeout'],
         max_linear_speed=values['max_linear_speed'], max_angular_speed=values['max_angular_speed'],
@@ -109,7 +131,11 @@ def config_from(values: dict) -> ControllerConfig:
 class GaitController(Node):
     def __init__(self):
         super().__init__('gait_controller')
-        self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
+        # free_rules first: its preset gives the free.* rules their defaults, so that a rule given
+        # with -p on top of free_rules:=thesis still wins
+        self.preset = ParameterSet(self, [PRESET_PARAM], on_change=self._on_preset)
+        self._rule_params = rule_params(FreeRules.preset(self.preset.free_rules))
+        self.params = ParameterSet(self, PARAMS + self._rule_params, on_change=self._on_params)
         cfg = config_from(self.params.as_dict())
         reason = validate_config(cfg)
         invalid_start = bool(reason)
@@ -194,6 +220,25 @@ class GaitController(Node):
     def _odometry_noise(values: dict) -> OdometryNoise:
         return OdometryNoise(linear=values['odom_linear_noise'], angular=values['odom_angular_noise'],
                              heading_per_metre=values['odom_heading_noise'])
+
+    def _on_preset(self, values: dict) -> str | None:
+        """free_rules changed at run time: set every free.* parameter to the preset (just after
+        this request is accepted, through the parameters' own validation)."""
+        rules = FreeRules.preset(values['free_rules'])
+        update = [Parameter(p.name, value=getattr(rules, p.name[len(RULE_PREFIX):]))
+                  for p in self._rule_params]
+
+        def apply():
+            timer.cancel()
+            self.destroy_timer(timer)
+            result = self.set_parameters_atomically(update)
+            if not result.successful:
+                self.get_logger().error(f'free_rules {values["free_rules"]}: {result.reason}')
+            else:
+                self.get_logger().info(f'free gait rules: {values["free_rules"]} preset')
+
+        timer = self.create_timer(0.0, apply, clock=self._steady)
+        return None
 
     def _on_params(self, values: dict) -> str | None:
         cfg = config_from(values)

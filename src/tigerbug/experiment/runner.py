@@ -106,19 +106,13 @@ class WalkResult:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
 
 
-def make_body(physics: str = 'kinematic', terrain: Any = None, seed: int = 0):
-    """The body a walk runs on (``tigerbug.sim``): 'kinematic' (quasi-static VirtualBody) or
-    'mujoco'. Uses ``tigerbug.sim.make_body`` where the simulator package provides it."""
+def make_body(physics: str = 'kinematic', terrain: Any = None, seed: int = 0, **options):
+    """The body a walk runs on: ``tigerbug.sim.make_body`` ('kinematic': the quasi-static ideal
+    robot; 'mujoco': rigid-body physics with the servos, friction and losses of its defaults)."""
     if physics not in PHYSICS or physics == 'none':
         raise ValueError(f"physics must be one of {PHYSICS[:2]}, got {physics!r}")
-    from .. import sim
-    factory = getattr(sim, 'make_body', None)
-    if factory is not None:
-        return factory(physics=physics, terrain=terrain, seed=seed)
-    if physics != 'kinematic' or terrain is not None:
-        raise ValueError(f'physics {physics!r} / terrain {terrain!r} need tigerbug.sim.make_body, '
-                         'which this installation does not have')
-    return sim.VirtualBody()
+    from ..sim import make_body as sim_make_body
+    return sim_make_body(physics=physics, terrain=terrain, seed=seed, **options)
 
 
 def start_state(start: Sequence[int] | None, params: GaitParams, reading: str = 'ground',
@@ -153,14 +147,15 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
              gait_options: dict | None = None, posture: BodyPose | None = None,
              rate_hz: float = DEFAULT_RATE_HZ, stand_time: float = 1.0, hold_time: float = 2.0,
              ik: str = 'closed', rehome_every: int = 0, repeats: int = 4,
-             traces: bool = True) -> WalkResult:
+             body_options: dict | None = None, traces: bool = True) -> WalkResult:
     """One walk (see the module docstring).
 
     gait            a registered gait (``tigerbug.gait.gait_names``)
     params          GaitParams (default: GaitParams())
     command         the body's motion per cycle: a BodyStep (every cycle), a Velocity (m/s, rad/s:
                     / rate_hz per cycle) or a sequence of BodyStep, one per cycle (the last repeats)
-    physics         'kinematic' | 'mujoco'; ``terrain`` and ``seed`` go to the body
+    physics         'kinematic' | 'mujoco' | 'none' (the gait alone); ``terrain``, ``seed`` and
+                    ``body_options`` (e.g. ``friction=0.5``) go to ``tigerbug.sim.make_body``
     start           the modes at the start, 1 = swing (Table 4's combinations); None: all stance
     start_reading   where a leg starting in swing is (``START_READINGS``)
     gait_options    keywords for the gait's constructor (the free gait: ``rules=...`` etc.)
@@ -191,7 +186,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     g = make_gait(gait, feet0, modes0, params, TIGERBUG, ground_z=ground_z, **kw)
     if hasattr(g, 'posture'):
         g.posture = posture
-    body = make_body(physics, terrain, seed) if physics != 'none' else _NoBody(rate_hz)
+    body = make_body(physics, terrain, seed, **(body_options or {})) if physics != 'none' \
+        else _NoBody(rate_hz)
     dt = 1.0 / rate_hz
 
     # 1. rise (all feet down at home) and lift the legs that start in the air, then hold
