@@ -5,7 +5,7 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 
-from tigerbug.gait.base import STANCE, SWING, BodyStep, GaitParams
+from tigerbug.gait.base import SWING, BodyStep, GaitParams
 from tigerbug.gait.free import FreeGait
 from tigerbug.gait.free_rules import FreeRules, rule_fields
 from tigerbug.workspace import home_feet
@@ -15,7 +15,7 @@ FWD = BodyStep(0.005, 0.0, 0.0)
 STILL = np.zeros(6, dtype=np.uint8)
 
 
-def gait(feet=HOME, modes=STILL, rules=FreeRules(), progress=None, **p):
+def gait(feet=HOME, modes=STILL, rules="default", progress=None, **p):
     params = GaitParams(**{'step_length': 0.005, **p})
     return FreeGait(feet, modes, params, rules=rules, swing_progress=progress)
 
