@@ -52,7 +52,7 @@ def sample(topic, i):
     if topic == 'gait_state':
         return GaitState(gait='free', leg_mode=[i % 2] * 6, restrictedness=[0.1 * k for k in range(6)],
                          cycle=i, pattern='tripod' if i > 5 else '', stability_margin=0.05)
-    if topic == 'odom':
+    if topic in ('odom', 'ground_truth/odom'):
         m = Odometry()
         m.pose.pose.position.x = 0.002 * i
         return m
