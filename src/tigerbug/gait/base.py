@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, ClassVar, Generic, Protocol, TypeVar, runtime_
 import numpy as np
 
 from ..model import LEG_COUNT
+from ..support import points_margin
 from .free_rules import FreeRules
 
 if TYPE_CHECKING:
@@ -166,7 +167,7 @@ class Gait(Protocol):
         ...
 
     def transition(self, body_step: BodyStep, commanded: BodyStep | None = None,
-                   posture: 'BodyPose | None' = None) -> GaitTransition:
+                   posture: BodyPose | None = None) -> GaitTransition:
         """The cycle in which the body moves by ``body_step``, without taking it. ``commanded``
         (default the same): the step asked for before the controller scaled it down to keep the
         feet in reach, whose pace the legs keep. ``posture``: the body posture the joint
@@ -222,7 +223,7 @@ class GaitBase(Generic[S]):
         return self._output(self._s)
 
     def transition(self, body_step: BodyStep, commanded: BodyStep | None = None,
-                   posture: 'BodyPose | None' = None) -> GaitTransition[S]:
+                   posture: BodyPose | None = None) -> GaitTransition[S]:
         state = self._advance(self._s, body_step, commanded, posture)
         return GaitTransition(self, self._s, state, self._output(state))
 
@@ -243,7 +244,7 @@ class GaitBase(Generic[S]):
 
     # ---- for the subclass ----
     def _advance(self, s: S, body_step: BodyStep, commanded: BodyStep | None,
-                 posture: 'BodyPose | None') -> S:
+                 posture: BodyPose | None) -> S:
         raise NotImplementedError
 
     def _output(self, s: S) -> GaitOutput:
@@ -257,53 +258,7 @@ def stability_margin(feet: np.ndarray, modes: np.ndarray, com=(0.0, 0.0)) -> flo
     """Static stability margin (4.2.2), m: distance from the centre of mass projection ``com``
     (x, y) to the nearest edge of the support polygon (convex hull of the stance feet, x-y);
     negative when the projection lies outside it (statically unstable). With fewer than three
-    stance feet the "polygon" is a segment or a point, and the margin is minus the distance to it.
-    """
-    pts = np.asarray(feet, dtype=float)[np.asarray(modes) == STANCE, :2]
-    c = np.asarray(com, dtype=float)[:2]
-    if len(pts) == 0:
-        return -math.inf
-    hull = _convex_hull(pts)
-    if len(hull) < 3:
-        if len(hull) == 1:
-            return -float(np.hypot(*(c - hull[0])))
-        return -_segment_distance(c, hull[0], hull[1])
-    inside = True
-    best = math.inf
-    for i in range(len(hull)):
-        a, b = hull[i], hull[(i + 1) % len(hull)]
-        edge = b - a
-        cross = edge[0] * (c[1] - a[1]) - edge[1] * (c[0] - a[0])   # > 0: c left of a->b (inside, ccw)
-        if cross < 0.0:
-            inside = False
-        best = min(best, _segment_distance(c, a, b))
-    return best if inside else -best
-
-
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    denom = float(ab @ ab)
-    t = 0.0 if denom <= 0.0 else min(max(float((p - a) @ ab) / denom, 0.0), 1.0)
-    return float(np.hypot(*(p - (a + t * ab))))
-
-
-def _convex_hull(pts: np.ndarray) -> list[np.ndarray]:
-    """Andrew's monotone chain, counter-clockwise, collinear points dropped."""
-    pts = sorted({(float(x), float(y)) for x, y in pts})
-    if len(pts) <= 2:
-        return [np.array(p) for p in pts]
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
-            upper.pop()
-        upper.append(p)
-    return [np.array(p) for p in lower[:-1] + upper[:-1]]
+    stance feet the "polygon" is a segment or a point, and the margin is minus the distance to it
+    (``tigerbug.support``)."""
+    xy = np.asarray(feet, dtype=float)[np.asarray(modes) == STANCE, :2].tolist()
+    return points_margin(xy, com)

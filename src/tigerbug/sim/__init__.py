@@ -9,10 +9,10 @@ rigid point feet, friction as a slip tolerance): the fast ideal robot. ``mujoco`
 imported on first use): rigid-body dynamics, servo torque and speed, friction, terrain.
 Terrains: ``tigerbug.sim.terrain``; the IMU model: ``tigerbug.sim.imu``.
 """
+from ..support import stability_margin, support_polygon
 from .backend import PHYSICS, Body, make_body
 from .body_motion import ROBOT_MASS, SimState, VirtualBody
 from .ground import Ground
-from .support import stability_margin, support_polygon
 from .terrain import KINDS, Terrain, TerrainError, load_terrain
 
 __all__ = [

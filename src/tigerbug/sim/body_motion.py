@@ -34,6 +34,7 @@ import numpy as np
 from ..body import BodyPose, rotation_rpy, rpy_from_rotation
 from ..kinematics import foot_positions
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
+from ..support import edge_distances, stability_margin, support_polygon
 from ..urdf import BODY_MASS, SERVO_MASS
 from .contact import (
     ContactTolerances,
@@ -43,7 +44,6 @@ from .contact import (
     worst_lifted,
 )
 from .ground import GRAVITY, Ground
-from .support import edge_distances, stability_margin, support_polygon
 from .terrain import Terrain, TerrainError
 
 #: kg per carbon-fibre leg link (coxa bracket, shin pair, foot link): an estimate for this build.

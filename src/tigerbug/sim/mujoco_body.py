@@ -58,11 +58,10 @@ from ..model import (
     TIGERBUG,
     RobotModel,
 )
+from ..support import stability_margin, support_polygon
 from ..urdf import BODY_MASS, SERVO_EFFORT, SERVO_MASS, SERVO_VELOCITY, joint_origins
 from .body_motion import LINK_MASS, SimState
-from .support import stability_margin, support_polygon
 from .terrain import FLOOR_DEPTH, Terrain, load_terrain
-
 
 #: MuJoCo's last warning text. MuJoCo's default handler prints warnings and appends them to
 #: MUJOCO_LOG.TXT in the working directory; here they are kept and go into ``PhysicsError``.

@@ -1,37 +1,51 @@
-"""Support polygon and static stability margin (2-D, in the ground plane's coordinates).
+"""Support polygon and static stability margin (thesis 4.2.2), in a plane's 2-D coordinates.
 
 The support polygon is the convex hull of the contact points; the static stability margin is the
 distance from the centre of mass projection to the nearest polygon edge: positive inside, negative
 outside (minus the distance to the polygon), 0 on an edge. With one or two contact points the
 polygon is a point or a segment and the margin is minus the distance to it (never positive).
+
+The one implementation for the gaits (``tigerbug.gait.base.stability_margin`` of the stance
+feet), the controller's GaitState and the simulated bodies (``tigerbug.sim``). Plain floats: the
+polygon has at most six corners, where numpy's per-call cost would dominate.
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+Point = tuple[float, float]
 
-def _cross(o, a, b) -> float:
+
+def _cross(o: Sequence[float], a: Sequence[float], b: Sequence[float]) -> float:
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
-def support_polygon(points: np.ndarray, eps: float = 1e-9) -> np.ndarray:
-    """Convex hull (Andrew's monotone chain) of 2-D points (n, 2), counter-clockwise, (m, 2)."""
-    pts = sorted(set(map(tuple, np.asarray(points, dtype=float)[:, :2].tolist())))
+def convex_hull(points: Iterable[Sequence[float]], eps: float = 1e-9) -> list[Point]:
+    """Convex hull (Andrew's monotone chain) of 2-D points, counter-clockwise, collinear and
+    repeated points dropped."""
+    pts = sorted({(float(p[0]), float(p[1])) for p in points})
     if len(pts) <= 2:
-        return np.array(pts, dtype=float).reshape(-1, 2)
-    lower: list = []
+        return pts
+    lower: list[Point] = []
     for p in pts:
         while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= eps:
             lower.pop()
         lower.append(p)
-    upper: list = []
+    upper: list[Point] = []
     for p in reversed(pts):
         while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= eps:
             upper.pop()
         upper.append(p)
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
+    return lower[:-1] + upper[:-1]
+
+
+def support_polygon(points: np.ndarray, eps: float = 1e-9) -> np.ndarray:
+    """The convex hull of points (n, >=2) as an array (m, 2), counter-clockwise."""
+    hull = convex_hull(np.asarray(points, dtype=float)[:, :2].tolist(), eps)
+    return np.array(hull, dtype=float).reshape(-1, 2)
 
 
 def _segment_distance(p, a, b) -> float:
@@ -41,7 +55,7 @@ def _segment_distance(p, a, b) -> float:
     return math.hypot(p[0] - a[0] - s * ax, p[1] - a[1] - s * ay)
 
 
-def edge_distances(polygon: np.ndarray, p) -> list[float]:
+def edge_distances(polygon, p) -> list[float]:
     """Signed distance of ``p`` to each edge line (i -> i+1) of a ccw polygon, positive inside."""
     out = []
     m = len(polygon)
@@ -52,7 +66,7 @@ def edge_distances(polygon: np.ndarray, p) -> list[float]:
     return out
 
 
-def stability_margin(polygon: np.ndarray, p) -> float:
+def stability_margin(polygon, p) -> float:
     """Static stability margin of the point ``p`` (2,) over the ccw ``polygon`` (m, 2), metres."""
     m = len(polygon)
     if m == 0:
@@ -65,3 +79,11 @@ def stability_margin(polygon: np.ndarray, p) -> float:
     if min(d) >= 0.0:
         return min(d)
     return -min(_segment_distance(p, polygon[i], polygon[(i + 1) % m]) for i in range(m))
+
+
+def points_margin(points: Iterable[Sequence[float]], p) -> float:
+    """``stability_margin`` of ``p`` over the support polygon of ``points``."""
+    return stability_margin(convex_hull(points), (float(p[0]), float(p[1])))
+
+
+__all__ = ['convex_hull', 'edge_distances', 'points_margin', 'stability_margin', 'support_polygon']
