@@ -25,7 +25,7 @@ setup(
     description='ROS-free core library of the TigerBug hexapod: robot model, kinematics, gaits, SSC-32 protocol and emulator, simulation; and the `tigerbug` command.',
     license='MIT',
     extras_require={
-        'tools': ['rosbags', 'matplotlib'],
+        'tools': ['rosbags', 'matplotlib', 'scipy'],
         'test': ['pytest', 'pytest-timeout', 'hypothesis', 'ruff', 'mypy', 'import-linter'],
     },
     entry_points={

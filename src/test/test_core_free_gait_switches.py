@@ -34,8 +34,9 @@ def test_thesis_preset_is_every_switch_at_the_thesis_reading():
     assert th.near_band == 0.0 and th.priority == 'lru'
     assert not (th.yield_to_restricted or th.stagger or th.move_while_relieved or th.landing_clamp
                 or th.wait_unsupported)
-    # every rule beyond the thesis differs between the presets, except the LRU reading (kept)
-    assert set(FreeRules().differences(th)) == {f.name for f in fields(FreeRules)} - {'priority'}
+    # every rule beyond the thesis differs between the presets, except the LRU reading (kept) and
+    # the swing pace (a faster swing is a switch; at 1.5 the gait no longer settles into a tripod)
+    assert set(FreeRules().differences(th)) == {f.name for f in fields(FreeRules)} - {'priority', 'swing_pace'}
     assert [f[0] for f in rule_fields()] == [f.name for f in fields(FreeRules)]
     with pytest.raises(ValueError):
         FreeRules.preset('fielding')

@@ -6,6 +6,7 @@
     tigerbug record DIR [topics ...] [--storage mcap|sqlite3]
     tigerbug report BAG [-o DIR]
     tigerbug demo [--short] [-o DIR]
+    tigerbug experiment table3|table4|walks|priority|all [-o DIR] [--physics kinematic,mujoco]
 
 Thin: argument parsing only; the work is in tigerbug.cli.supervisor, .record, .report and .demo.
 """
@@ -72,6 +73,18 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument('--short', action='store_true', help='a shortened course (for the test suite)')
     demo.add_argument('--gait', choices=('tripod', 'ripple', 'wave', 'free'), default='free')
     demo.add_argument('--quiet', action='store_true', help='no progress line')
+
+    exp = sub.add_parser('experiment', help="the thesis' chapter 5 experiments beside its numbers (a report)",
+                         description="Tables 3 and 4, the walks of 5.2 and leg prioritisation (6.3.4) on the "
+                                     "virtual TigerBugs, with the default rules and the thesis preset; writes "
+                                     "report.md, results.json and PNG figures.")
+    exp.add_argument('what', choices=('table3', 'table4', 'walks', 'priority', 'all'))
+    exp.add_argument('-o', '--output', metavar='DIR', help='report directory (default: ./tigerbug-experiment-<time>)')
+    exp.add_argument('--physics', default='kinematic,mujoco', metavar='LIST',
+                     help='bodies, comma-separated: kinematic, mujoco (default: both)')
+    exp.add_argument('--workers', type=int, default=1, metavar='N', help='walks in N processes (default 1)')
+    exp.add_argument('--quick', action='store_true', help='a small version of each experiment (seconds)')
+    exp.add_argument('--quiet', action='store_true', help='no progress lines')
     return p
 
 
@@ -102,6 +115,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == 'report':
         from .report import main as report_main
         return report_main(args.bag, args.output)
+    if args.command == 'experiment':
+        from .experiment import main as experiment_main
+        return experiment_main(args.what, args.output, args.physics, args.quick, args.workers,
+                               progress=not args.quiet)
     if args.command == 'demo':
         from .demo import main as demo_main
         return demo_main(output=args.output, short=args.short, gait=args.gait, progress=not args.quiet)

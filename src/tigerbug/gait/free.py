@@ -316,7 +316,7 @@ class FreeGait(GaitBase[FreeState]):
             # an arc, swings proportionally less far: all stance strokes then take equally long).
             fastest = d / max(p.min_swing_cycles, 1.0)
             slowest = d / max(p.max_swing_cycles, 1.0)
-            du = min(max(fastest_foot, slowest), fastest) / d
+            du = min(max(rules.swing_pace * fastest_foot, slowest), fastest) / d
             prog = s.progress
             left = 1.0 - prog
             advance = np.minimum(du, left)

@@ -40,6 +40,9 @@ class FreeRules:
     priority: str = _rule(
         'lru', 'order the legs are checked for a swing: lru (least recently swung first, 4.5.4), '
         'fixed (legs 1..6), adaptive (most restricted first, 6.3.4)', 'lru', choices=PRIORITIES)
+    swing_pace: float = _rule(
+        1.0, 'a swing foot travels this many times as fast as the stance feet (within the swing-time '
+        'bounds); thesis: 1 (the swing advances by the stance motion, 4.5.3)', 1.0, min=1.0, max=4.0)
     yield_to_restricted: bool = _rule(
         True, 'a leg does not take the swing from a neighbour that also wants it, could take it and '
         'is more restricted', False)
@@ -59,9 +62,10 @@ class FreeRules:
     def __post_init__(self):
         if self.priority not in PRIORITIES:
             raise ValueError(f'priority must be one of {PRIORITIES}, got {self.priority!r}')
-        b = self.near_band
-        if isinstance(b, bool) or not isinstance(b, (int, float)) or not (0.0 <= b <= 1.0):
-            raise ValueError(f'near_band must be a number in [0, 1], got {b!r}')
+        for name, lo, hi in (('near_band', 0.0, 1.0), ('swing_pace', 1.0, 4.0)):
+            b = getattr(self, name)
+            if isinstance(b, bool) or not isinstance(b, (int, float)) or not (lo <= b <= hi):
+                raise ValueError(f'{name} must be a number in [{lo:g}, {hi:g}], got {b!r}')
         for f in fields(self):
             if f.type in ('bool', bool) and not isinstance(getattr(self, f.name), bool):
                 raise ValueError(f'{f.name} must be true or false, got {getattr(self, f.name)!r}')
