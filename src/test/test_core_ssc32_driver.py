@@ -4,14 +4,17 @@ import time
 import numpy as np
 import pytest
 
+from tigerbug.kinematics import inverse_kinematics
 from tigerbug.model import JOINT_NAMES
 from tigerbug.ssc32 import protocol as p
 from tigerbug.ssc32.calibration import Calibration
 from tigerbug.ssc32.driver import DriverConfig, Ssc32Driver
 from tigerbug.ssc32.emulator import Ssc32Emulator
+from tigerbug.workspace import resting_feet
 
 CAL = Calibration.default()
 ZERO = [0.0] * 18
+RESTING = inverse_kinematics(resting_feet(0.04)).angles
 
 
 class Rig:
@@ -73,7 +76,8 @@ def test_connect_sequence_first_move_without_t_then_only_changes(rig):
     assert list(first) == sorted(first)                               # ascending channels
     assert rig.driver.set_targets(['leg3_knee', 'leg1_hip'], [0.4, -0.2]) is None
     moves = rig.wait_moves(2)
-    assert moves[1] == ({21: 1475 + 115, 0: 1500 - 57}, 20)          # only what changed, with T20
+    # only what changed; T: the knee's 115 us at the 9.52 rad/s cap (2727 us/s) take 42.2 ms > T20
+    assert moves[1] == ({21: 1475 + 115, 0: 1500 - 57}, 43)
     assert (rig.emu.target_widths()[[0, 21]] == [1443, 1590]).all()
     # the same targets again: nothing to send, but the commanded state is still reported
     n = len(rig.commands)
@@ -144,19 +148,81 @@ def test_max_rate_caps_the_group_rate(tmp_path):
         r.close()
 
 
-def test_relax_and_exit_actions(rig):
-    rig.driver.set_targets(JOINT_NAMES, ZERO)
+def test_relax_lasts_until_enable(rig):
+    rest = RESTING.ravel().tolist()
+    rig.driver.set_targets(JOINT_NAMES, rest)                # lying down: nothing to sit
     rig.wait_moves(1)
+    assert rig.driver.power_state == 'powered'
     assert rig.driver.relax() == (True, 'powered down 18 servos')
     moves = rig.wait_moves(2)
     assert moves[1] == ({ch: 0 for ch in sorted(CAL.channels)}, None)
     assert rig.emu.wait_for(lambda e: not e.pulse_widths().any(), 1)
-    rig.driver.set_targets(['leg2_hip'], [0.0])          # only this servo comes back, without T
-    assert rig.wait_moves(3)[2] == ({17: 1470}, None)
+    assert rig.driver.power_state == 'relaxed'
+    # targets keep coming (a controller at 50 Hz): the servos stay off
+    for k in range(10):
+        rig.driver.set_targets(JOINT_NAMES, [0.01 * k] * 18)
+        time.sleep(0.02)
+    time.sleep(0.1)
+    assert len(rig.moves()) == 2 and not rig.emu.pulse_widths().any()
+    rig.driver.set_targets(JOINT_NAMES, rest)
+    assert rig.driver.enable() == (True, 'powered: the next target drives the servos')
+    assert rig.driver.power_state == 'powered'
+    assert rig.wait_moves(3)[2] == (pulses_of(JOINT_NAMES, rest), None)   # the newest, first move: no T
+    assert rig.driver.enable() == (True, 'already powered')
+
+
+def test_relax_and_on_exit_relax_sit_down_first(rig):
+    rig.driver.set_targets(JOINT_NAMES, ZERO)                # standing: feet 106 mm below the body
+    rig.wait_moves(1)
+    t0 = time.monotonic()
+    ok, message = rig.driver.relax()
+    assert ok and message == 'sat down and powered down 18 servos'
+    assert time.monotonic() - t0 >= 1.4                      # sit_time_s 1.5
+    assert rig.emu.wait_for(lambda e: not e.pulse_widths().any(), 2)   # read in its own thread
+    moves = rig.moves()
+    assert moves[-1] == ({ch: 0 for ch in sorted(CAL.channels)}, None)
+    sit = moves[1:-1]
+    assert len(sit) > 30 and all(t is not None for _, t in sit)        # speed-capped, in frames
+    last = {**moves[0][0]}
+    for group, _ in sit:
+        last.update(group)
+    want = pulses_of(JOINT_NAMES, RESTING.ravel())
+    assert all(abs(last[ch] - pw) <= 1 for ch, pw in want.items())     # down at the resting pose
+    # on_exit relax: sit down too, then power off
+    rig.driver.enable()
+    rig.driver.set_targets(JOINT_NAMES, ZERO)
+    rig.wait_moves(len(moves) + 1)
     n = rig.emu.line_count
     rig.driver.stop('relax')
-    assert rig.emu.wait_for(lambda e: e.line_count > n, 2)       # the emulator reads in its own thread
-    assert rig.moves(n) == [({ch: 0 for ch in sorted(CAL.channels)}, None)]
+    assert rig.emu.wait_for(lambda e: e.line_count > n + 30, 2)
+    assert rig.emu.wait_for(lambda e: not e.pulse_widths().any(), 2)
+    assert rig.moves(n)[-1] == ({ch: 0 for ch in sorted(CAL.channels)}, None)
+
+
+def test_every_move_is_speed_capped_from_the_board_pulse(rig):
+    """Whatever is asked (a 0.68 rad knee jump, then a reversal mid-move), no servo's pulse on
+    the board moves faster than max_joint_speed: T is from where the interpolation is."""
+    rig.driver.set_targets(JOINT_NAMES, ZERO)
+    rig.wait_moves(1)
+    cap = 9.5208 * 286.48                                       # us/s
+    rig.driver.set_targets(['leg1_knee'], [0.68])                # 195 us: 71.5 ms at the cap
+    (group, t), = rig.wait_moves(2)[1:]
+    assert group == {1: 1470 + 195} and t == 72
+    time.sleep(0.03)                                            # about 40% there: reverse
+    rig.driver.set_targets(['leg1_knee'], [-0.68])
+    (group, t), = rig.wait_moves(3)[2:]
+    moved = 0.3 * 195                                           # at least this far at the reversal
+    assert group == {1: 1470 - 195} and t >= (195 + moved) / cap * 1000
+    # sampled on the board, the pulse never moves faster than the cap
+    samples = []
+    deadline = time.monotonic() + 0.4
+    while time.monotonic() < deadline:
+        samples.append((time.monotonic(), rig.emu.pulse_widths()[1]))
+        time.sleep(0.005)
+    for (ta, pa), (tb, pb) in zip(samples, samples[5:]):
+        # the board steps once per 20 ms frame: one frame's step of slack
+        assert abs(pb - pa) <= cap * (tb - ta + 0.02) * 1.05 + 2, (ta, pa, tb, pb)
+    assert rig.driver.status()['speed_capped_groups'] >= 2
 
 
 def test_hold_on_exit_sends_nothing(rig):
@@ -220,7 +286,7 @@ def test_port_vanishes_and_comes_back_at_the_same_path(rig):
     assert t is None and pose == pulses_of(JOINT_NAMES, [0.3] + ZERO[1:])   # the newest pose, no T
     assert emu2.received.startswith(b'\x1b\rVER\r')
     rig.driver.set_targets(['leg1_hip'], [0.0])
-    assert rig.wait_moves(2)[1] == ({0: 1500}, 20)
+    assert rig.wait_moves(2)[1] == ({0: 1500}, 32)            # 86 us at 2727 us/s: 31.5 ms
     assert rig.driver.status()['connects'] == 2
 
 

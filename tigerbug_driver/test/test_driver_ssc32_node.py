@@ -28,6 +28,13 @@ def eq_b1(name, angle):
     return min(max(pw, 1050), 1950)
 
 
+def capped_t(old, new, move_time=20):
+    """T of a group from pulses ``old`` to ``new`` ({ch: us}): move_time_ms, or longer when the
+    farthest servo needs more at max_joint_speed (9.5208 rad/s * 286.48 us/rad)."""
+    need = max(abs(new[ch] - old[ch]) for ch in new) / (math.radians(545.5) * 286.48) * 1000
+    return max(move_time, math.ceil(need))
+
+
 def moves(emu, since=0):
     return [p.parse_group_move(line) for _, line in emu.lines(since) if line.startswith(b'#')]
 
@@ -85,7 +92,8 @@ def test_commands_follow_eq_b1_tables_and_limits(ros_probe, ssc32_emulator, star
     names = list(JOINT_NAMES)
     rng.shuffle(names)
     (group, t), = wire.send(names, [angles[n] for n in names])
-    assert t == 20                                                   # move_time_ms default
+    # move_time_ms 20, lengthened by the speed cap (a 0.7 rad step takes 74 ms at 9.52 rad/s)
+    assert t == capped_t({PINS[n]: CENTRES[n] for n in JOINT_NAMES}, group) > 20
     assert group == {PINS[n]: eq_b1(n, angles[n]) for n in JOINT_NAMES}
     # 1500 + 224.9 and 1500 - 300.8, rounded inwards (1725 and 1199 would be past the limits)
     assert group[PINS['leg2_knee']] == 1500 + 224 and group[PINS['leg4_hip']] == 1500 - 300
@@ -102,34 +110,53 @@ def test_commands_follow_eq_b1_tables_and_limits(ros_probe, ssc32_emulator, star
     assert got['leg4_hip'] == pytest.approx(-1.05, abs=1 / 286.48)
     assert got['leg3_ankle'] == pytest.approx(angles['leg3_ankle'], abs=0.5 / 286.48 + 1e-6)
 
-    # bad messages: nothing is sent for them; the node lives on
+    # clamping is logged and diagnostics WARN while it goes on
+    st = wait_diag(ros_probe, diags, lambda s: s.level == DiagnosticStatus.WARN)
+    assert 'clamped' in st.message and 'leg2_knee 1.300 rad -> 0.782' in st.message, st.message
+    node.wait_for_output('joint_targets clamped to the joint limits: ')
+    assert 'leg4_hip -2.000 rad -> -1.047' in node.output
+
+    # bad messages: nothing is sent for them; the node lives on; each kind of reason is logged
     n = emu.line_count
     wire.send(['leg1_hip'], [float('nan')], expect=0)
     wire.send(['leg1_hip', 'leg1_knee'], [0.1], expect=0)
     wire.send(['leg1_hip', 'leg9_knee'], [0.1, 0.1], expect=0)
     wire.send(['leg1_hip'], [float('inf')], expect=0)
-    (group, _), = wire.send(['leg3_hip'], [0.2])
-    assert moves(emu, n) == [({20: 1557}, 20)]
-    node.wait_for_output('joint_targets rejected, nothing sent: leg1_hip: position nan is not finite')
+    (group, t), = wire.send(['leg3_hip'], [0.2])
+    assert group == {20: 1557} and moves(emu, n) == [(group, t)]
+    for reason in ('leg1_hip: position nan is not finite', '2 names but 1 positions',
+                   "unknown joint 'leg9_knee'"):
+        node.wait_for_output(f'joint_targets rejected, nothing sent: {reason}')
+    assert 'position inf' not in node.output          # the same kind as nan within 2 s: throttled
 
-    # relax: one line, #<ch>P0 for the 18 channels
+    # relax: sit down (speed-capped groups), then one line, #<ch>P0 for the 18 channels
     n = emu.line_count
-    resp = ros_probe.call(Trigger, 'ssc32_driver/relax', Trigger.Request())
+    resp = ros_probe.call(Trigger, 'ssc32_driver/relax', Trigger.Request(), timeout=10)
     assert resp.success, resp.message
-    assert ros_probe.wait_for(lambda: moves(emu, n), 5)
-    assert [line for _, line in emu.lines(n) if line.startswith(b'#')] == \
-        [b''.join(b'#%dP0' % c for c in sorted(PINS.values())) + b'\r']
     assert ros_probe.wait_for(lambda: not emu.pulse_widths().any(), 2)
+    sent = [line for _, line in emu.lines(n) if line.startswith(b'#')]
+    assert sent[-1] == b''.join(b'#%dP0' % c for c in sorted(PINS.values())) + b'\r'
+    assert all(b'T' in line for line in sent[:-1])
+    # relaxed stays relaxed: targets send nothing until ~/enable
+    n = emu.line_count
+    wire.send(JOINT_NAMES, [0.0] * 18, expect=0)
+    ros_probe.spin_for(0.3)
+    assert moves(emu, n) == [] and not emu.pulse_widths().any()
+    resp = ros_probe.call(Trigger, 'ssc32_driver/enable', Trigger.Request())
+    assert resp.success, resp.message
+    (pose, t), = wire.send(JOINT_NAMES, [0.0] * 18)
+    assert t is None and pose == {PINS[n]: CENTRES[n] for n in JOINT_NAMES}
 
     st = wait_diag(ros_probe, diags, lambda s: values(s).get('rejected_messages') == '4'
-                   and int(values(s)['groups_sent']) == 4)
+                   and s.level == DiagnosticStatus.OK and values(s)['power'] == 'powered')
     v = values(st)
-    assert st.level == DiagnosticStatus.OK and st.name == 'ssc32_driver: SSC-32 link'
+    assert st.name == 'ssc32_driver: SSC-32 link' and v['power'] == 'powered'
     assert v['link'] == 'connected' and v['port'] == emu.port and v['baud'] == '115200'
     assert v['version'] == 'SSC32-V2.03XE' and v['errors'] == '0'
+    assert v['clamped_targets'] == '2' and v['last_clamp_age_s'] != 'never'
 
     # on_exit: hold (default) leaves the servos alone
-    wire.send(JOINT_NAMES, [0.0] * 18)
+    wire.send(JOINT_NAMES, [0.05] * 18)
     n = emu.line_count
     assert node.stop(signal.SIGINT) == 0
     # no servo command after the stop (a QP read-back query may still have gone out)
@@ -149,7 +176,7 @@ def test_custom_calibration_and_relax_on_exit(ros_probe, ssc32_emulator, start_s
     wire = Wire(ros_probe, emu)
     wire.send(JOINT_NAMES, [0.0] * 18)
     (group, t), = wire.send(['leg1_hip', 'leg2_hip'], [0.3, 0.9])
-    assert t is None                                                   # move_time_ms 0: no T
+    assert t == 48                # move_time_ms 0: no T, but leg2_hip's 130 us need 48 ms at the cap
     assert group == {0: round(1500 + 10 - 286.48 * 0.3), 17: 1600}
     n = emu.line_count
     assert node.stop(signal.SIGINT) == 0
@@ -221,7 +248,7 @@ def test_reconnects_when_the_pty_comes_back(ros_probe, tmp_path, start_ssc32_dri
         assert t is None and pose == {PINS[n]: eq_b1(n, a) for n, a in zip(JOINT_NAMES, want)}
         assert emu.received.startswith(b'\x1b\rVER\r')
         (group, t), = wire.send(['leg1_knee'], [0.0])
-        assert (group, t) == ({1: 1470}, 20)
+        assert (group, t) == ({1: 1470}, 21)          # 57 us: 20.9 ms at the speed cap
         st = wait_diag(ros_probe, diags, lambda s: values(s)['link'] == 'connected')
         assert values(st)['connects'] == '2'
         node.wait_for_output('link lost')
@@ -267,3 +294,45 @@ def test_board_reset_is_reported_and_the_pose_resent(ros_probe, ssc32_emulator, 
     if st.level == DiagnosticStatus.WARN:
         assert 'board reset' in st.message
     node.wait_for_output('board reset detected')
+
+
+def test_servo_power_is_latched_and_rival_publishers_hold_the_pose(ros_probe, ssc32_emulator,
+                                                                   start_ssc32_driver):
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import String
+    emu = ssc32_emulator
+    node = start_ssc32_driver(emu.port, diagnostics_period=0.2)
+    node.wait_for_output('connected to')
+    diags = ros_probe.subscribe(DiagnosticArray, 'diagnostics')
+    wire = Wire(ros_probe, emu)
+    ros_probe.spin_for(0.5)
+    # a late subscriber still gets the state (transient local)
+    power = ros_probe.subscribe(String, 'servo_power',
+                                QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    assert ros_probe.wait_for(lambda: power and power[-1].data == 'powered', 10), power
+    wire.send(JOINT_NAMES, [0.0] * 18)
+    # a second publisher streams into joint_targets: nothing new goes out while both do
+    rival = ros_probe.node.create_publisher(JointState, 'joint_targets', 10)   # a second DDS writer
+    assert ros_probe.wait_for(lambda: rival.get_subscription_count() > 0, 10)
+    n = emu.line_count
+    for k in range(40):
+        wire.pub.publish(JointState(name=list(JOINT_NAMES), position=[0.01] * 18))
+        rival.publish(JointState(name=list(JOINT_NAMES), position=[-0.3 + 0.01 * (k % 2)] * 18))
+        ros_probe.spin_for(0.02)
+    assert len(moves(emu, n)) <= 1          # at most the first message, before the rival's second
+    st = wait_diag(ros_probe, diags, lambda s: s.level == DiagnosticStatus.ERROR)
+    assert '2 publishers on joint_targets: holding' in st.message
+    node.wait_for_output('2 publishers are streaming into joint_targets')
+    # the rival stops: after the window the remaining publisher drives again
+    ros_probe.node.destroy_publisher(rival)
+    ros_probe.spin_for(1.2)
+    n = emu.line_count
+    wire.send(JOINT_NAMES, [0.05] * 18)
+    node.wait_for_output('one publisher on joint_targets again')
+    # relax / enable publish the state
+    ros_probe.call(Trigger, 'ssc32_driver/relax', Trigger.Request())
+    assert ros_probe.wait_for(lambda: power[-1].data == 'relaxed', 5)
+    ros_probe.call(Trigger, 'ssc32_driver/enable', Trigger.Request())
+    assert ros_probe.wait_for(lambda: power[-1].data == 'powered', 5)
+    emu.stop()
+    assert ros_probe.wait_for(lambda: power[-1].data == 'disconnected', 5)

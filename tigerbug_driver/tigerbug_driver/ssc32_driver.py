@@ -5,9 +5,20 @@ Topics (relative names):
   pub joint_states           what the board was commanded (after clamping), once per processed target
   pub joint_states_readback  the board's own interpolated widths from QP at `readback_hz` (10 us
                              steps; NaN = servo off); not a measurement: RC servos report nothing
-  pub diagnostics            port, baud, link state, VER string, achieved command rate, errors
-Service:
-  ~/relax (std_srvs/Trigger) power all servos down (#<ch>P0 for the 18 channels, one line)
+  pub diagnostics            port, baud, link and power state, VER string, command rate, errors;
+                             WARN while targets are being clamped, ERROR while publishers compete
+  pub servo_power            std_msgs/String, latched (transient local, depth 1): disconnected |
+                             relaxed | powered, on every change (the gait controller rests while
+                             the servos are relaxed and does not stand while disconnected)
+Services:
+  ~/relax  (std_srvs/Trigger) sit the robot down, then power all servos down (#<ch>P0, one line);
+                             they stay relaxed, whatever targets arrive, until ~/enable
+  ~/enable (std_srvs/Trigger) power the servos again: the newest target is the first move
+
+Safety: every move is capped at max_joint_speed by the group's T (the driver models the board's
+interpolation), whatever the publisher sends; the first move after power-up or enable has no
+known start and goes without T (the board ignores T then). More than one publisher streaming
+into joint_targets (two controllers): nothing new is sent until one remains (ERROR diagnostics).
 
 The serial work (connect, VER check, back-off, group moves, read-back, reset detection) is in
 tigerbug.ssc32.driver, in one thread; this node only wires it to ROS.
@@ -17,16 +28,20 @@ from __future__ import annotations
 import math
 import sys
 
-from sensor_msgs.msg import JointState
-from std_srvs.srv import Trigger
+import time
 
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterError, ParameterSet
 from tigerbug.ssc32.calibration import CalibrationError
-from tigerbug.ssc32.driver import EXIT_ACTIONS, DriverConfig, Ssc32Driver
+from tigerbug.ssc32.driver import EXIT_ACTIONS, DriverConfig, SourceMonitor, Ssc32Driver
+from tigerbug.throttle import ReasonThrottle
 
 from .calibration_file import load_calibration
 
@@ -38,8 +53,14 @@ PARAMS = [
           'share/tigerbug_driver/config/calibration.yaml)', read_only=True),
     Param('move_time_ms', 20, 'T of each group move in ms (the controller period); 0 = no T',
           min=0, max=65535),
-    Param('on_exit', 'hold', 'on shutdown: hold the last pose or relax (power the servos down)',
-          choices=EXIT_ACTIONS),
+    Param('on_exit', 'hold', 'on shutdown: hold the last pose, or relax (sit down, then power the '
+          'servos down)', choices=EXIT_ACTIONS),
+    Param('max_joint_speed', round(DriverConfig().max_joint_speed, 4), 'rad/s: no servo is moved faster, whatever joint_targets asks '
+          '(the group move T is lengthened)', min=0.1, max=50.0),
+    Param('powered_on_start', True, 'power the servos with the first target; false: relaxed until '
+          '~/enable', read_only=True),
+    Param('sit_time', 1.5, 's: relax and on_exit relax lower the body this long before powering off',
+          min=0.0, max=10.0),
     Param('readback_hz', 2.0, 'QP read-back rate (joint_states_readback, reset detection); 0 = off',
           min=0.0, max=50.0),
     Param('max_rate_hz', 0.0, 'cap on group moves per second; 0 = as fast as the line carries them',
@@ -68,14 +89,26 @@ class Ssc32DriverNode(Node):
         config = DriverConfig(port=prm.port, baud=prm.baud, move_time_ms=prm.move_time_ms,
                               readback_hz=prm.readback_hz, max_rate_hz=prm.max_rate_hz,
                               require_version=prm.require_version, write_timeout_s=prm.write_timeout,
-                              reconnect_max_s=prm.reconnect_max)
+                              reconnect_max_s=prm.reconnect_max, max_joint_speed=prm.max_joint_speed,
+                              powered_on_start=prm.powered_on_start, sit_time_s=prm.sit_time)
         self.driver = Ssc32Driver(self.calibration, config, on_command=self._publish_command,
                                   on_readback=self._publish_readback, on_event=self._log_event)
+        self._throttle = ReasonThrottle(2.0)
+        self._sources = SourceMonitor(window=1.0)
+        self._rivals = 1
+        self._held_rival = 0
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._power_pub = self.create_publisher(String, 'servo_power', latched)
+        self._power_sent = None
         self.create_subscription(JointState, 'joint_targets', self._on_targets, 10)
         self.create_service(Trigger, '~/relax', self._on_relax)
+        self.create_service(Trigger, '~/enable', self._on_enable)
         self._diag = Diagnostics(self, self._report, period=prm.diagnostics_period)
         self._alive = True
+        self.create_timer(0.1, self._publish_power)
         self.driver.start()
+        self._publish_power()
         self.get_logger().info(
             f'driving {len(self.calibration.names)} servos on {prm.port} at {prm.baud} baud '
             f'(calibration: {self.calibration.source}, T{prm.move_time_ms}, on_exit={prm.on_exit})')
@@ -83,17 +116,39 @@ class Ssc32DriverNode(Node):
     def _on_params(self, values: dict) -> str | None:
         try:
             self.driver.configure(move_time_ms=values['move_time_ms'],
-                                  readback_hz=values['readback_hz'], max_rate_hz=values['max_rate_hz'])
+                                  readback_hz=values['readback_hz'], max_rate_hz=values['max_rate_hz'],
+                                  max_joint_speed=values['max_joint_speed'])
         except ValueError as exc:
             return str(exc)
         return None
 
     # ---- ROS -> driver
-    def _on_targets(self, msg: JointState) -> None:
+    def _warn(self, text: str) -> None:
+        """A warning, throttled per kind of message (2 s each), with the count it suppressed."""
+        suppressed = self._throttle.allow(text, time.monotonic())
+        if suppressed is not None:
+            self.get_logger().warn(text + (f' ({suppressed} more like it in the last 2 s)' if suppressed else ''))
+
+    def _on_targets(self, msg: JointState, info) -> None:
+        now = time.monotonic()
+        seq = info.get('publication_sequence_number') if isinstance(info, dict) else None
+        rivals = self._sources.feed(seq, now)
+        if rivals > 1:
+            if self._rivals <= 1:
+                self.get_logger().error(
+                    f'{rivals} publishers are streaming into joint_targets (a second controller?): '
+                    'holding the pose, nothing new is sent until one remains')
+            self._rivals = rivals
+            self._held_rival += 1
+            return
+        if self._rivals > 1:
+            self.get_logger().info('one publisher on joint_targets again: following it (speed-capped)')
+            self._rivals = 1
         reason = self.driver.set_targets(list(msg.name), list(msg.position))
         if reason is not None:
-            self.get_logger().warn(f'joint_targets rejected, nothing sent: {reason}',
-                                   throttle_duration_sec=2.0)
+            self._warn(f'joint_targets rejected, nothing sent: {reason}')
+        elif self.driver.last_clamped:
+            self._warn('joint_targets clamped to the joint limits: ' + ', '.join(self.driver.last_clamped))
 
     def _on_relax(self, request, response):
         ok, message = self.driver.relax()
@@ -101,7 +156,22 @@ class Ssc32DriverNode(Node):
         response.message = message
         if not ok:
             self.get_logger().error(f'relax: {message}')
+        self._publish_power()
         return response
+
+    def _on_enable(self, request, response):
+        response.success, response.message = self.driver.enable()
+        if not response.success:
+            self.get_logger().error(f'enable: {response.message}')
+        self._publish_power()
+        return response
+
+    def _publish_power(self) -> None:
+        state = self.driver.power_state
+        if state != self._power_sent and self._alive:
+            self._power_pub.publish(String(data=state))
+            self._power_sent = state
+            self.get_logger().info(f'servo power: {state}')
 
     # ---- driver -> ROS (called from the serial thread; publish is thread-safe)
     def _joint_state(self, names, angles) -> JointState:
@@ -132,19 +202,28 @@ class Ssc32DriverNode(Node):
     def _report(self):
         s = self.driver.status()
         hold = s['error_hold_s']
+        rivals = self._sources.active(time.monotonic())
         if s['link'] != 'connected':
             level, text = ERROR, f"{s['link']}: {s['last_error'] or 'not connected'}"
+        elif rivals > 1:
+            level, text = ERROR, f'{rivals} publishers on joint_targets: holding, nothing new sent'
         elif s['last_error_age_s'] < hold:
             level, text = ERROR, f"connected, recent error: {s['last_error']}"
         elif s['last_reset_age_s'] < 2 * hold:
             level, text = WARN, 'board reset detected (QP read 0 on a driven servo): pose re-sent'
+        elif s['last_clamp_age_s'] < 2.0:
+            level, text = WARN, f"targets clamped to the joint limits: {s['last_clamp']}"
+        elif s['power'] == 'relaxed':
+            level, text = OK, f"connected to {s['version']}; servos relaxed (~/enable powers them)"
         else:
             level, text = OK, f"connected to {s['version']}"
         values = {k: (f'{v:.3f}' if isinstance(v, float) and math.isfinite(v) else v)
                   for k, v in s.items() if k not in ('error_hold_s',)}
-        for k in ('last_error_age_s', 'last_reset_age_s'):
+        for k in ('last_error_age_s', 'last_reset_age_s', 'last_clamp_age_s'):
             if not math.isfinite(s[k]):
                 values[k] = 'never'
+        values['joint_targets_publishers'] = rivals
+        values['held_rival_messages'] = self._held_rival
         return status(f'{self.get_name()}: SSC-32 link', level, text,
                       hardware_id=f"ssc32@{s['port']}", **values)
 

@@ -6,8 +6,19 @@ All serial I/O happens in one thread (SSC32.md 5.6 / 6). Behaviour:
 - Targets: the newest angle per joint is kept (partial messages update only their joints); nothing
   is queued. When the line is free (the previous group has left at 10 bits per byte) the thread
   sends one group with every servo whose pulse (Eq. B1, clamped) changed since it was last sent.
-- The first command of a servo after connect, a board reset or relax goes without S/T (the board
-  ignores them then and snaps, 1.2); the other servos get ``T<move_time_ms>``.
+- The first command of a servo after connect, a board reset or enable goes without S/T (the board
+  ignores them then and snaps, 1.2): nobody knows where a limp servo is, so that one move goes at the
+  servo's own speed (the gait controller's first pose, the resting pose, is where a robot lies after
+  power-up or a relax). Every later move is speed-capped by the driver itself, whatever the
+  publisher sends: the group's T is ``move_time_ms`` or, if longer, the time the farthest servo needs
+  at ``max_joint_speed`` from where the board's pulse is at that moment (the driver models the
+  board's linear T interpolation per servo, so a new group that interrupts a move is timed from the
+  interpolated pulse, not from the old target).
+- Servo power is a state (``power_state``: disconnected / relaxed / powered). ``relax()`` sits the
+  robot down (the feet straight down to the resting height over ``sit_time_s``, speed-capped), then
+  powers every servo down (``#<ch>P0``); the servos stay relaxed, whatever targets arrive, until
+  ``enable()``. Targets that arrive while relaxed are kept (the newest only, from after the relax)
+  and the newest is the first move after enable. ``stop('relax')`` sits down and powers off too.
 - Read-back: ``readback_hz`` times a second it reads the 18 widths with ``QP``, 6 channels per query
   (a short line), collecting the raw reply bytes while commands go on. A 0
   on a servo it has driven (confirmed by a second query) means the board reset (brown-out, 5.1):
@@ -48,6 +59,10 @@ class DriverConfig:
     error_hold_s: float = 5.0         # an error keeps the status at ERROR this long
     write_lead_s: float = 0.002       # write the next group this long before the line is free
     readback_chunk: int = 6           # channels per QP query (a cycle of 18 = 3 short queries)
+    max_joint_speed: float = math.radians(545.5)   # rad/s: no servo is moved faster (RS-1270, 7.4 V)
+    powered_on_start: bool = True     # False: relaxed until enable() (nothing is sent before)
+    sit_time_s: float = 1.5           # relax / on_exit relax: how long sitting down takes
+    resting_height: float = 0.04      # m: the feet below base_link after sitting down
 
 
 def check_targets(names: Sequence[str], positions: Sequence[float], calibration: Calibration) -> str | None:
@@ -77,6 +92,9 @@ class _Stats:
     last_error_t: float = -math.inf
     board_resets: int = 0
     last_reset_t: float = -math.inf
+    last_clamp: str = ''
+    last_clamp_t: float = -math.inf
+    slowed: int = 0                   # groups whose T was lengthened by the speed cap
     readbacks: int = 0
     connects: int = 0
     connected_t: float = -math.inf
@@ -108,6 +126,7 @@ class Ssc32Driver:
         self._target = np.full(len(calibration.names), np.nan)
         self._target_seq = 0
         self._relax_req: list | None = None
+        self._powered = bool(config.powered_on_start)
         self._stopping = False
         self._exit_action = 'hold'
         self._state = 'disconnected'
@@ -116,6 +135,14 @@ class Ssc32Driver:
         # serial-thread state
         self._link = Ssc32Link(config.port, config.baud, config.write_timeout_s, config.require_version)
         self._sent = np.zeros(len(calibration.names), dtype=int)   # last pulse sent per joint, 0 = off
+        n = len(calibration.names)
+        # the board's T interpolation per servo (pulse from, to, start time, duration)
+        self._move_from = np.zeros(n)
+        self._move_to = np.zeros(n)
+        self._move_t0 = np.zeros(n)
+        self._move_dur = np.zeros(n)
+        self._us_per_rad = np.array([calibration.joint(nm).pwm_per_rad for nm in calibration.names])
+        self.last_clamped: list[str] = []      # the joints clamped in the last set_targets
         self._sent_seq = 0
         self._last_group_t = -math.inf
         self._next_readback = 0.0
@@ -146,8 +173,8 @@ class Ssc32Driver:
             self._thread.join(timeout)
 
     def configure(self, **changes) -> None:
-        """Change move_time_ms, readback_hz, max_rate_hz while running."""
-        allowed = {'move_time_ms', 'readback_hz', 'max_rate_hz'}
+        """Change move_time_ms, readback_hz, max_rate_hz, max_joint_speed while running."""
+        allowed = {'move_time_ms', 'readback_hz', 'max_rate_hz', 'max_joint_speed'}
         bad = set(changes) - allowed
         if bad:
             raise ValueError(f'cannot change {", ".join(sorted(bad))} while running')
@@ -167,15 +194,27 @@ class Ssc32Driver:
         if not names:
             return None
         idx = [self.cal.index(n) for n in names]
+        clamped = []
+        for i, a in zip(idx, positions):
+            j = self._joints[i]
+            if j.clamps(a):
+                clamped.append(f'{j.name} {a:.3f} rad -> {j.to_angle(j.to_pulse(a)):.3f}')
         with self._cond:
             self._target[idx] = positions
             self._target_seq += 1
-            self.stats.clamped += sum(self._joints[i].clamps(a) for i, a in zip(idx, positions))
+            self.last_clamped = clamped
+            if clamped:
+                self.stats.clamped += len(clamped)
+                self.stats.last_clamp = ', '.join(clamped)
+                self.stats.last_clamp_t = time.monotonic()
             self._cond.notify_all()
         return None
 
-    def relax(self, timeout: float = 2.0) -> tuple[bool, str]:
-        """Power all servos down (``#<ch>P0`` for the 18 channels in one line)."""
+    def relax(self, timeout: float | None = None) -> tuple[bool, str]:
+        """Sit the robot down (``sit_time_s``), then power all servos down (``#<ch>P0`` for the 18
+        channels in one line). They stay relaxed until ``enable()``."""
+        if timeout is None:
+            timeout = 2.0 + self.config.sit_time_s
         req = [threading.Event(), False, '']
         with self._cond:
             self._relax_req = req
@@ -183,6 +222,29 @@ class Ssc32Driver:
         if not req[0].wait(timeout):
             return False, 'the serial thread did not answer'
         return req[1], req[2]
+
+    def enable(self) -> tuple[bool, str]:
+        """Power the servos again after a relax: the newest target received since goes out as the
+        first move (without T: the board ignores it then)."""
+        with self._cond:
+            if self._state != 'connected':
+                return False, f'not connected to the SSC-32 ({self._state})'
+            if self._powered:
+                return True, 'already powered'
+            self._powered = True
+            if np.isfinite(self._target).any():
+                self._sent_seq = self._target_seq - 1
+            self._cond.notify_all()
+        self._event('info', 'enabled: servos powered by the next target')
+        return True, 'powered: the next target drives the servos'
+
+    @property
+    def power_state(self) -> str:
+        """'disconnected' (no link to the board), 'relaxed' (servos off) or 'powered'."""
+        with self._cond:
+            if self._state != 'connected':
+                return 'disconnected'
+            return 'powered' if self._powered else 'relaxed'
 
     def status(self) -> dict:
         now = time.monotonic()
@@ -192,11 +254,15 @@ class Ssc32Driver:
             window = min(2.0, now - s.connected_t) if s.connected_t > -math.inf else 2.0
             rate = len(recent) / window if window > 0.2 else 0.0
             return {
-                'link': self._state, 'port': self.config.port, 'baud': self.config.baud,
+                'link': self._state, 'power': ('disconnected' if self._state != 'connected' else
+                                               'powered' if self._powered else 'relaxed'),
+                'port': self.config.port, 'baud': self.config.baud,
                 'version': self._version, 'command_rate_hz': rate,
                 'line_utilisation': (self._line_bytes(now) / (self.config.baud / p.BITS_PER_BYTE)),
                 'groups_sent': s.groups, 'bytes_sent': s.bytes, 'rejected_messages': s.rejected,
-                'clamped_targets': s.clamped, 'errors': s.errors, 'last_error': s.last_error,
+                'clamped_targets': s.clamped, 'last_clamp': s.last_clamp,
+                'last_clamp_age_s': now - s.last_clamp_t, 'speed_capped_groups': s.slowed,
+                'errors': s.errors, 'last_error': s.last_error,
                 'last_error_age_s': now - s.last_error_t, 'board_resets': s.board_resets,
                 'last_reset_age_s': now - s.last_reset_t, 'readbacks': s.readbacks,
                 'connects': s.connects, 'move_time_ms': self.config.move_time_ms,
@@ -299,7 +365,7 @@ class Ssc32Driver:
             self._poll_reply(now)
         polling = 0.002 if self._rb_pending is not None else math.inf
         with self._cond:
-            pending = self._target_seq != self._sent_seq
+            pending = self._target_seq != self._sent_seq and self._powered
             relax = self._relax_req is not None
             readback_due = (cfg.readback_hz > 0 and self._rb_pending is None
                             and now >= self._next_readback)
@@ -341,14 +407,17 @@ class Ssc32Driver:
         if changed.any():
             fresh = changed & (self._sent == 0)          # powered from off: no S/T (SSC32.md 1.2)
             moving = changed & ~fresh
+            start = max(time.monotonic(), self._link.line_free_at)   # when the board gets the line
+            t_ms = self._group_time(pulses, moving, start, move_time)
             data = b''
-            for mask, t in ((fresh, None), (moving, move_time or None)):
+            for mask, t in ((fresh, None), (moving, t_ms or None)):
                 if mask.any():
                     order = np.argsort(self._channels[mask], kind='stable')
                     chans = self._channels[mask][order]
                     pws = pulses[mask][order]
                     data += p.group_move(list(zip(chans.tolist(), pws.tolist())), time_ms=t)
             self._link.write(data)
+            self._track_moves(pulses, fresh, moving, start, t_ms)
             self._sent[changed] = pulses[changed]
             now = time.monotonic()
             self._last_group_t = now
@@ -360,6 +429,38 @@ class Ssc32Driver:
         with self._cond:
             self._sent_seq = seq
         self._report_command()
+
+    def _board_pulse(self, now: float) -> np.ndarray:
+        """Where the board's pulse of every servo is at ``now`` (its linear T interpolation)."""
+        u = np.ones(len(self._move_to))
+        running = self._move_dur > 0
+        u[running] = np.clip((now - self._move_t0[running]) / self._move_dur[running], 0.0, 1.0)
+        return self._move_from + (self._move_to - self._move_from) * u
+
+    def _group_time(self, pulses: np.ndarray, moving: np.ndarray, start: float, move_time: int) -> int:
+        """T (ms) of a group: move_time_ms, or longer if a servo would exceed max_joint_speed
+        from where the board's pulse is when the group arrives; 0 = no T (a jump within a frame)."""
+        if not moving.any():
+            return move_time
+        cap = self.config.max_joint_speed * self._us_per_rad[moving]          # us/s per servo
+        dist = np.abs(pulses[moving] - self._board_pulse(start)[moving])
+        need_s = float(np.max(dist / cap))
+        if move_time == 0 and need_s <= p.FRAME_S:
+            return 0                                    # within one frame: the jump is slow enough
+        t = max(move_time, math.ceil(need_s * 1000.0))
+        if t > move_time:
+            with self._cond:
+                self.stats.slowed += 1
+        return min(t, p.MAX_TIME_MS)
+
+    def _track_moves(self, pulses, fresh, moving, start: float, t_ms: int) -> None:
+        now_pw = self._board_pulse(start)
+        self._move_from[moving] = now_pw[moving]
+        self._move_from[fresh] = pulses[fresh]          # a fresh servo's pulse jumps (no T)
+        self._move_to[fresh | moving] = pulses[fresh | moving]
+        self._move_t0[fresh | moving] = start
+        self._move_dur[fresh] = 0.0
+        self._move_dur[moving] = t_ms / 1000.0
 
     def _report_command(self) -> None:
         if self.on_command is None:
@@ -376,20 +477,67 @@ class Ssc32Driver:
         with self._cond:
             req, self._relax_req = self._relax_req, None
         try:
+            sat = self._sit_down()
             self._power_off()
         except LinkError as exc:
             req[1], req[2] = False, f'relax failed: {exc}'
             req[0].set()
             raise
-        req[1], req[2] = True, f'powered down {len(self._channels)} servos'
+        req[1], req[2] = True, (f'sat down and powered down {len(self._channels)} servos' if sat else
+                                f'powered down {len(self._channels)} servos')
         req[0].set()
-        self._event('info', 'relaxed: all servos powered down')
+        self._event('info', 'relaxed: ' + ('sat down, ' if sat else '') + 'all servos powered down; '
+                    'call enable to power them again')
+
+    def _sit_down(self) -> bool:
+        """Lower the body onto the ground before the servos go limp: the feet (forward kinematics of
+        the pulses sent) straight down to ``resting_height`` below base_link in steps of one
+        frame, each speed-capped like any move, stopping at the last reachable pose. False if there
+        is nothing to lower (a servo off, or the body already down)."""
+        from ..kinematics import foot_positions, inverse_kinematics
+        if (self._sent == 0).any() or self.config.sit_time_s <= 0:
+            return False
+        angles = np.array([j.to_angle(pw) for j, pw in zip(self._joints, self._sent)]).reshape(6, 3)
+        feet = foot_positions(angles)
+        z0, z1 = feet[:, 2].copy(), -abs(self.config.resting_height)
+        if np.all(z0 >= z1 - 1e-3):
+            return False
+        steps = max(1, int(round(self.config.sit_time_s / p.FRAME_S)))
+        for k in range(1, steps + 1):
+            w = 0.5 - 0.5 * math.cos(math.pi * k / steps)
+            trial = feet.copy()
+            trial[:, 2] = np.where(z0 < z1, z0 + (z1 - z0) * w, z0)
+            ik = inverse_kinematics(trial)
+            if not np.all(ik.reachable):
+                break
+            with self._cond:
+                if self._stopping and self._exit_action != 'relax':
+                    break
+            self._write_pose(ik.angles.ravel())
+            time.sleep(max(0.0, self._link.line_free_at - time.monotonic()) + p.FRAME_S)
+        return True
+
+    def _write_pose(self, angles: np.ndarray) -> None:
+        """One speed-capped group of every servo (the relax's sit-down)."""
+        pulses = np.array([j.to_pulse(a) for j, a in zip(self._joints, angles)])
+        changed = pulses != self._sent
+        if not changed.any():
+            return
+        start = max(time.monotonic(), self._link.line_free_at)
+        t_ms = self._group_time(pulses, changed, start, max(self.config.move_time_ms, 20))
+        order = np.argsort(self._channels[changed], kind='stable')
+        self._link.write(p.group_move(list(zip(self._channels[changed][order].tolist(),
+                                               pulses[changed][order].tolist())), time_ms=t_ms or None))
+        self._track_moves(pulses, np.zeros_like(changed), changed, start, t_ms)
+        self._sent[changed] = pulses[changed]
+        self._report_command()
 
     def _power_off(self) -> None:
         self._link.write(p.power_off(sorted(self._channels.tolist())))
         self._sent[:] = 0
         with self._cond:
-            self._target[:] = np.nan        # a later partial target re-energises only its joints
+            self._powered = False
+            self._target[:] = np.nan        # only targets received after the relax go out on enable
             self._sent_seq = self._target_seq
         self._report_command()
 
@@ -471,6 +619,8 @@ class Ssc32Driver:
         self._fail_relax('the driver is shutting down')
         if self._link.is_open and self._exit_action == 'relax':
             try:
+                if self._powered:
+                    self._sit_down()
                 self._power_off()
                 # let the line carry the bytes before the port closes
                 time.sleep(max(0.0, self._link.line_free_at - time.monotonic()) + 0.005)
@@ -479,3 +629,36 @@ class Ssc32Driver:
                 self._event('error', f'on exit: could not power the servos down: {exc}')
         self._link.close()
         self._set_state('stopped')
+
+
+class SourceMonitor:
+    """How many publishers are streaming into one topic, from the messages themselves.
+
+    A DDS publisher numbers its messages 1, 2, 3, ...; two publishers interleaved give a sequence
+    that steps back. Each message extends the stream whose last number is the largest below its
+    own, or starts a new stream; a stream heard of for ``window`` s is active. (The graph's
+    publisher count cannot serve: a SIGKILLed publisher stays in it for many seconds.)"""
+
+    def __init__(self, window: float = 1.0):
+        self.window = window
+        self._streams: list[list[float]] = []        # [last sequence number, last time]
+
+    def feed(self, seq: int | None, now: float) -> int:
+        """Count a message; returns the number of active streams."""
+        self._expire(now)
+        if seq is None or seq <= 0:                  # no sequence number: cannot tell
+            return max(1, len(self._streams))
+        below = [s for s in self._streams if s[0] < seq]
+        if below:
+            best = max(below, key=lambda s: s[0])
+            best[0], best[1] = seq, now
+        else:
+            self._streams.append([seq, now])
+        return len(self._streams)
+
+    def active(self, now: float) -> int:
+        self._expire(now)
+        return len(self._streams)
+
+    def _expire(self, now: float) -> None:
+        self._streams = [s for s in self._streams if now - s[1] <= self.window]
