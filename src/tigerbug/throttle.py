@@ -29,7 +29,7 @@ class ReasonThrottle:
             self._suppressed[key] = self._suppressed.get(key, 0) + 1
             return None
         if key not in self._last and len(self._last) >= self.max_kinds:   # bounded memory
-            oldest = min(self._last, key=self._last.get)
+            oldest = min(self._last, key=lambda k: self._last[k])
             del self._last[oldest]
             self._suppressed.pop(oldest, None)
         self._last[key] = now
