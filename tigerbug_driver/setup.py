@@ -25,6 +25,7 @@ setup(
         'console_scripts': [
             'ssc32_driver = tigerbug_driver.ssc32_driver:main',
             'virtual_tigerbug = tigerbug_driver.virtual_tigerbug:main',
+            'state_publisher = tigerbug_driver.state_publisher:main',
         ],
     },
 )

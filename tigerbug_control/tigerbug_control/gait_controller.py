@@ -21,13 +21,14 @@ import time
 from collections import deque
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
+from tf2_msgs.msg import TFMessage
 
 from tigerbug.body import BodyPose, rpy_from_quaternion
 from tigerbug.controller import Controller, ControllerConfig, validate_config
@@ -81,6 +82,8 @@ PARAMS = [
     Param('odom_frame', 'odom', 'frame id of odom (the leg odometry\'s fixed frame)', read_only=True),
     Param('base_frame', 'base_link', 'child frame id of odom, frame id of gait_state', read_only=True),
     FRAME_PREFIX,
+    Param('publish_tf', True, 'also broadcast odom -> base_link on /tf from the leg odometry (off when '
+          'another estimator, e.g. robot_localization, owns that transform)', read_only=True),
     Param('odom_linear_noise', _N.linear, 'm per sqrt(m) walked: growth of the odometry\'s position sigma',
           min=0.0, max=1.0),
     Param('odom_angular_noise', _N.angular, 'rad per sqrt(rad) turned: growth of its heading sigma',
@@ -151,6 +154,7 @@ class GaitController(Node):
         self.pub_joints = self.create_publisher(JointState, 'joint_targets', 10)
         self.pub_state = self.create_publisher(GaitState, 'gait_state', 10)
         self.pub_odom = self.create_publisher(Odometry, 'odom', 10)
+        self.pub_tf = self.create_publisher(TFMessage, '/tf', 100) if self.params.publish_tf else None
         self.create_subscription(PoseStamped, 'body_pose', self._on_body_pose, 10)
         self._cmd_sub = None
         self._stamped = None
@@ -354,6 +358,13 @@ class GaitController(Node):
         t.linear.x, t.linear.y, t.angular.z = est.vx, est.vy, est.wz
         msg.twist.covariance = list(est.twist_covariance)
         self.pub_odom.publish(msg)
+        if self.pub_tf is not None:
+            tf = TransformStamped()
+            tf.header = msg.header
+            tf.child_frame_id = msg.child_frame_id
+            tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z = p.position.x, p.position.y, p.position.z
+            tf.transform.rotation = p.orientation
+            self.pub_tf.publish(TFMessage(transforms=[tf]))
 
     def _maybe_stand(self, now: float) -> None:
         if self.pub_joints.get_subscription_count() == 0:

@@ -29,6 +29,7 @@ from tigerbug_msgs.msg import GaitState
 from tigerbug.body import BodyPose, quaternion_from_rpy, rpy_from_quaternion
 from tigerbug.posture import PostureController, PostureParams
 from tigerbug.ros.diagnostics import OK, WARN, Diagnostics, status
+from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet
 
@@ -49,7 +50,8 @@ PARAMS = [
     Param('hold_unless_standing', True, 'integrate only while gait_state says standing or walking '
           '(no wind-up while the body rests or rises); without gait_state messages it always integrates'),
     Param('rate_hz', 50.0, 'body_pose messages per second', min=1.0, max=500.0, read_only=True),
-    Param('frame_id', 'base_link', 'header.frame_id of body_pose', read_only=True),
+    Param('frame_id', 'base_link', 'header.frame_id of body_pose (under frame_prefix)', read_only=True),
+    FRAME_PREFIX,
     Param('diagnostics_period', 1.0, 'seconds between diagnostics messages', min=0.05, max=60.0,
           read_only=True),
 ]
@@ -144,7 +146,7 @@ class PostureControllerNode(Node):
         self.out = out
         msg = PoseStamped()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.header.frame_id = self.params.frame_id
+        msg.header.frame_id = frame(self.params.frame_prefix, self.params.frame_id)
         p = out.pose
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = p.x, p.y, p.z
         (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,

@@ -36,6 +36,7 @@ from sensor_msgs.msg import Imu
 
 from tigerbug.body import quaternion_from_rpy, rotation_rpy, rpy_from_rotation
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
+from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet
 from tigerbug.sim import Ground, VirtualBody
@@ -72,6 +73,7 @@ PARAMS = [
           min=0.0, max=0.2, read_only=True),
     Param('odom_frame', 'odom', 'frame id of odom', read_only=True),
     Param('base_frame', 'base_link', 'child frame id of odom, frame id of imu', read_only=True),
+    FRAME_PREFIX,
     Param('diagnostics_period', 1.0, 'seconds between diagnostics messages', min=0.05, max=60.0,
           read_only=True),
 ]
@@ -147,8 +149,8 @@ class VirtualTigerBug(Node):
         prm = self.params
         msg = Odometry()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.header.frame_id = prm.odom_frame
-        msg.child_frame_id = prm.base_frame
+        msg.header.frame_id = frame(prm.frame_prefix, prm.odom_frame)
+        msg.child_frame_id = frame(prm.frame_prefix, prm.base_frame)
         p = msg.pose.pose
         p.position.x, p.position.y, p.position.z = (float(v) for v in s.position)
         qx, qy, qz, qw = quaternion_from_rpy(*rpy_from_rotation(s.rotation))
@@ -168,7 +170,7 @@ class VirtualTigerBug(Node):
             pitch += float(self._rng.normal(0.0, sd))
         msg = Imu()
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.header.frame_id = self.params.base_frame
+        msg.header.frame_id = frame(self.params.frame_prefix, self.params.base_frame)
         qx, qy, qz, qw = quaternion_from_rpy(roll, pitch, yaw)
         msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = qx, qy, qz, qw
         var = max(sd * sd, 1e-8)
