@@ -40,7 +40,7 @@ STANDIN = textwrap.dedent('''\
         time.sleep(0.05)
 ''')
 
-EXECUTABLES = {'tigerbug_driver': ['ssc32_driver', 'virtual_tigerbug'],
+EXECUTABLES = {'tigerbug_driver': ['ssc32_driver', 'virtual_tigerbug', 'state_publisher'],
                'tigerbug_control': ['gait_controller', 'posture_controller'],
                'tigerbug_teleop': ['teleop_keyboard']}
 
@@ -81,14 +81,17 @@ def test_dry_run_shows_ros2_run_command_lines_with_ros_args(prefix, tmp_path):
                          env=cli_env(prefix, tmp_path), capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     cmds = {line.split(': ', 1)[0]: shlex.split(line.split(': ', 1)[1]) for line in out.stdout.splitlines()}
-    assert list(cmds) == ['virtual_tigerbug', 'ssc32_driver', 'posture_controller', 'gait_controller']
+    assert list(cmds) == ['virtual_tigerbug', 'ssc32_driver', 'state_publisher', 'posture_controller',
+                          'gait_controller']
     gait = cmds['gait_controller']
     assert gait[0] == str(prefix / 'lib' / 'tigerbug_control' / 'gait_controller')
     assert gait[1] == '--ros-args'
     ros = gait[2:]
     assert ['-r', '__ns:=/bug1'] == ros[0:2]
-    assert ['--params-file', str(params)] == ros[2:4]
-    assert {'gait:=free', 'rate_hz:=40', 'use_sim_time:=false'} == {ros[i + 1] for i in range(4, len(ros), 2)}
+    assert ros[2] == '--params-file' and Path(ros[3]).name == 'params.yaml'   # the namespaced copy
+    assert {'gait:=free', 'rate_hz:=40', 'use_sim_time:=false', 'frame_prefix:=bug1/'} == {
+        ros[i + 1] for i in range(4, len(ros), 2)}
+    assert 'frame_prefix:=bug1/' not in cmds['ssc32_driver']      # it has no frames
     link = [a for a in cmds['virtual_tigerbug'] if a.startswith('port_link:=')][0].split(':=')[1]
     assert f'port:={link}' in cmds['ssc32_driver']
     assert 'rate_hz:=40' not in cmds['ssc32_driver']          # a per-node parameter stays on its node
@@ -121,16 +124,16 @@ def test_up_sim_starts_the_graph_waits_for_the_port_and_stops_on_sigint(prefix, 
     lines = []
     threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True).start()
     deadline = time.monotonic() + 30
-    while sum(line.rstrip().endswith(' up') for line in lines) < 4 and time.monotonic() < deadline:
+    while sum(line.rstrip().endswith(' up') for line in lines) < 5 and time.monotonic() < deadline:
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(30) == 0, ''.join(lines)
     text = ''.join(lines)
-    for name in ('virtual_tigerbug', 'ssc32_driver', 'posture_controller', 'gait_controller'):
+    for name in ('virtual_tigerbug', 'ssc32_driver', 'state_publisher', 'posture_controller', 'gait_controller'):
         assert f'[{name}]' in text and f'{name} shutting down' in text
     started = [line.split()[0] for line in (tmp_path / 'argv.log').read_text().splitlines()]
     assert started[0] == 'virtual_tigerbug'          # the driver only starts once the port exists
-    assert 'all 4 running nodes stopped cleanly' in text
+    assert 'all 5 running nodes stopped cleanly' in text
 
 
 def test_up_exits_non_zero_when_a_node_is_missing(prefix, tmp_path):
@@ -158,3 +161,48 @@ def test_run_resolves_and_execs_like_ros2_run(prefix, tmp_path):
     missing = subprocess.run(tigerbug_cmd('run', 'tigerbug_control', 'nope'), env=env, capture_output=True,
                              text=True, timeout=30)
     assert missing.returncode == 1 and "no executable 'nope'" in missing.stderr
+
+
+def test_remaps_and_a_parameter_file_under_a_namespace(prefix, tmp_path):
+    """-r goes to every node; plain node-name keys of --params name the nodes in the namespace
+    (rcl matches the fully qualified name: `gait_controller:` alone would set nothing under /bug1);
+    a key that matches no node is reported."""
+    import yaml
+    params = tmp_path / 'p.yaml'
+    params.write_text('gait_controller:\n  ros__parameters: {rate_hz: 40}\n'
+                      'gait_controler:\n  ros__parameters: {gait: wave}\n'
+                      '/**:\n  ros__parameters: {use_sim_time: false}\n')
+    warnings = []
+    specs = tigerbug_graph(sim=True, namespace='bug1', params_file=str(params), remaps=['cmd_vel:=/nav/cmd_vel'],
+                           workdir=str(tmp_path), ament_prefix_path=str(prefix), warn=warnings.append)
+    for spec in specs:
+        i = spec.command.index('cmd_vel:=/nav/cmd_vel')
+        assert spec.command[i - 1] == '-r'
+    used = yaml.safe_load((tmp_path / 'params.yaml').read_text())
+    assert used['/bug1/gait_controller'] == {'ros__parameters': {'rate_hz': 40}}
+    assert used['/**'] == {'ros__parameters': {'use_sim_time': False}}
+    assert len(warnings) == 1 and "'gait_controler' matches no node" in warnings[0]
+    with pytest.raises(ValueError, match='FROM:=TO'):
+        tigerbug_graph(sim=True, remaps=['cmd_vel=/x'], workdir=str(tmp_path), ament_prefix_path=str(prefix))
+    params.write_text('gait_controller: {rate_hz: 40}\n')            # no ros__parameters
+    with pytest.raises(ValueError, match='ros__parameters'):
+        tigerbug_graph(sim=True, params_file=str(params), workdir=str(tmp_path), ament_prefix_path=str(prefix))
+
+
+def test_robot_state_publisher_is_used_where_installed(prefix, tmp_path):
+    """A full Jazzy has robot_state_publisher: it gets the installed URDF and the frame prefix."""
+    import yaml
+    index = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages'
+    (index / 'robot_state_publisher').write_text('')
+    exe = prefix / 'lib' / 'robot_state_publisher' / 'robot_state_publisher'
+    exe.parent.mkdir(parents=True)
+    exe.write_text(STANDIN.format(python=sys.executable))
+    exe.chmod(0o755)
+    (prefix / 'share' / 'tigerbug_driver' / 'urdf').mkdir(parents=True)
+    (prefix / 'share' / 'tigerbug_driver' / 'urdf' / 'tigerbug.urdf').write_text('<robot name="tigerbug"/>')
+    specs = {s.name: s for s in tigerbug_graph(namespace='bug2', workdir=str(tmp_path),
+                                               ament_prefix_path=str(prefix))}
+    assert 'state_publisher' not in specs
+    cmd = specs['robot_state_publisher'].command
+    rsp = yaml.safe_load(Path(cmd[cmd.index('--params-file') + 1]).read_text())['/**']['ros__parameters']
+    assert rsp == {'robot_description': '<robot name="tigerbug"/>', 'frame_prefix': 'bug2/'}

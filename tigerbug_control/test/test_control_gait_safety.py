@@ -166,8 +166,11 @@ def test_integer_rate_parameters_validated_diagnostics(gait_controller, gait_che
 
 def test_invalid_start_parameters_fall_back_to_the_defaults(gait_controller):
     from rcl_interfaces.srv import GetParameters
-    node = gait_controller('standing_height:=0.14', 'stride_length:=0.1', stand=False)
+    node = gait_controller('standing_height:=0.14', 'stride_length:=0.1', 'ratehz:=20', stand=False)
     node.proc.wait_for_output(r'parameters rejected .*workspace.*; using the defaults', timeout=30.0)
+    # a name the node does not have (a typo) is said, not silently dropped
+    node.proc.wait_for_output(r"parameter 'ratehz' was given but gait_controller has no such parameter: "
+                              r"ignored; did you mean 'rate_hz'\?", timeout=10.0)
     node.wait_state('standing', timeout=30.0)
     req = GetParameters.Request(names=['standing_height', 'stride_length'])
     values = node.probe.call(GetParameters, 'gait_controller/get_parameters', req, timeout=20.0).values

@@ -108,7 +108,7 @@ def test_up_teleop_drives_the_virtual_robot_from_the_keyboard_and_q_stops_everyt
         assert x1 - x0 > 0.02, f'odom moved {x1 - x0:.4f} m'
         term.type('q')
         assert term.proc.wait(30) == 0, term.text[-3000:]
-        term.wait_for(r'all 4 running nodes stopped cleanly', timeout=10)
+        term.wait_for(r'all 5 running nodes stopped cleanly', timeout=10)
         # The terminal is back in its normal (cooked) mode.
         lflag = termios.tcgetattr(term.slave)[3]
         assert lflag & termios.ICANON and lflag & termios.ECHO

@@ -19,7 +19,7 @@ from tigerbug_msgs.msg import GaitState
 
 from tigerbug_testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
 
-NODES = ('virtual_tigerbug', 'ssc32_driver', 'posture_controller', 'gait_controller')
+NODES = ('virtual_tigerbug', 'ssc32_driver', 'state_publisher', 'posture_controller', 'gait_controller')
 
 
 def tigerbug_exe():
@@ -107,7 +107,7 @@ def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_dom
     assert took < 15.0, f'the graph took {took:.1f} s to stop'
     for name in NODES:
         assert re.search(rf'{name} stopped: exit status 0, [\d.]+ s after SIGINT', up.output), up.output
-    assert 'all 4 running nodes stopped cleanly' in up.output
+    assert 'all 5 running nodes stopped cleanly' in up.output
     assert not [pid for _, pid in pids(up) if alive(pid)]
     # every node's own output was shown with its name in front
     for name in NODES:
@@ -115,12 +115,17 @@ def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_dom
 
 
 def test_up_exits_non_zero_when_a_node_cannot_start(ros_domain, tmp_path):
-    """A parameter file rcl cannot parse: the nodes exit at start-up, the command gives up with 1."""
-    bad = tmp_path / 'bad.yaml'
-    bad.write_text('gait_controller: [this is not, a parameter file\n')
-    up = NodeProcess([tigerbug_exe(), 'up', '--sim', '--params', str(bad), '--max-restarts', '1'],
-                     env=ros_domain.env(), name='up')
+    """A node that exits at start-up (the driver refuses an unusable calibration): the command
+    gives up with 1. A parameter file that is not one is refused before anything starts."""
+    up = NodeProcess([tigerbug_exe(), 'up', '--sim', '-p', 'ssc32_driver:calibration:=/nonexistent.yaml',
+                      '--max-restarts', '1'], env=ros_domain.env(), name='up')
     assert up.proc.wait(90) == 1, up.output
     up.stop()
     assert 'could not start the graph' in up.output or 'could not start; giving up' in up.output
     assert not [pid for _, pid in pids(up) if alive(pid)]
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('gait_controller: [this is not, a parameter file\n')
+    up = NodeProcess([tigerbug_exe(), 'up', '--sim', '--params', str(bad)], env=ros_domain.env(), name='up')
+    assert up.proc.wait(30) == 1, up.output
+    up.stop()
+    assert f'tigerbug up: parameter file {bad}' in up.output and 'started' not in up.output

@@ -33,7 +33,11 @@ def _parser() -> argparse.ArgumentParser:
                     help='gait_controller `gait` (default: the node\'s, tripod)')
     up.add_argument('--teleop', action='store_true',
                     help='run teleop_keyboard in this terminal (the other nodes in the background)')
-    up.add_argument('--params', metavar='FILE', help='ROS parameter file passed to every node (--params-file)')
+    up.add_argument('--params', metavar='FILE', help='ROS parameter file passed to every node (--params-file); '
+                    'plain node-name keys (gait_controller:) apply under --namespace too; keys that match '
+                    'no node are reported')
+    up.add_argument('-r', '--remap', action='append', default=[], metavar='[NODE:]FROM:=TO',
+                    help='a remapping passed to every node (-r), e.g. -r cmd_vel:=/nav/cmd_vel')
     up.add_argument('--namespace', metavar='NS', help='namespace of every node and topic (-r __ns:=/NS)')
     up.add_argument('--record', metavar='DIR', help='also record the graph\'s topics to the bag DIR')
     up.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap', help='bag storage of --record')
@@ -139,13 +143,14 @@ def cmd_up(args) -> int:
     if args.teleop and not args.dry_run and not (sys.stdin.isatty() and sys.stdout.isatty()):
         return refuse('--teleop needs a terminal (it reads the keyboard): start it from one, or run '
                       '`tigerbug up` here and `tigerbug run tigerbug_teleop teleop_keyboard` in a terminal')
-    workdir = tempfile.mkdtemp(prefix='tigerbug-') if args.sim or args.teleop else None
+    workdir = tempfile.mkdtemp(prefix='tigerbug-')
+    generated = ('params.yaml', 'robot_state_publisher.yaml')
     try:
         try:
             specs = tigerbug_graph(sim=args.sim, port=args.port, gait=args.gait, teleop=args.teleop,
                                    params_file=args.params, namespace=args.namespace, record=args.record,
                                    params=args.param, record_storage=args.storage, workdir=workdir,
-                                   on_exit=args.on_exit)
+                                   on_exit=args.on_exit, remaps=args.remap)
         except (ExecutableNotFound, ValueError) as exc:
             return refuse(str(exc))
         if args.dry_run:
@@ -161,11 +166,15 @@ def cmd_up(args) -> int:
             if log is not None:
                 log.close()
     finally:
-        if workdir is not None:
+        for name in generated if not args.dry_run else ():     # a dry run's commands name them
             try:
-                os.rmdir(workdir)          # only if empty (a log stays)
+                os.unlink(os.path.join(workdir, name))
             except OSError:
                 pass
+        try:
+            os.rmdir(workdir)          # only if empty (a log stays)
+        except OSError:
+            pass
 
 
 def cmd_run(package: str, executable: str, args: list[str]) -> int:

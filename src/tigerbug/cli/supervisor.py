@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Iterable, Mapping, Sequence
 
-from ..ros.ament import find_executable
+from ..ros.ament import ExecutableNotFound, find_executable
 
 BACKOFF = (0.5, 1.0, 2.0, 4.0, 8.0)     # s before restart 1, 2, 3, ... (the last one repeats)
 SUPERVISOR = 'tigerbug'                 # the prefix of the supervisor's own lines
@@ -476,15 +476,80 @@ def parse_node_param(text: str) -> tuple[str | None, str, str]:
     return (node or None), name, value
 
 
+def parse_remap(text: str) -> str:
+    """``[NODE:]FROM:=TO`` as rcl takes it after ``-r``; ValueError if it is not one."""
+    left, sep, right = text.partition(':=')
+    if not sep or not left or not right or ' ' in text:
+        raise ValueError(f'remapping {text!r} is not FROM:=TO (e.g. cmd_vel:=/nav/cmd_vel)')
+    return text
+
+
+# Nodes with frames in their messages: they get frame_prefix under a namespace.
+FRAMED_NODES = ('virtual_tigerbug', 'state_publisher', 'robot_state_publisher', 'posture_controller',
+                'gait_controller', 'teleop_keyboard')
+
+
+def namespaced_params_file(path: str, namespace: str | None, nodes: Sequence[str], out: Path) -> tuple[Path, list[str]]:
+    """A copy of the parameter file ``path`` at ``out`` in which a plain node-name key
+    (``gait_controller:``) names that node in ``namespace`` (rcl matches keys against the fully
+    qualified node name, so under a namespace such a key would silently apply to nothing).
+    Returns (the file to pass, warnings: keys that match no node of the graph). ValueError if the
+    file is not a ROS parameter file."""
+    import fnmatch
+    import yaml
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'parameter file {path}: {exc}') from None
+    if not isinstance(data, dict) or not all(
+            isinstance(v, dict) and isinstance(v.get('ros__parameters'), dict) for v in data.values()):
+        raise ValueError(f'parameter file {path} is not NODE: {{ros__parameters: {{NAME: VALUE}}}} for each node')
+    ns = normalize_namespace(namespace) or ''
+    fqns = [f'{ns}/{n}' for n in nodes]
+    rewritten, warnings = {}, []
+    for key, value in data.items():
+        key = str(key)
+        full = key if key.startswith('/') else f'{ns}/{key}'
+        pattern = full.replace('**', '*')
+        if not any(fnmatch.fnmatchcase(f, pattern) for f in fqns):
+            warnings.append(f'parameter file {path}: {key!r} matches no node of the graph '
+                            f'({", ".join(fqns)}); its parameters apply to nothing')
+        rewritten[full] = value
+    out.write_text(yaml.safe_dump(rewritten, sort_keys=False))
+    return out, warnings
+
+
+def state_publisher_spec(node, ament_prefix_path: str | None, workdir: Path, prefix: str) -> NodeSpec:
+    """robot_state_publisher where it is installed (a full Jazzy), fed the installed URDF; else
+    the project's state_publisher, which publishes the same topics."""
+    from ..ros.ament import share_directory
+    try:
+        find_executable('robot_state_publisher', 'robot_state_publisher', ament_prefix_path)
+    except ExecutableNotFound:
+        return node('tigerbug_driver', 'state_publisher', {}, stage=1)
+    import yaml
+    urdf = share_directory('tigerbug_driver', ament_prefix_path) / 'urdf' / 'tigerbug.urdf'
+    params = workdir / 'robot_state_publisher.yaml'
+    params.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        'robot_description': urdf.read_text(), 'frame_prefix': prefix}}}))
+    return node('robot_state_publisher', 'robot_state_publisher', {}, stage=1,
+                ros_args=['--params-file', str(params)])
+
+
 def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | None = None,
                    teleop: bool = False, params_file: str | None = None, namespace: str | None = None,
                    record: str | None = None, params: Sequence[str] = (), workdir: str | None = None,
                    record_storage: str = 'mcap', ament_prefix_path: str | None = None,
-                   on_exit: str | None = None) -> list[NodeSpec]:
+                   on_exit: str | None = None, remaps: Sequence[str] = (),
+                   warn=None) -> list[NodeSpec]:
     """The NodeSpecs of `tigerbug up`, in start order. Raises ExecutableNotFound / ValueError.
 
     With ``sim`` the virtual TigerBug creates its SSC-32 pseudo-terminal at ``<workdir>/ssc32``
-    and the driver is pointed at it; otherwise the driver opens ``port`` (its default if None)."""
+    and the driver is pointed at it; otherwise the driver opens ``port`` (its default if None).
+    ``remaps`` (``[NODE:]FROM:=TO``) go to every node as ``-r``. Under ``namespace`` the framed
+    nodes get ``frame_prefix`` NS/ (unless given), and ``params_file`` is passed as a copy in
+    ``workdir`` whose plain node-name keys name the nodes in that namespace. ``warn(text)`` is
+    told what the parameter file sets for no node."""
     if sim and port:
         raise ValueError('--sim and --port exclude each other: the simulated robot has its own port')
     if gait is not None and gait not in GAITS:
@@ -493,18 +558,34 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
     for text in params:
         node, name, value = parse_node_param(text)
         per_node.setdefault(node, {})[name] = value
+    remaps = [parse_remap(r) for r in remaps]
+    if workdir is None:
+        import tempfile
+        workdir = tempfile.mkdtemp(prefix='tigerbug-')
+    ns = normalize_namespace(namespace)
+    prefix = ns.strip('/') + '/' if ns else ''
+    files: list[str] = []
+    if params_file:
+        names = (['virtual_tigerbug'] if sim else []) + [
+            'ssc32_driver', 'state_publisher', 'robot_state_publisher', 'posture_controller',
+            'gait_controller'] + (['teleop_keyboard'] if teleop else [])
+        path, warnings = namespaced_params_file(params_file, namespace, names, Path(workdir) / 'params.yaml')
+        files.append(str(path))
+        for text in warnings:
+            if warn is not None:
+                warn(text)
+            else:
+                print(f'tigerbug up: warning: {text}', file=sys.stderr)
 
     def node(package, executable, own: Mapping[str, object], **spec) -> NodeSpec:
-        merged = {**per_node.get(None, {}), **own, **per_node.get(executable, {})}
-        return ros_node(package, executable, namespace=namespace, params_file=params_file,
-                        params=merged, ament_prefix_path=ament_prefix_path, **spec)
+        framed = {'frame_prefix': prefix} if prefix and executable in FRAMED_NODES else {}
+        merged = {**framed, **per_node.get(None, {}), **own, **per_node.get(executable, {})}
+        return ros_node(package, executable, namespace=namespace, params_file=files[0] if files else None,
+                        params=merged, remaps=remaps, ament_prefix_path=ament_prefix_path, **spec)
 
     specs: list[NodeSpec] = []
     driver_params: dict[str, object] = {}
     if sim:
-        if workdir is None:
-            import tempfile
-            workdir = tempfile.mkdtemp(prefix='tigerbug-')
         link = str(Path(workdir) / 'ssc32')
         specs.append(node('tigerbug_driver', 'virtual_tigerbug', {'port_link': link},
                           stage=3, wait_for_path=link))
@@ -519,6 +600,7 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
             command += ['--namespace', normalize_namespace(namespace)]
         specs.append(NodeSpec('recorder', command, stage=4, restart=False))
     specs.append(node('tigerbug_driver', 'ssc32_driver', driver_params, stage=2))
+    specs.append(state_publisher_spec(node, ament_prefix_path, Path(workdir), prefix))
     specs.append(node('tigerbug_control', 'posture_controller', {}, stage=1))
     specs.append(node('tigerbug_control', 'gait_controller', {'gait': gait} if gait else {}, stage=1))
     if teleop:

@@ -101,6 +101,26 @@ class ParameterError(ValueError):
     """A start-up parameter value refused by a strict ParameterSet."""
 
 
+_ALWAYS = ('use_sim_time', 'start_type_description_service')
+
+
+def unknown_overrides(node, known) -> dict[str, str]:
+    """Parameter values given to ``node`` (a parameter file, ``-p``) that it does not declare:
+    name -> a hint ('; did you mean ...?' or ''). rclpy keeps such overrides without a word;
+    a typo in a parameter file would otherwise be silently ignored."""
+    import difflib
+    # rclpy keeps every override given at start-up here (there is no public accessor)
+    given = getattr(node, '_parameter_overrides', {}) or {}
+    declared = set(known) | set(_ALWAYS)
+    out = {}
+    for name in sorted(given):
+        if name in declared or name.startswith('qos_overrides.'):
+            continue
+        close = difflib.get_close_matches(name, sorted(known), n=1)
+        out[name] = f'; did you mean {close[0]!r}?' if close else ''
+    return out
+
+
 class ParameterSet:
     """The node's declared parameters; attribute access gives the current (coerced) values."""
 
@@ -128,6 +148,10 @@ class ParameterSet:
                 node.get_logger().error(f'{exc}; using the default {p.default!r}')
                 self._values[p.name] = p.default
         node.add_on_set_parameters_callback(self._on_set)
+        self.unknown = unknown_overrides(node, self._params)
+        for name, hint in self.unknown.items():
+            node.get_logger().warn(f'parameter {name!r} was given but {node.get_name()} has no such '
+                                   f'parameter: ignored{hint}')
 
     def __getattr__(self, name: str) -> Any:
         try:
