@@ -70,7 +70,7 @@ def _floats(text: str | None, default: tuple[float, float, float]) -> tuple[floa
     vals = tuple(float(v) for v in text.split())
     if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
         raise ValueError(f'expected three finite numbers, got {text!r}')
-    return vals  # type: ignore[return-value]
+    return vals[0], vals[1], vals[2]
 
 
 def _edge(j: Joint, r: np.ndarray, t: np.ndarray) -> Transform:
