@@ -26,6 +26,11 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
+  <!-- tigerbug.tune: `tigerbug tune`, gait-parameter optimisation (nevergrad; Dask for clusters) -->
+  <exec_depend>python3-nevergrad-pip</exec_depend>
+  <exec_depend>python3-dask-pip</exec_depend>
+  <exec_depend>python3-distributed-pip</exec_depend>
+
   <!-- test support (src/test_support/tigerbug_testing, not installed) and the code checks -->
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>

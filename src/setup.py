@@ -26,6 +26,7 @@ setup(
     license='MIT',
     extras_require={
         'tools': ['rosbags', 'matplotlib', 'scipy'],
+        'tune': ['nevergrad', 'dask', 'distributed', 'matplotlib'],     # tigerbug.tune (`tigerbug tune`)
         'test': ['pytest', 'pytest-timeout', 'hypothesis', 'ruff', 'mypy', 'import-linter'],
     },
     entry_points={

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / 'pyproject.toml'
 CORE = ROOT / 'src' / 'tigerbug'
 #: subpackages of tigerbug outside the core library
-NOT_CORE = {'ros', 'cli'}
+NOT_CORE = {'ros', 'cli', 'tune'}
 #: where import-linter finds the packages of this checkout (the sources, not an install)
 IMPORT_PATH = [ROOT / 'src', ROOT / 'src' / 'test_support', ROOT / 'tigerbug_control', ROOT / 'tigerbug_driver',
                ROOT / 'tigerbug_teleop']

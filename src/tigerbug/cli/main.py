@@ -7,6 +7,7 @@
     tigerbug report BAG [-o DIR]
     tigerbug demo [--short] [-o DIR]
     tigerbug experiment table3|table4|walks|priority|all [-o DIR] [--physics kinematic,mujoco]
+    tigerbug tune [-o DIR | --resume DIR] [--gait free|fixed] [--optimizer pso] [--scheduler tcp://HOST:8786] ...
 
 Thin: argument parsing only; the work is in tigerbug.cli.supervisor, .record, .report and .demo.
 """
@@ -89,6 +90,13 @@ def _parser() -> argparse.ArgumentParser:
     exp.add_argument('--workers', type=int, default=1, metavar='N', help='walks in N processes (default 1)')
     exp.add_argument('--quick', action='store_true', help='a small version of each experiment (seconds)')
     exp.add_argument('--quiet', action='store_true', help='no progress lines')
+
+    from ..tune.cli import add_arguments as tune_arguments
+    tune = sub.add_parser('tune', help='optimise gait parameters on the virtual TigerBug (PSO; local or Dask)',
+                          description='Particle-swarm (or other nevergrad) optimisation of the gait '
+                                      'parameters on the virtual TigerBug (thesis 6.3.2); writes a ROS '
+                                      'parameter file and a report. Ctrl-C stops, --resume continues.')
+    tune_arguments(tune)
     return p
 
 
@@ -126,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == 'demo':
         from .demo import main as demo_main
         return demo_main(output=args.output, short=args.short, gait=args.gait, progress=not args.quiet)
+    if args.command == 'tune':
+        from ..tune.cli import run as tune_run
+        return tune_run(args)
     return 2
 
 

@@ -1,0 +1,200 @@
+"""`tigerbug tune` core: the search space, the score, the journal, a whole (tiny) study on the
+kinematic body, and resume by replay of a journal cut short."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+
+import pytest
+
+from tigerbug.controller import ControllerConfig
+from tigerbug.tune import report as tune_report
+from tigerbug.tune.backend import SerialBackend
+from tigerbug.tune.cli import seed_list
+from tigerbug.tune.evaluate import INFEASIBLE, run, score
+from tigerbug.tune.journal import Journal
+from tigerbug.tune.space import FIXED, FREE, THESIS_BEST, config_with, refusal
+from tigerbug.tune.study import JOURNAL, STATE, Study, StudyConfig, StudyError
+
+TINY = dict(space='free', optimizer='pso', swarm=3, iterations=2, cycles=8, physics='kinematic',
+            seeds=[0], holdout_seeds=[1000, 1001], seed=5)
+
+
+def _ok(distance=0.1, falls=0, margin=0.02):
+    return {'distance': distance, 'falls': falls, 'min_margin': margin, 'sim_time': 2.0}
+
+
+def test_space_points_map_to_the_controller_configuration_and_its_checks():
+    p = FREE.point({'max_restrictedness': 0.95, 'step_length': 0.006, 'swing_distance': 0.06,
+                    'foot_height': 0.03, 'smoothing': 0.1})
+    cfg = FREE.config(p)
+    assert cfg.gait == 'free' and cfg.gait_params.max_restrictedness == 0.95
+    assert cfg.gait_params.step_length == 0.006 and cfg.gait_params.smoothing == 0.1
+    with pytest.raises(ValueError, match='outside'):
+        FREE.point({**p, 'swing_distance': 0.5})
+    with pytest.raises(ValueError, match='lacks'):
+        FREE.point({'step_length': 0.006})
+    # a fixed-gait point: the slowest swing is kept above the fastest one
+    f = FIXED.point({'gait': 'wave', 'step_length': 0.004, 'stride_length': 0.04, 'min_swing_time': 0.9 * 0.6,
+                     'foot_height': 0.02})
+    params = FIXED.parameters(f)
+    assert params['max_swing_time'] > params['min_swing_time']
+    assert refusal(params) is None
+    # what gait_controller refuses (validate_config) is refused here too, with its reason
+    assert 'workspace' in refusal({'stride_length': 0.12, 'foot_height': 0.08})
+    assert 'not gait_controller parameters' in refusal({'swing': 1.0})
+    assert config_with({'rate_hz': 20.0}).rate_hz == 20.0
+    coords = FREE.unit_coordinates(p)
+    assert all(0.0 <= c <= 1.0 for c in coords)
+
+
+def test_round_point_stays_in_bounds_and_keeps_four_digits():
+    d = {d.name: d.upper * (1 - 1e-9) for d in FREE.dimensions}
+    r = tune_report.round_point(FREE, d)
+    assert all(r[x.name] <= x.upper for x in FREE.dimensions)
+    r = tune_report.round_point(FREE, {**d, 'step_length': 0.0061234567})
+    assert r['step_length'] == 0.006123
+
+
+def test_score_distance_with_falls_and_instability_as_constraints():
+    s = score([_ok(0.3), _ok(0.1)])
+    assert s.feasible and s.fitness == pytest.approx(0.2) and s.loss == pytest.approx(-0.2)
+    fell = score([_ok(0.5, falls=1), _ok(0.5)])
+    assert not fell.feasible and fell.violation == 1.0 and fell.loss == INFEASIBLE + 1.0
+    unstable = score([_ok(0.5, margin=-0.004)])
+    assert unstable.violation == pytest.approx(0.4) and unstable.loss > s.loss
+    # every infeasible point ranks below every feasible one; the less violating above the more
+    assert score([_ok(-0.3)]).loss < unstable.loss < fell.loss
+    assert score([{'error': 'boom'}]).loss > fell.loss
+    # speed and margin objectives
+    assert score([_ok(0.4)], 'speed').fitness == pytest.approx(0.2)
+    m = score([_ok(0.05, margin=0.03)], 'margin', min_distance=0.1)
+    assert m.fitness == pytest.approx(0.03) and m.violation == pytest.approx(5.0)
+    with pytest.raises(ValueError):
+        score([_ok()], 'fastest')
+
+
+def test_seed_lists():
+    assert seed_list('0') == [0]
+    assert seed_list('1000-1003') == [1000, 1001, 1002, 1003]
+    assert seed_list('0, 10-11') == [0, 10, 11]
+    for bad in ('', 'x', '5-3', '-1'):
+        with pytest.raises(argparse.ArgumentTypeError):
+            seed_list(bad)
+
+
+def test_journal_drops_a_torn_last_line_and_keeps_the_rest(tmp_path):
+    path = tmp_path / 'j.jsonl'
+    j = Journal(path)
+    j.append({'a': 1})
+    j.append({'a': 2})
+    j.close()
+    with open(path, 'a') as f:
+        f.write('{"a": 3, "res')              # the process died mid-write
+    j = Journal(path)
+    assert [r['a'] for r in j] == [1, 2] and j.dropped == 1
+    j.append({'a': 4})
+    j.close()
+    assert [json.loads(line)['a'] for line in path.read_text().splitlines()] == [1, 2, 4]
+    path.write_text('not json\n')
+    with pytest.raises(ValueError, match='not a journal line'):
+        Journal(path)
+
+
+def test_a_walk_the_controller_refuses_is_an_error_result_not_an_exception():
+    out = run({'parameters': {**THESIS_BEST, 'stride_length': 0.12, 'foot_height': 0.08},
+               'physics': 'kinematic', 'terrain': 'flat', 'seed': 0, 'cycles': 5})
+    assert 'refused by gait_controller' in out['error'] and 'distance' not in out
+
+
+def test_study_config_is_validated():
+    StudyConfig(**TINY).validate()
+    for bad in (dict(swarm=0), dict(physics='webots'), dict(objective='x'), dict(seeds=[]),
+                dict(holdout_seeds=[0]), dict(optimizer='NoSuchOptimizer'), dict(rate_hz=500.0),
+                dict(space='legs')):
+        with pytest.raises((StudyError, ValueError)):
+            StudyConfig(**{**TINY, **bad}).validate()
+
+
+def _strip(records):
+    """Journal records without what depends on the run (wall time, worker)."""
+    out = []
+    for r in records:
+        res = {k: v for k, v in r['result'].items() if k not in ('wall', 'worker')}
+        out.append({**r, 'result': res})
+    return out
+
+
+def test_tiny_study_end_to_end_and_resume_from_a_journal_cut_short(tmp_path):
+    a = Study.create(tmp_path / 'a', StudyConfig(**TINY))
+    summary = a.run(SerialBackend())
+    a.close()
+    recs = [json.loads(line) for line in (tmp_path / 'a' / JOURNAL).read_text().splitlines()]
+    tune = [r for r in recs if r['kind'] == 'tune']
+    assert len(tune) == 2 * 3 * 2                       # pso + random, 3 x 2 candidates, 1 seed
+    assert {r['opt'] for r in tune} == {'pso', 'random'}
+    assert all(FREE.point(r['point']) for r in tune)
+    held = [r for r in recs if r['kind'] == 'holdout']
+    assert {r['set'] for r in held} == {'thesis', 'defaults', 'tuned', 'random'}
+    assert {r['seed'] for r in held} == {1000, 1001}
+    # the summary: convergence per iteration, the best, the comparison, the verdict
+    pso = summary['optimisers']['pso']
+    assert [g['gen'] for g in pso['iterations']] == [0, 1]
+    bests = [g['best'] for g in pso['iterations']]
+    assert bests[1] >= bests[0]                         # best so far never gets worse
+    assert all(0.0 < g['spread'] < 0.6 for g in pso['iterations'])
+    best = pso['best']
+    assert best['fitness'] == pso['iterations'][-1]['best'] and best['feasible']
+    comp = summary['comparison']
+    assert comp['tuned']['parameters']['rate_hz'] == 20.0
+    assert comp['thesis']['parameters']['max_restrictedness'] == 0.95
+    assert isinstance(summary['verdict']['beat'], bool) and summary['verdict']['text']
+    assert comp['thesis']['seed_invariant']             # kinematic on flat: seeds change nothing
+    assert 'seed changes nothing' in summary['verdict']['text']
+    # outputs
+    files = tune_report.write_outputs(tmp_path / 'a', a.config, FREE, summary, {'note': 'test'})
+    names = {f.name for f in files}
+    assert names == {'best_params.yaml', 'report.md', 'report.json', 'convergence.png'}
+    import yaml
+    doc = yaml.safe_load((tmp_path / 'a' / 'best_params.yaml').read_text())
+    params = doc[tune_report.NODE_KEY]['ros__parameters']
+    assert params['gait'] == 'free' and refusal({k: v for k, v in params.items()}) is None
+    assert params['max_linear_speed'] >= params['step_length'] * params['rate_hz'] - 1e-9
+    assert params['max_linear_speed'] >= ControllerConfig().max_linear_speed
+    md = (tmp_path / 'a' / 'report.md').read_text()
+    assert "thesis' best set" in md and '| 2 |' in md and summary['verdict']['text'] in md
+    data = json.loads((tmp_path / 'a' / 'report.json').read_text())
+    assert data['verdict']['beat'] == summary['verdict']['beat']
+    assert (tmp_path / 'a' / 'convergence.png').read_bytes()[:4] == b'\x89PNG'
+
+    # b: the same study, its journal cut after 5 walks (and a torn 6th line) -> resumed
+    (tmp_path / 'b').mkdir()
+    shutil.copy(tmp_path / 'a' / STATE, tmp_path / 'b' / STATE)
+    lines = (tmp_path / 'a' / JOURNAL).read_text().splitlines(keepends=True)
+    (tmp_path / 'b' / JOURNAL).write_text(''.join(lines[:5]) + lines[5][:40])
+    b = Study.open(tmp_path / 'b')
+    b.run(SerialBackend())
+    b.close()
+    assert b.walks_run == len(recs) - 5                 # the 5 saved walks were not run again
+    recs_b = [json.loads(line) for line in (tmp_path / 'b' / JOURNAL).read_text().splitlines()]
+    assert recs_b[:5] == recs[:5]
+    key = lambda r: json.dumps({k: v for k, v in r.items() if k != 'result'}, sort_keys=True)  # noqa: E731
+    assert sorted(_strip(recs_b), key=key) == sorted(_strip(recs), key=key)
+
+    # a journal of another configuration is refused, not mixed in
+    (tmp_path / 'c').mkdir()
+    state = json.loads((tmp_path / 'a' / STATE).read_text())
+    state['config']['seed'] = 6
+    (tmp_path / 'c' / STATE).write_text(json.dumps(state))
+    (tmp_path / 'c' / JOURNAL).write_text(''.join(lines[:3]))
+    c = Study.open(tmp_path / 'c')
+    with pytest.raises(StudyError, match='another configuration'):
+        c.run(SerialBackend())
+    c.close()
+    with pytest.raises(StudyError, match='holds a study already'):
+        Study.create(tmp_path / 'a', StudyConfig(**TINY))
+    with pytest.raises(StudyError, match='no study'):
+        Study.open(tmp_path / 'nothing')
+    assert math.isfinite(best['fitness'])

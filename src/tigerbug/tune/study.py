@@ -1,0 +1,436 @@
+"""A tuning study: the optimiser loop (nevergrad ask/tell), its parallel walks, its saved state,
+resume, and the held-out comparison at the end.
+
+Generations: each iteration asks every optimiser for ``swarm`` candidates (a PSO swarm, a CMA-ES
+population, ...; the random-search baseline draws as many), runs all their walks at once on the
+backend (terrains x seeds per candidate), and tells the losses back in the order asked. With the
+optimiser's random state seeded from ``seed`` the candidates are then a function of the
+configuration alone, which is how a study resumes: ``Study.open`` replays the journal -- the same
+candidates are asked again, each walk already in the journal is taken from it (checked to be the
+same point; a mismatch means the journal is not this study's) and only the missing walks run.
+Nothing finished is ever run twice; an interrupted study resumed to the end equals one never
+interrupted.
+
+After the last iteration the best feasible candidate (rounded to the parameter file's precision,
+``round_point``), the thesis' best set (5.3.2) and the defaults walk on the held-out seeds, which
+no candidate was tuned on (journalled too), and the outputs are written (``tigerbug.tune.report``).
+"""
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+from . import evaluate
+from .evaluate import OBJECTIVES, Score, score
+from .journal import Journal, write_json_atomic
+from .space import DEFAULTS, THESIS_BEST, SearchSpace, refusal, space_named
+
+STATE = 'study.json'
+JOURNAL = 'evaluations.jsonl'
+PHYSICS = ('mujoco', 'kinematic')
+#: ``--optimizer`` shortcuts; any other name is looked up in nevergrad's registry.
+SHORTCUTS = ('pso', 'cma', 'de', 'random')
+FORMAT = 1
+
+
+class StudyError(RuntimeError):
+    """A study that cannot be created, opened or continued (the message says why)."""
+
+
+class Interrupted(Exception):
+    """Ctrl-C (SIGINT) or SIGTERM stopped the study; every finished walk is saved."""
+
+    def __init__(self, saved: int):
+        super().__init__(f'stopped; {saved} walks saved')
+        self.saved = saved
+
+
+@dataclass
+class StudyConfig:
+    space: str = 'free'                 # tigerbug.tune.space.SPACES
+    optimizer: str = 'pso'              # SHORTCUTS or a nevergrad registry name
+    swarm: int = 30                     # candidates per iteration (PSO swarm size)
+    iterations: int = 30
+    cycles: int = 250                   # algorithm cycles per walk (Table 3: 250)
+    physics: str = 'mujoco'
+    terrains: list[str] = field(default_factory=lambda: ['flat'])
+    seeds: list[int] = field(default_factory=lambda: [0])
+    holdout_seeds: list[int] = field(default_factory=lambda: [1000, 1001, 1002, 1003, 1004])
+    objective: str = 'distance'
+    min_margin: float = 0.0             # m: smallest static stability margin allowed
+    min_distance: float = 0.0           # m: objective 'margin' only
+    baseline: bool = True               # a random search of the same budget beside it
+    seed: int = 0                       # the optimisers' random seed
+    rate_hz: float = 20.0               # algorithm cycles per second (gait_controller rate_hz)
+
+    def validate(self) -> None:
+        space_named(self.space)
+        for name, v in (('swarm', self.swarm), ('iterations', self.iterations), ('cycles', self.cycles)):
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise StudyError(f'{name} must be a positive integer, got {v!r}')
+        if self.physics not in PHYSICS:
+            raise StudyError(f'physics must be one of {", ".join(PHYSICS)}, got {self.physics!r}')
+        if self.objective not in OBJECTIVES:
+            raise StudyError(f'objective must be one of {", ".join(OBJECTIVES)}, got {self.objective!r}')
+        if not self.terrains or not all(isinstance(t, str) and t for t in self.terrains):
+            raise StudyError('terrains must be a non-empty list of terrain names')
+        for name, seeds in (('seeds', self.seeds), ('holdout_seeds', self.holdout_seeds)):
+            if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
+                raise StudyError(f'{name} must be a non-empty list of integers')
+            if len(set(seeds)) != len(seeds):
+                raise StudyError(f'{name} has duplicates: {seeds}')
+        shared = sorted(set(self.seeds) & set(self.holdout_seeds))
+        if shared:
+            raise StudyError(f'held-out seeds must not be tuning seeds; both have {shared}')
+        for name in ('min_margin', 'min_distance', 'rate_hz'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise StudyError(f'{name} must be a finite number, got {v!r}')
+        if not 1.0 <= self.rate_hz <= 200.0:
+            raise StudyError(f'rate_hz must be within gait_controller\'s 1..200 Hz, got {self.rate_hz}')
+        optimizer_factory(self.optimizer, self.swarm)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> 'StudyConfig':
+        known = set(cls.__dataclass_fields__)
+        unknown = set(data) - known
+        if unknown:
+            raise StudyError(f'unknown study settings: {", ".join(sorted(unknown))}')
+        values: dict[str, Any] = {k: (list(v) if isinstance(v, list) else v) for k, v in data.items()}
+        cfg = cls(**values)
+        cfg.validate()
+        return cfg
+
+    @property
+    def labels(self) -> list[str]:
+        """The optimisers of the study: the chosen one, then the random-search baseline."""
+        main = self.optimizer.lower() if self.optimizer.lower() in SHORTCUTS else self.optimizer
+        return [main, 'random'] if self.baseline and main != 'random' else [main]
+
+    @property
+    def budget(self) -> int:
+        return self.swarm * self.iterations
+
+
+def optimizer_factory(name: str, popsize: int) -> Callable:
+    """A nevergrad optimizer class/configuration for ``name`` (called with parametrization,
+    budget, num_workers)."""
+    import nevergrad as ng
+    key = name.lower()
+    if key == 'pso':
+        return ng.families.ConfPSO(popsize=popsize)
+    if key == 'cma':
+        return ng.families.ParametrizedCMA(popsize=popsize)
+    if key == 'de':
+        return ng.families.DifferentialEvolution(popsize=popsize)
+    if key == 'random':
+        return ng.optimizers.RandomSearch
+    if name in ng.optimizers.registry:
+        return ng.optimizers.registry[name]
+    raise StudyError(f'unknown optimizer {name!r}: use {", ".join(SHORTCUTS)} or a nevergrad '
+                     f'optimizer name (e.g. NGOpt, TwoPointsDE, RealSpacePSO)')
+
+
+@dataclass
+class _Job:
+    key: tuple
+    record: dict                # the journal record without 'result'
+    parameters: dict            # gait_controller parameters of the walk
+    invalid: str | None = None  # the controller refuses the point: no walk, an error result
+
+
+class Progress:
+    """Progress while a study runs: a live line on a terminal, a line per iteration otherwise."""
+
+    def __init__(self, enabled: bool = True, stream=None):
+        self.stream = stream or sys.stdout
+        self.enabled = enabled
+        self.tty = enabled and hasattr(self.stream, 'isatty') and self.stream.isatty()
+        self._last = 0.0
+        self._live = False
+
+    def line(self, text: str) -> None:
+        if not self.enabled:
+            return
+        if self._live:
+            self.stream.write('\r\033[K')
+            self._live = False
+        self.stream.write(text + '\n')
+        self.stream.flush()
+
+    def live(self, text: str) -> None:
+        if not self.tty:
+            return
+        now = time.monotonic()
+        if now - self._last > 0.1:
+            self.stream.write('\r\033[K' + text)
+            self.stream.flush()
+            self._live = True
+            self._last = now
+
+
+class Study:
+    """A study directory: its configuration, its journal, and the loop that fills it."""
+
+    def __init__(self, directory: Path, config: StudyConfig, journal: Journal):
+        self.directory = directory
+        self.config = config
+        self.space: SearchSpace = space_named(config.space)
+        self.journal = journal
+        self.done: dict[tuple, dict] = {}
+        for rec in journal:
+            self.done[_key(rec)] = rec
+        self.walks_run = 0              # walks run by this process (not taken from the journal)
+        self.started = time.monotonic()
+
+    # ---- create / open ----
+    @classmethod
+    def create(cls, directory, config: StudyConfig) -> 'Study':
+        directory = Path(directory)
+        config.validate()
+        if (directory / STATE).exists():
+            raise StudyError(f'{directory} holds a study already: continue it with --resume {directory}')
+        directory.mkdir(parents=True, exist_ok=True)
+        import nevergrad
+        write_json_atomic(directory / STATE, {'format': FORMAT, 'created': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
+                                             'nevergrad': nevergrad.__version__, 'config': config.to_dict()})
+        return cls(directory, config, Journal(directory / JOURNAL))
+
+    @classmethod
+    def open(cls, directory) -> 'Study':
+        import json
+        directory = Path(directory)
+        path = directory / STATE
+        if not path.exists():
+            raise StudyError(f'no study in {directory} (no {STATE})')
+        try:
+            state = json.loads(path.read_text())
+            if state.get('format') != FORMAT:
+                raise StudyError(f'{path}: unknown format {state.get("format")!r}')
+            config = StudyConfig.from_dict(state['config'])
+        except (StudyError, ValueError, KeyError, TypeError, AttributeError) as exc:
+            raise StudyError(f'{path} is not a readable study state: {exc}') from None
+        import nevergrad
+        if state.get('nevergrad') != nevergrad.__version__:
+            raise StudyError(f'{directory} was made with nevergrad {state.get("nevergrad")}; this is '
+                             f'{nevergrad.__version__}, whose candidates may differ: resume it there')
+        try:
+            journal = Journal(directory / JOURNAL)
+        except ValueError as exc:
+            raise StudyError(str(exc)) from None
+        return cls(directory, config, journal)
+
+    def close(self) -> None:
+        self.journal.close()
+
+    # ---- the loop ----
+    def optimisers(self) -> list[tuple[str, Any]]:
+        cfg = self.config
+        out = []
+        for n, label in enumerate(cfg.labels):
+            factory = optimizer_factory(label, cfg.swarm)
+            out.append((label, factory(self.space.parametrization(cfg.seed + n), budget=cfg.budget,
+                                       num_workers=cfg.swarm)))
+        return out
+
+    def run(self, backend, progress: Progress | None = None) -> dict:
+        """Run (or continue) the study to its end: iterations, then the held-out comparison.
+        Returns the summary (``tigerbug.tune.report.summarise``). Raises Interrupted on Ctrl-C."""
+        from .report import round_point
+        progress = progress or Progress(False)
+        cfg = self.config
+        opts = self.optimisers()
+        walks_per = len(cfg.terrains) * len(cfg.seeds)
+        total = cfg.iterations * cfg.swarm * len(opts) * walks_per
+        progress.line(f'study {self.directory}: {cfg.space} gait, {cfg.optimizer} x{cfg.swarm} for '
+                      f'{cfg.iterations} iterations{" + random-search baseline" if len(opts) > 1 else ""}, '
+                      f'{cfg.cycles}-cycle walks on {cfg.physics} ({", ".join(cfg.terrains)}; seeds '
+                      f'{_seeds(cfg.seeds)}), objective {cfg.objective}; {total} walks on '
+                      f'{backend.description}' + (f'; {len(self.done)} walks saved already' if self.done else ''))
+        best: dict[str, Score | None] = {label: None for label, _ in opts}
+        for g in range(cfg.iterations):
+            asked = {label: [opt.ask() for _ in range(cfg.swarm)] for label, opt in opts}
+            jobs = []
+            for label, cands in asked.items():
+                for i, cand in enumerate(cands):
+                    point = self.space.point(cand.value)
+                    jobs += self._jobs('tune', {'opt': label, 'index': g * cfg.swarm + i, 'gen': g},
+                                       point, self.walk_parameters(point), cfg.seeds)
+            results = self._evaluate(jobs, backend, progress, f'iteration {g + 1}/{cfg.iterations}')
+            text = []
+            for label, opt in opts:
+                for i, cand in enumerate(asked[label]):
+                    index = g * cfg.swarm + i
+                    sc = self._score([results[('tune', label, index, t, s)]
+                                      for t in cfg.terrains for s in cfg.seeds])
+                    opt.tell(cand, sc.loss)
+                    held = best[label]
+                    if held is None or sc.loss < held.loss:
+                        best[label] = sc
+                b = best[label]
+                text.append(f'{label} best {_fitness_text(b, cfg.objective)}')
+            progress.line(f'iteration {g + 1:3d}/{cfg.iterations}: ' + '; '.join(text) + self._rate_text())
+
+        summary_tune = self.tune_summary()
+        tuned = summary_tune['optimisers'][cfg.labels[0]]['best']
+        rate = {'rate_hz': float(cfg.rate_hz)}
+        sets = [('thesis', {**THESIS_BEST, **rate}), ('defaults', {**DEFAULTS[cfg.space], **rate})]
+        if tuned is not None:
+            sets.append(('tuned', self.walk_parameters(round_point(self.space, tuned['point']))))
+        if len(cfg.labels) > 1:
+            rb = summary_tune['optimisers'][cfg.labels[1]]['best']
+            if rb is not None:
+                sets.append(('random', self.walk_parameters(round_point(self.space, rb['point']))))
+        jobs = []
+        for name, params in sets:
+            jobs += self._jobs('holdout', {'set': name}, params, params, cfg.holdout_seeds)
+        self._evaluate(jobs, backend, progress, 'held-out seeds')
+        return self.summary()
+
+    def walk_parameters(self, point: Mapping[str, Any]) -> dict:
+        """The gait_controller parameters a candidate walks with: the space's, and the rate."""
+        return {**self.space.parameters(point), 'rate_hz': float(self.config.rate_hz)}
+
+    def _jobs(self, kind: str, base: dict, point: dict, parameters: dict, seeds: Sequence[int]) -> list[_Job]:
+        invalid = refusal(parameters)
+        jobs = []
+        for t in self.config.terrains:
+            for s in seeds:
+                rec = {'kind': kind, **base, 'point': point, 'terrain': t, 'seed': s}
+                jobs.append(_Job(_key(rec), rec, parameters, invalid))
+        return jobs
+
+    def _score(self, runs: Sequence[Mapping]) -> Score:
+        cfg = self.config
+        return score([r['result'] for r in runs], cfg.objective, cfg.min_margin, cfg.min_distance)
+
+    def _evaluate(self, jobs: list[_Job], backend, progress: Progress, what: str) -> dict[tuple, dict]:
+        """Every job's journal record (with ``result``): from the journal, else run and saved."""
+        cfg = self.config
+        out: dict[tuple, dict] = {}
+        todo: list[_Job] = []
+        for job in jobs:
+            rec = self.done.get(job.key)
+            if rec is not None:
+                if not _same_point(rec.get('point'), job.record['point']):
+                    raise StudyError(
+                        f'{self.directory / JOURNAL}: walk {job.key} was saved with the point '
+                        f'{rec.get("point")}, this study asks {job.record["point"]}: the journal '
+                        f'belongs to another configuration or nevergrad version')
+                out[job.key] = rec
+            elif job.invalid is not None:
+                out[job.key] = self._save(job, {'error': f'refused by gait_controller: {job.invalid}',
+                                                'wall': 0.0, 'worker': ''})
+            else:
+                todo.append(job)
+        if not todo:
+            return out
+        handles = {}
+        for job in todo:
+            task = {'parameters': job.parameters, 'physics': cfg.physics, 'terrain': job.record['terrain'],
+                    'seed': job.record['seed'], 'cycles': cfg.cycles}
+            handles[backend.submit(evaluate.run, task)] = job
+        n = 0
+        try:
+            for handle, result in backend.as_completed(list(handles)):
+                job = handles.pop(handle)
+                out[job.key] = self._save(job, result)
+                n += 1
+                progress.live(f'{what}: {n}/{len(todo)} walks{self._rate_text()}')
+        except KeyboardInterrupt:
+            self._drain(backend, handles, progress)
+            raise Interrupted(len(self.journal)) from None
+        return out
+
+    def _drain(self, backend, handles: dict, progress: Progress) -> None:
+        """After a Ctrl-C: drop the walks not started, save those that finish (a second Ctrl-C
+        abandons them)."""
+        backend.cancel()
+        running = [h for h in backend.running() if h in handles]
+        if not running:
+            return
+        progress.line(f'stopping: waiting for {len(running)} running walk(s) to finish '
+                      f'(Ctrl-C again to drop them)')
+        try:
+            for handle, result in backend.as_completed(running):
+                self._save(handles.pop(handle), result)
+        except KeyboardInterrupt:
+            pass
+
+    def _save(self, job: _Job, result: dict) -> dict:
+        rec = {**job.record, 'result': result}
+        self.journal.append(rec)
+        self.done[job.key] = rec
+        if result.get('worker'):
+            self.walks_run += 1
+        return rec
+
+    def _rate_text(self) -> str:
+        wall = time.monotonic() - self.started
+        if self.walks_run == 0 or wall <= 0:
+            return ''
+        return f' ({self.walks_run / wall:.1f} walks/s)'
+
+    # ---- results ----
+    def tune_summary(self) -> dict:
+        from .report import summarise_tuning
+        return summarise_tuning(self.config, self.space, self.journal.records)
+
+    def summary(self) -> dict:
+        from .report import summarise
+        return summarise(self.config, self.space, self.journal.records)
+
+
+def _key(rec: Mapping) -> tuple:
+    if rec.get('kind') == 'holdout':
+        return ('holdout', rec.get('set'), rec.get('terrain'), rec.get('seed'))
+    return ('tune', rec.get('opt'), rec.get('index'), rec.get('terrain'), rec.get('seed'))
+
+
+def _same_point(a: Any, b: Mapping) -> bool:
+    if not isinstance(a, dict) or set(a) != set(b):
+        return False
+    for k, v in b.items():
+        w = a[k]
+        if isinstance(v, float) and isinstance(w, (int, float)) and not isinstance(w, bool):
+            if not math.isclose(v, w, rel_tol=1e-12, abs_tol=1e-15):
+                return False
+        elif v != w:
+            return False
+    return True
+
+
+def _seeds(seeds: Sequence[int]) -> str:
+    return ','.join(str(s) for s in seeds)
+
+
+def _fitness_text(sc: Score | None, objective: str) -> str:
+    if sc is None:
+        return '-'
+    if not sc.feasible:
+        return f'none feasible (violation {sc.violation:.2f})'
+    if objective == 'distance':
+        return f'{sc.fitness * 100:.1f} cm'
+    if objective == 'speed':
+        return f'{sc.fitness * 100:.2f} cm/s'
+    return f'margin {sc.fitness * 1000:.1f} mm'
+
+
+def install_sigterm():
+    """SIGTERM stops a study like Ctrl-C (a batch system's kill): finished walks stay saved.
+    Returns the previous handler."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+    return signal.signal(signal.SIGTERM, handler)
+
+
+__all__ = ['Study', 'StudyConfig', 'StudyError', 'Interrupted', 'Progress', 'optimizer_factory',
+           'install_sigterm', 'PHYSICS', 'SHORTCUTS']
