@@ -26,7 +26,7 @@ def _walks(directory: Path) -> dict:
     for line in (directory / JOURNAL).read_text().splitlines():
         r = json.loads(line)
         key = (r['kind'], r.get('opt'), r.get('index'), r.get('set'), r['terrain'], r['seed'])
-        out[key] = (r['point'], {k: v for k, v in r['result'].items() if k not in ('wall', 'worker')},
+        out[key] = (r['point'], {k: v for k, v in r['result'].items() if k not in ('wall', 'cpu', 'worker')},
                     r['result']['worker'])
     return out
 

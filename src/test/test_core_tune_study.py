@@ -122,7 +122,7 @@ def _strip(records):
     """Journal records without what depends on the run (wall time, worker)."""
     out = []
     for r in records:
-        res = {k: v for k, v in r['result'].items() if k not in ('wall', 'worker')}
+        res = {k: v for k, v in r['result'].items() if k not in ('wall', 'cpu', 'worker')}
         out.append({**r, 'result': res})
     return out
 

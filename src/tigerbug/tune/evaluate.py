@@ -36,9 +36,10 @@ _ERROR_VIOLATION = 10.0
 
 def run(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one walk: ``task`` has ``parameters`` (gait_controller parameters), ``physics``,
-    ``terrain``, ``seed``, ``cycles``. Returns the walk's metrics (see ``metrics``) plus
-    ``wall`` (s) and ``worker`` (host:pid); ``error`` (str) instead of metrics if it failed."""
-    t0 = time.perf_counter()
+    ``terrain``, ``seed``, ``cycles``. Returns the walk's metrics (see ``metrics``) plus ``wall``
+    and ``cpu`` (s of wall-clock and of this process' CPU time: on a shared machine they differ)
+    and ``worker`` (host:pid); ``error`` (str) instead of metrics if it failed."""
+    t0, c0 = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {'worker': f'{socket.gethostname()}:{os.getpid()}'}
     try:
         out.update(walk(task['parameters'], physics=task['physics'], terrain=task['terrain'],
@@ -46,6 +47,7 @@ def run(task: Mapping[str, Any]) -> dict[str, Any]:
     except Exception as exc:            # a refused point or a failed walk: infeasible, not fatal
         out['error'] = f'{type(exc).__name__}: {exc}'
     out['wall'] = time.perf_counter() - t0
+    out['cpu'] = time.process_time() - c0
     return out
 
 
@@ -63,7 +65,7 @@ def walk(parameters: Mapping[str, Any], *, physics: str, terrain: str, seed: int
     config = config_with(parameters)
     params = config.effective_gait_params()
     result = run_walk(config.gait, params, BodyStep(params.step_length, 0.0, 0.0), cycles=cycles,
-                      physics=physics, terrain=None if terrain == 'flat' else terrain, seed=seed,
+                      physics=physics, terrain=terrain, seed=seed,
                       rate_hz=config.rate_hz, traces=False)
     out = metrics(result)
     out['sim_time'] = cycles / config.rate_hz
