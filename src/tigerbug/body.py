@@ -75,6 +75,28 @@ class BodyPose:
     def is_finite(self) -> bool:
         return all(math.isfinite(v) for v in (self.x, self.y, self.z, self.roll, self.pitch, self.yaw))
 
+    def as_tuple(self) -> tuple[float, float, float, float, float, float]:
+        """(x, y, z, roll, pitch, yaw): the pose as a vector (``BodyPose(*v)`` builds it back)."""
+        return (self.x, self.y, self.z, self.roll, self.pitch, self.yaw)
+
+    def as_array(self) -> np.ndarray:
+        """``as_tuple`` as a (6,) array."""
+        return np.array(self.as_tuple())
+
+    def blend(self, other: 'BodyPose', w: float) -> 'BodyPose':
+        """The pose a fraction ``w`` of the way from this one to ``other``, componentwise."""
+        return BodyPose(self.x + (other.x - self.x) * w, self.y + (other.y - self.y) * w,
+                        self.z + (other.z - self.z) * w, self.roll + (other.roll - self.roll) * w,
+                        self.pitch + (other.pitch - self.pitch) * w, self.yaw + (other.yaw - self.yaw) * w)
+
+    def scaled(self, w: float) -> 'BodyPose':
+        """Every component times ``w`` (the neutral pose blended towards this one)."""
+        return BodyPose(self.x * w, self.y * w, self.z * w, self.roll * w, self.pitch * w, self.yaw * w)
+
+    def raised(self, dz: float) -> 'BodyPose':
+        """The same pose ``dz`` m higher."""
+        return BodyPose(self.x, self.y, self.z + dz, self.roll, self.pitch, self.yaw)
+
     def compose(self, delta: 'BodyPose') -> 'BodyPose':
         """Apply a differential move given in the current body frame (5.2.1: changes are made
         with respect to the current posture, so motions compound, Figure 18)."""
@@ -92,4 +114,5 @@ class BodyPose:
         return np.asarray(feet_body) @ self.rotation.T + self.translation
 
 
+#: The neutral pose (zero translation and rotation): the body as the feet's frame has it.
 NEUTRAL = BodyPose()

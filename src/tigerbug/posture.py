@@ -57,10 +57,6 @@ class PostureOutput:
     imu_fresh: bool = False
 
 
-def _vec(p: BodyPose) -> np.ndarray:
-    return np.array([p.x, p.y, p.z, p.roll, p.pitch, p.yaw])
-
-
 class LowPass:
     """First-order low-pass y' = (x - y) / tau, exact for a step held over dt."""
 
@@ -99,7 +95,7 @@ class Reach:
         (pose, limited). ``start`` is assumed reachable (if it is not, it is returned)."""
         if self.ok(target):
             return target, False
-        a, b = _vec(start), _vec(target)
+        a, b = start.as_array(), target.as_array()
         if not self.ok(start):
             return start, True
         lo, hi = 0.0, 1.0
@@ -171,7 +167,7 @@ class PostureController:
             c = c - np.clip(c, -p.max_rate * dt, p.max_rate * dt)        # fade out
         wanted = BodyPose(cmd.x, cmd.y, cmd.z, cmd.roll + c[0], cmd.pitch + c[1], cmd.yaw)
         # rate limit from the last output
-        cur, tgt = _vec(self.output), _vec(wanted)
+        cur, tgt = self.output.as_array(), wanted.as_array()
         d = tgt - cur
         d[:3] = np.clip(d[:3], -p.max_linear_rate * dt, p.max_linear_rate * dt)
         d[3:] = np.clip(d[3:], -p.max_rate * dt, p.max_rate * dt)

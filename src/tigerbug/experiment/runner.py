@@ -198,7 +198,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     for i in range(n_rise):
         w = _cosine((i + 1) / n_rise)
         feet = rest + (stand - rest) * w
-        body.step(inverse_kinematics(BodyPose(*(np.array(_vec(pose)) * w)).feet_in_body(feet)).angles, dt)
+        body.step(inverse_kinematics(pose.scaled(w).feet_in_body(feet)).angles, dt)
     n_lift = max(1, int(round(0.25 * rate_hz)))
     for i in range(n_lift):
         feet = stand + (start_feet - stand) * _cosine((i + 1) / n_lift)
@@ -354,10 +354,6 @@ def _sequence(modes: np.ndarray) -> tuple[list[int], list[int]]:
     change = np.flatnonzero(np.diff(masks)) + 1
     starts = np.concatenate([[0], change])
     return support_sequence(masks[starts].tolist(), starts.tolist())
-
-
-def _vec(p: BodyPose) -> tuple[float, ...]:
-    return (p.x, p.y, p.z, p.roll, p.pitch, p.yaw)
 
 
 def _wrap(a: float) -> float:
