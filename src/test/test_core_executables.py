@@ -1,4 +1,4 @@
-"""Every executable of INTERFACE.md is installed where `ros2 run` looks for it and starts and stops
+"""Every executable of docs/interface.md is installed where `ros2 run` looks for it and starts and stops
 cleanly on SIGINT; the `tigerbug` command is on PATH."""
 import os
 import pty

@@ -68,7 +68,7 @@ def pulses_of(names, angles):
 
 
 def test_connect_sequence_first_move_without_t_then_only_changes(rig):
-    assert rig.emu.received.startswith(b'\x1b\rVER\r')     # SSC32.md 5.9
+    assert rig.emu.received.startswith(b'\x1b\rVER\r')     # ssc32.md §3.1
     assert rig.driver.status()['version'] == 'SSC32-V2.03XE'
     assert rig.driver.set_targets(JOINT_NAMES, ZERO) is None
     (first, t), = rig.wait_moves(1)

@@ -1,4 +1,4 @@
-"""The SSC-32 emulator against the acceptance list of SSC32.md 7.7, through pyserial on its pty."""
+"""The SSC-32 emulator against the board's behaviour in docs/ssc32.md (§2, §4), through pyserial on its pty."""
 import os
 import time
 

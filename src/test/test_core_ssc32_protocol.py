@@ -1,4 +1,4 @@
-"""SSC-32 command encoding (SSC32.md 1.2, 2.2, 4)."""
+"""SSC-32 command encoding (docs/ssc32.md §1, §2.3, §2.6)."""
 import pytest
 
 from tigerbug.ssc32 import protocol as p
@@ -7,8 +7,8 @@ from tigerbug.ssc32 import protocol as p
 def test_group_move_is_compact_with_t_at_the_end_and_cr():
     line = p.group_move({0: 1500, 10: 1470, 25: 1950}, time_ms=20)
     assert line == b'#0P1500#10P1470#25P1950T20\r'
-    assert b'\n' not in line                       # LF does not end a command (1.1)
-    assert line.index(b'T') > line.rindex(b'#')    # a T before the first servo is lost (1.2)
+    assert b'\n' not in line                       # LF does not end a command (§2.1)
+    assert line.index(b'T') > line.rindex(b'#')    # a T before the first servo is lost (§2.3)
 
 
 def test_group_move_without_time_and_with_speeds():

@@ -1,5 +1,5 @@
 """The URDF's kinematic chain (parsed as XML, composed with numpy) puts every foot where the
-core's forward kinematics (Eq. A2) does; names and limits are INTERFACE.md's / Table 1's; the
+core's forward kinematics (Eq. A2) does; names and limits are docs/interface.md's / Table 1's; the
 committed tigerbug_driver/urdf/tigerbug.urdf is what the generator makes."""
 import math
 import xml.etree.ElementTree as ET

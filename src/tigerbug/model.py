@@ -7,8 +7,8 @@ Sources (thesis "Omnidirectional Control of the Hexapod Robot TigerBug", RIT 201
   Table B1  SSC-32 pin of each servo
   Table B2  centre / max / min pulse width of each servo
   Eq. B1    PWM = 286.48 * theta + centre
-The DH zero offsets are not in the thesis: ../shared/INTERFACE.md fixes them so that every servo at
-its centre is the standing pose (theta3 = ankle + pi/2).
+The DH zero offsets are not in the thesis: the project fixes them so that every servo at its centre
+is the standing pose (theta3 = ankle + pi/2); docs/model.md says why.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ LEGS = tuple(range(1, LEG_COUNT + 1))
 
 
 def joint_name(leg: int, joint: str) -> str:
-    """ROS joint name of a servo, e.g. ``leg3_knee`` (INTERFACE.md)."""
+    """ROS joint name of a servo, e.g. ``leg3_knee`` (docs/interface.md)."""
     return f'leg{leg}_{joint}'
 
 
@@ -71,7 +71,7 @@ class RobotModel:
     # Table 1, radians: (hip, knee, ankle).
     joint_limits: tuple[JointLimit, JointLimit, JointLimit] = (
         JointLimit(-1.05, 1.05), JointLimit(-0.785, 0.785), JointLimit(-0.785, 0.785))
-    # DH variable = servo angle + zero offset (INTERFACE.md): theta1, theta2, theta3.
+    # DH variable = servo angle + zero offset (docs/model.md): theta1, theta2, theta3.
     zero_offsets: tuple[float, float, float] = (0.0, 0.0, math.pi / 2)
     # Eq. B1 slope, microseconds per radian.
     pwm_per_rad: float = 286.48
@@ -128,5 +128,5 @@ class RobotModel:
 #: The robot as built in the thesis.
 TIGERBUG = RobotModel()
 
-#: Servo angles of the standing pose: every servo at its centre (INTERFACE.md).
+#: Servo angles of the standing pose: every servo at its centre (docs/model.md).
 STANDING_ANGLES = np.zeros((LEG_COUNT, 3))

@@ -5,7 +5,7 @@
 
 Links: ``base_link`` (the body plate, radius D of Table C1) and per leg k ``leg<k>_coxa``,
 ``leg<k>_femur``, ``leg<k>_tibia`` (L1, L2, L3 of Table C1) and a fixed ``leg<k>_foot`` at the foot
-tip. Joints ``leg<k>_hip``, ``leg<k>_knee``, ``leg<k>_ankle`` (INTERFACE.md names) are revolute about
+tip. Joints ``leg<k>_hip``, ``leg<k>_knee``, ``leg<k>_ankle`` (docs/interface.md names) are revolute about
 their frame's z with the Table 1 limits and the RS-1270 servo's torque and speed (thesis 2.2.2:
 486 oz-in, 545.5 deg/s). The link frames are the DH frames of Table 2: each joint's origin is the
 previous row's Trans(x, a) Rot(x, alpha) followed by the joint's zero offset Rot(z, offset), so a

@@ -3,7 +3,7 @@ parameters against the reachable workspace (so a command is scaled down, never s
 
 The reachable set is whatever the closed-form inverse kinematics reaches exactly inside the
 Table 1 limits (``tigerbug.kinematics.inverse_kinematics``). At the servo-centre stance all six
-legs can stroke about +-58 mm together in x and in y (INTERFACE.md, "Why these zero offsets").
+legs can stroke about +-58 mm together in x and in y (docs/model.md, "The zero offsets, and why").
 """
 from __future__ import annotations
 

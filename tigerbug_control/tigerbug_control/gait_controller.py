@@ -1,4 +1,4 @@
-"""gait_controller: cmd_vel + body_pose -> joint_targets, at rate_hz (INTERFACE.md).
+"""gait_controller: cmd_vel + body_pose -> joint_targets, at rate_hz (docs/interface.md).
 
 A thin node around ``tigerbug.controller.Controller`` (the ROS-free core): parameters, topics,
 services and a wall-clock timer. Subscribes `cmd_vel` (geometry_msgs/Twist, or TwistStamped with

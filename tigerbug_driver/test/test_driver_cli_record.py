@@ -1,7 +1,7 @@
 """`tigerbug record`: a real rosbag2 bag, read back with rosbags, every topic and count intact.
 
 The recorder runs as the installed `tigerbug` command in its own process; a probe node publishes
-on every INTERFACE.md topic (imu best-effort, as sensor drivers do) and the bag is read back with
+on every topic of docs/interface.md (imu best-effort, as sensor drivers do) and the bag is read back with
 rosbags' AnyReader *without* a type store of our own: only the definitions embedded in the bag.
 """
 import json

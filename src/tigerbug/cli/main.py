@@ -63,7 +63,7 @@ def _parser() -> argparse.ArgumentParser:
     rec = sub.add_parser('record', help='record topics to a rosbag2 bag (mcap or sqlite3)')
     rec.add_argument('bag', metavar='DIR', help='the bag directory to create (must not exist)')
     rec.add_argument('topics', nargs='*', metavar='TOPIC',
-                     help='topics (NAME or NAME:pkg/msg/Type); default: every topic of INTERFACE.md')
+                     help='topics (NAME or NAME:pkg/msg/Type); default: every topic of the TigerBug graph, see docs/interface.md')
     rec.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     rec.add_argument('--namespace', metavar='NS', help='resolve relative topic names in NS')
     rec.add_argument('--duration', type=float, metavar='S', help='stop after S seconds')

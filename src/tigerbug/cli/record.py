@@ -25,7 +25,7 @@ from typing import Iterable, Mapping, Sequence
 
 from ..ros.ament import ExecutableNotFound, share_directory
 
-# Every topic of INTERFACE.md with its type (relative names: they live in the recorder's namespace).
+# Every topic of the graph (docs/interface.md) with its type (relative names: they live in the recorder's namespace).
 DEFAULT_TOPICS: dict[str, str] = {
     'cmd_vel': 'geometry_msgs/msg/Twist',
     'body_pose_cmd': 'geometry_msgs/msg/Pose',

@@ -6,5 +6,5 @@
 - ``driver``      the driver's serial thread: newest targets -> group moves, read-back, faults
 - ``emulator``    a software SSC-32 behind a pseudo-terminal (for tests and the virtual robot)
 
-Reference: ../shared/SSC32.md (section numbers in comments refer to it). No ROS imports here.
+Reference: the repository's docs/ssc32.md (the § numbers in comments refer to it). No ROS imports here.
 """

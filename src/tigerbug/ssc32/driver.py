@@ -1,13 +1,13 @@
 """The SSC-32 driver's serial thread: newest joint targets -> group moves, read-back, faults.
 
 ROS-free; the ``ssc32_driver`` node feeds it JointState targets and publishes what it reports.
-All serial I/O happens in one thread (SSC32.md 5.6 / 6). Behaviour:
+All serial I/O happens in one thread (ssc32.md §3). Behaviour:
 
 - Targets: the newest angle per joint is kept (partial messages update only their joints); nothing
   is queued. When the line is free (the previous group has left at 10 bits per byte) the thread
   sends one group with every servo whose pulse (Eq. B1, clamped) changed since it was last sent.
 - The first command of a servo after connect, a board reset or enable goes without S/T (the board
-  ignores them then and snaps, 1.2): nobody knows where a limp servo is, so that one move goes at the
+  ignores them then and snaps, §2.3): nobody knows where a limp servo is, so that one move goes at the
   servo's own speed (the gait controller's first pose, the resting pose, is where a robot lies after
   power-up or a relax). Every later move is speed-capped by the driver itself, whatever the
   publisher sends: the group's T is ``move_time_ms`` or, if longer, the time the farthest servo needs
@@ -21,7 +21,7 @@ All serial I/O happens in one thread (SSC32.md 5.6 / 6). Behaviour:
   and the newest is the first move after enable. ``stop('relax')`` sits down and powers off too.
 - Read-back: ``readback_hz`` times a second it reads the 18 widths with ``QP``, 6 channels per query
   (a short line), collecting the raw reply bytes while commands go on. A 0
-  on a servo it has driven (confirmed by a second query) means the board reset (brown-out, 5.1):
+  on a servo it has driven (confirmed by a second query) means the board reset (brown-out, §3.3):
   the pose is re-sent without S/T. Implausible bytes or short replies count as errors; three in a
   row close the link.
 - Faults (port missing or vanished, write timeout, no/garbled VER): the link is closed and opened
@@ -405,7 +405,7 @@ class Ssc32Driver:
         pulses = np.array([j.to_pulse(a) if w else 0 for j, a, w in zip(self._joints, target, want)])
         changed = want & (pulses != self._sent)
         if changed.any():
-            fresh = changed & (self._sent == 0)          # powered from off: no S/T (SSC32.md 1.2)
+            fresh = changed & (self._sent == 0)          # powered from off: no S/T (ssc32.md §2.3)
             moving = changed & ~fresh
             start = max(time.monotonic(), self._link.line_free_at)   # when the board gets the line
             t_ms = self._group_time(pulses, moving, start, move_time)
@@ -605,7 +605,7 @@ class Ssc32Driver:
                     self._event('warn', f'publishing the read-back failed: {exc}')
 
     def _board_reset(self, names: list[str]) -> None:
-        """QP reads 0 on servos we drive: the board reset (brown-out, SSC32.md 5.1)."""
+        """QP reads 0 on servos we drive: the board reset (brown-out, ssc32.md §2.8)."""
         with self._cond:
             self.stats.board_resets += 1
             self.stats.last_reset_t = time.monotonic()

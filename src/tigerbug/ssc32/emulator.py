@@ -1,19 +1,19 @@
-"""A software SSC-32 behind a pseudo-terminal (SSC32.md section 7, the emulator spec).
+"""A software SSC-32 behind a pseudo-terminal (docs/ssc32.md §4).
 
     with Ssc32Emulator(link_path='/tmp/ssc32_emu') as emu:   # or emu.start() ... emu.stop()
         serial.Serial(emu.port, 115200)  ...                   # a driver talks to it as to the board
         emu.pulse_widths()                                     # (32,) current widths in us, 0 = off
 
-What it does like the board (firmware 2.0x behaviour as SSC32.md describes it):
-- a byte-stream parser without line buffer (7.4): CR executes, ESC cancels, LF/space ignored,
+What it does like the board (the board's behaviour as docs/ssc32.md §2 describes it):
+- a byte-stream parser without line buffer (§4.3): CR executes, ESC cancels, LF/space ignored,
   unknown names ignored silently, numbers saturate at 65535, the last command type in a line wins,
   a T before the first servo is lost, at most 32 entries per group (the 33rd overwrites the first);
-- a 20 ms frame clock (7.3): each servo moves linearly to its target so that all servos of a group
-  arrive together after max(T, |delta|*1000/S) ms (7.5); the first command of an off servo snaps;
+- a 20 ms frame clock (§4.4): each servo moves linearly to its target so that all servos of a group
+  arrive together after max(T, |delta|*1000/S) ms (§2.3); the first command of an off servo snaps;
 - replies as raw bytes without terminator (Q, QP, A..D, VA..VD), VER and register reads end with CR,
-  sent 600 us after the CR with 70 us between bytes (2.11); the board never echoes;
+  sent 600 us after the CR with 70 us between bytes (§1); the board never echoes;
 - the pty's slave is raw (no echo, no CR/LF translation) and stays open in the emulator, so a
-  driver can close and reopen the port (7.1).
+  driver can close and reopen the port (§4.1).
 
 Wire time: a pty moves bytes instantly and ignores the baud rate. With ``pace=True`` (default) the
 emulator simulates an 8N1 line at ``baud``: each received byte "arrives" 10 bits after the previous
@@ -21,7 +21,7 @@ one (a command executes when its CR has arrived), replies are paced the same way
 ``host_buffer`` bytes wait for the line (like a USB-serial adapter's buffer) before the emulator
 stops reading the pty, so a driver that outruns the line eventually blocks in write().
 
-Fault injection (7.6): ``brownout()``, ``drop_rx(p)``, ``garble_tx(p)``, ``slow_reply(ms)``,
+Fault injection (§4.7): ``brownout()``, ``drop_rx(p)``, ``garble_tx(p)``, ``slow_reply(ms)``,
 ``pause_rx(bool)``; ``enforce_baud=True`` garbles traffic when the port is opened at another baud.
 """
 from __future__ import annotations
@@ -44,7 +44,7 @@ from .protocol import CHANNELS, FRAME_S, PULSE_HIGH, PULSE_MAX_US, PULSE_MIN_US
 
 CR, ESC, LF, SP, TAB = 0x0D, 0x1B, 0x0A, 0x20, 0x09
 
-# Command names that take a number, and those that do not (SSC32.md 7.4). Anything else is
+# Command names that take a number, and those that do not (ssc32.md §4.3). Anything else is
 # ignored silently, as the firmware does.
 _NUMBER_COMMANDS = {'#', 'P', 'S', 'T', 'PO', 'QP', 'STOP', 'R', '=', ':'}
 _PLAIN_COMMANDS = {'H', 'L', 'Q', 'VER', 'RDFLT', 'XQ'}
@@ -57,12 +57,12 @@ _ANALOG = {'ssc32': 'ABCD', 'ssc32u': 'ABCDEFGH'}
 
 
 def _name_char(c: int) -> bool:
-    """Command name characters: '!'..'}' except digits and + - . (SSC32.md 1.1)."""
+    """Command name characters: '!'..'}' except digits and + - . (ssc32.md §2.1)."""
     return 0x21 <= c <= 0x7D and not (0x30 <= c <= 0x39) and c not in (0x2B, 0x2D, 0x2E)
 
 
 def _register_defaults(baud: int) -> dict[int, int]:
-    regs = {0: 0, 1: 600, 2: 70, 3: 0, 4: baud // 10}     # SSC32.md 2.8
+    regs = {0: 0, 1: 600, 2: 70, 3: 0, 4: baud // 10}     # ssc32.md §2.7
     for ch in range(32):
         regs[32 + ch] = 0            # pulse offsets
         regs[64 + ch] = 1500         # initial pulse widths
@@ -132,7 +132,7 @@ class Ssc32Emulator:
 
     # ------------------------------------------------------------------ state
     def _power_on(self) -> None:
-        """The board after power-up or a reset: every output off, no move, empty parser (2.14)."""
+        """The board after power-up or a reset: every output off, no move, empty parser (§2.8)."""
         self._target = np.zeros(CHANNELS)
         self._current = np.zeros(CHANNELS)
         self._step = np.zeros(CHANNELS)
@@ -169,7 +169,7 @@ class Ssc32Emulator:
         if self._thread is not None:
             return self
         self._master, self._slave = os.openpty()
-        tty.setraw(self._slave)                      # no echo, no ICRNL/ONLCR (SSC32.md 5.8)
+        tty.setraw(self._slave)                      # no echo, no ICRNL/ONLCR (ssc32.md §4.1)
         attrs = termios.tcgetattr(self._slave)
         speed = getattr(termios, f'B{self.baud}', None)
         if speed is not None:
@@ -298,7 +298,7 @@ class Ssc32Emulator:
         with self._lock:
             self.vin[name] = int(value) & 0xFF
 
-    # ------------------------------------------------------------------ faults (7.6)
+    # ------------------------------------------------------------------ faults (§4.7)
     def brownout(self) -> None:
         """A reset: every output off, no move, parser and pending replies dropped. Nothing is sent."""
         with self._lock:
@@ -430,7 +430,7 @@ class Ssc32Emulator:
             except (BlockingIOError, OSError):
                 pass              # nobody reads the port and its buffer is full: bytes lost
 
-    # ------------------------------------------------------------------ frame clock (7.3)
+    # ------------------------------------------------------------------ frame clock (§4.4)
     def _frame(self) -> None:
         tgt, cur = self._target, self._current
         special = (tgt == 0) | (tgt == PULSE_HIGH)
@@ -444,7 +444,7 @@ class Ssc32Emulator:
         self._current = new
         self._ms_remaining = max(0.0, self._ms_remaining - FRAME_S * 1000)
 
-    # ------------------------------------------------------------------ parser (7.4)
+    # ------------------------------------------------------------------ parser (§4.3)
     def _feed(self, c: int, t: float) -> None:
         if self._drop_p and self._rng.random() < self._drop_p:
             self.rx_dropped += 1
@@ -499,7 +499,7 @@ class Ssc32Emulator:
                 self._mini_ch = c
                 self._state = 'mini2'
                 return
-            if st == 'mini2':                        # Mini-SSC II: 0xFF ch pos (2.12)
+            if st == 'mini2':                        # Mini-SSC II: 0xFF ch pos (§2.7)
                 self._state = 'wait'
                 ch = self._mini_ch
                 if ch < CHANNELS:
@@ -537,7 +537,7 @@ class Ssc32Emulator:
         return len(name) == 2 and name[0] == 'V' and name[1] in _ANALOG[self.variant]
 
     def _set_type(self, kind: int) -> None:
-        """Each command kind resets the group's type; the last kind in a line wins (1.1)."""
+        """Each command kind resets the group's type; the last kind in a line wins (§2.2)."""
         if self._type == kind:
             return
         self._type = kind
@@ -641,7 +641,7 @@ class Ssc32Emulator:
         elif len(name) == 1:
             self._reply(b'1' if self.din[name] else b'0')
 
-    # ------------------------------------------------------------------ execute (7.5)
+    # ------------------------------------------------------------------ execute (§4.4)
     def _execute(self, t: float) -> None:
         kind = self._type
         if kind == PULSE:
@@ -696,7 +696,7 @@ class Ssc32Emulator:
         self._ms_remaining = tm
 
     def _send(self, data: bytes, t: float) -> None:
-        """Queue a reply: first byte 600 us after the CR, 70 us between bytes (2.11)."""
+        """Queue a reply: first byte 600 us after the CR, 70 us between bytes (§1)."""
         if not data:
             return
         if self._baud_mismatch():

@@ -1,6 +1,6 @@
 """One serial connection to an SSC-32 (pyserial), owned by one thread.
 
-Connect sequence (SSC32.md 5.9 / 6): open 8N1 without flow control, settle 100 ms, drop stale
+Connect sequence (ssc32.md §3.1): open 8N1 without flow control, settle 100 ms, drop stale
 input, send ESC CR (cancels a half-sent line a previous process may have left), then ``VER`` and
 read up to CR; the reply must start with ``SSC32``. The link keeps account of the line's time
 (``line_free_at``: when the last byte written will have left at 10 bits per byte), so that the
@@ -132,7 +132,7 @@ class Ssc32Link:
 
     def query(self, cmd: bytes, nreply: int, timeout: float | None = None) -> bytes:
         """Send a query line and read exactly ``nreply`` raw bytes (or fewer on timeout).
-        Stale input is dropped first, so a late reply cannot shift later answers (5.7)."""
+        Stale input is dropped first, so a late reply cannot shift later answers (§2.6)."""
         ser = self._port()
         try:
             ser.reset_input_buffer()

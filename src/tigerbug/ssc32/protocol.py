@@ -1,11 +1,11 @@
-"""SSC-32 ASCII protocol: encoding commands and decoding replies (SSC32.md sections 1, 2, 4).
+"""SSC-32 ASCII protocol: encoding commands and decoding replies (docs/ssc32.md §1, §2).
 
 Rules this module encodes:
-- a command group ends with CR; LF does not end it (1.1);
-- ``T`` goes after the servos: a ``T`` before the first ``#..P..`` is lost (1.2);
-- queries go on their own line (the last command type in a line wins, 1.1) and their replies are
-  raw bytes without terminator, so the caller reads a fixed count (2.1, 2.2; VER ends with CR);
-- ``#<ch>P0`` holds the output low: the servo is powered down (1.2).
+- a command group ends with CR; LF does not end it (§2.1);
+- ``T`` goes after the servos: a ``T`` before the first ``#..P..`` is lost (§2.3);
+- queries go on their own line (the last command type in a line wins, §2.2) and their replies are
+  raw bytes without terminator, so the caller reads a fixed count (§2.6; VER ends with CR);
+- ``#<ch>P0`` holds the output low: the servo is powered down (§2.4).
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from typing import Iterable, Mapping
 
 CR = b'\r'
 ESC = b'\x1b'
-#: Sent on connect to drop a half-sent line another process may have left (SSC32.md 5.9).
+#: Sent on connect to drop a half-sent line another process may have left (ssc32.md §3.1).
 CANCEL_LINE = ESC + CR
 QUERY_VERSION = b'VER' + CR          # reply: version string + CR, e.g. b'SSC32-V2.03XE\r'
 QUERY_MOVING = b'Q' + CR             # reply: one byte, b'.' done or b'+' moving
@@ -26,21 +26,21 @@ PULSE_HIGH = 65535                   # output held high
 PULSE_MIN_US = 500                   # extended-range firmware (XE, SSC-32U) clamps to 500..2500
 PULSE_MAX_US = 2500
 MAX_TIME_MS = 65535
-MAX_GROUP = 32                       # a 33rd entry in one group overwrites the first (1.1)
+MAX_GROUP = 32                       # a 33rd entry in one group overwrites the first (§2.1)
 
 FRAME_S = 0.020                      # the board's servo frame: 50 Hz (section 4)
 BITS_PER_BYTE = 10                   # 8N1
-TX_DELAY_S = 600e-6                  # first reply byte 600 us after the CR (2.11)
+TX_DELAY_S = 600e-6                  # first reply byte 600 us after the CR (§1)
 TX_PACING_S = 70e-6                  # and 70 us between reply bytes
 
 
 def wire_time(nbytes: int, baud: int) -> float:
-    """Seconds ``nbytes`` take on an 8N1 line at ``baud`` (section 4: 10 bits per byte)."""
+    """Seconds ``nbytes`` take on an 8N1 line at ``baud`` (§1: 10 bits per byte)."""
     return nbytes * BITS_PER_BYTE / baud
 
 
 def reply_time(nbytes: int, baud: int) -> float:
-    """Seconds from the query's CR to the last reply byte (2.11: 600 us delay, 70 us pacing)."""
+    """Seconds from the query's CR to the last reply byte (§1: 600 us delay, 70 us pacing)."""
     if nbytes <= 0:
         return 0.0
     return TX_DELAY_S + wire_time(nbytes, baud) + (nbytes - 1) * TX_PACING_S
@@ -62,7 +62,7 @@ def _check_pulse(pw: int) -> int:
 
 def group_move(pulses: Mapping[int, int] | Iterable[tuple[int, int]], time_ms: int | None = None,
                speeds: Mapping[int, int] | None = None) -> bytes:
-    """One group move, compact: ``#<ch>P<pw>[S<spd>]...[T<ms>]\\r`` (1.2).
+    """One group move, compact: ``#<ch>P<pw>[S<spd>]...[T<ms>]\\r`` (§2.3).
 
     ``pulses``: channel -> integer pulse width in us (500..2500, or 0 = off), sent in the given
     order. ``time_ms``: the group's move time; None or 0 leaves T out (a jump at the next frame).
@@ -89,12 +89,12 @@ def group_move(pulses: Mapping[int, int] | Iterable[tuple[int, int]], time_ms: i
     if time_ms:
         if isinstance(time_ms, bool) or not isinstance(time_ms, int) or not 1 <= time_ms <= MAX_TIME_MS:
             raise ValueError(f'move time must be an integer 1..{MAX_TIME_MS} ms, got {time_ms!r}')
-        parts.append(f'T{time_ms}')     # after the servos, or the board loses it (1.2)
+        parts.append(f'T{time_ms}')     # after the servos, or the board loses it (§2.3)
     return ''.join(parts).encode('ascii') + CR
 
 
 def power_off(channels: Iterable[int]) -> bytes:
-    """``#<ch>P0`` for every channel, in one line: the servos go limp (1.2, section 6)."""
+    """``#<ch>P0`` for every channel, in one line: the servos go limp (§2.4, §3.5)."""
     chans = [_check_channel(c) for c in channels]
     if not chans:
         raise ValueError('no channels to power off')
@@ -102,12 +102,12 @@ def power_off(channels: Iterable[int]) -> bytes:
 
 
 def query_pulse_widths(channels: Iterable[int]) -> bytes:
-    """``QP<ch>QP<ch>...\\r``: one reply byte per channel, width / 10 (2.2)."""
+    """``QP<ch>QP<ch>...\\r``: one reply byte per channel, width / 10 (§2.6)."""
     chans = [_check_channel(c) for c in channels]
     if not chans:
         raise ValueError('no channels to query')
     if len(chans) > 32:
-        raise ValueError('a query result holds at most 32 bytes (1.1)')
+        raise ValueError('a query result holds at most 32 bytes (§2.1)')
     return ''.join(f'QP{c}' for c in chans).encode('ascii') + CR
 
 
@@ -117,7 +117,7 @@ def decode_pulse_widths(reply: bytes) -> list[int]:
 
 
 def plausible_qp_byte(b: int) -> bool:
-    """A QP byte a working board can send: 0 (off), 50..250 (500..2500 us) or 255 (high) (5.7)."""
+    """A QP byte a working board can send: 0 (off), 50..250 (500..2500 us) or 255 (high) (§2.6)."""
     return b == 0 or b == 255 or 50 <= b <= 250
 
 
