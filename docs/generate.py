@@ -34,6 +34,7 @@ NODES: dict[str, tuple[str, Callable]] = {
     'posture_controller': ('tigerbug_control.posture_controller', lambda m: m.PARAMS),
     'ssc32_driver': ('tigerbug_driver.ssc32_driver', lambda m: m.PARAMS),
     'virtual_tigerbug': ('tigerbug_driver.virtual_tigerbug', lambda m: m.PARAMS),
+    'state_publisher': ('tigerbug_driver.state_publisher', lambda m: m.PARAMS),
     'teleop_keyboard': ('tigerbug_teleop.teleop_keyboard', lambda m: m.PARAMS),
 }
 
