@@ -127,3 +127,44 @@ def test_bad_input_is_rejected(ros_domain, ros_probe):
         assert node.proc.poll() is None
     finally:
         assert node.stop() == 0
+
+
+def mounted_imu(yaw_mount, frame_id, roll=0.0, pitch=math.radians(10)):
+    """The reading of an IMU mounted at yaw ``yaw_mount`` on a body at ``roll``, ``pitch``."""
+    from tigerbug.body import rotation_rpy, rpy_from_rotation
+    r_wi = rotation_rpy(roll, pitch, 0.0) @ rotation_rpy(0.0, 0.0, yaw_mount)
+    m = imu_msg(0, 0, quaternion_from_rpy(*rpy_from_rotation(r_wi)))
+    m.header.frame_id = frame_id
+    return m
+
+
+def test_best_effort_imu_mounted_rotated_by_parameter_or_urdf(ros_domain, ros_probe):
+    """A sensor-data QoS (best effort) IMU publisher is heard; its frame's mounting turns its
+    reading into the body's attitude: the pitched body is levelled in pitch, not in roll."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+    from std_msgs.msg import String
+    node = start(ros_domain, 'imu_mount_yaw:=1.5708', 'frame_prefix:=bug/')
+    try:
+        out = ros_probe.subscribe(PoseStamped, 'body_pose')
+        imu = ros_probe.publisher(Imu, 'imu', qos_profile_sensor_data)
+        assert ros_probe.wait_for(lambda: len(out) > 3 and imu.get_subscription_count() > 0, 20)
+        assert out[-1].header.frame_id == 'bug/base_link'
+        # 1: frame imu_link, not in any URDF: mounted as the parameters say (yaw 90 deg)
+        feed(ros_probe, imu, lambda: mounted_imu(math.pi / 2, 'bug/imu_link'), 1.5)
+        p1 = pose_of(out[-1])
+        assert p1.pitch < -math.radians(2) and abs(p1.roll) < math.radians(0.5), p1
+        # 2: the URDF says where imu2 sits (yaw -90 deg): that mounting is used for it
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        desc = ros_probe.publisher(String, 'robot_description', latched)
+        desc.publish(String(data='<robot name="r"><link name="base_link"/><link name="imu2"/>'
+                                 '<joint name="imu_joint" type="fixed"><parent link="base_link"/>'
+                                 '<child link="imu2"/><origin xyz="0 0 0.02" rpy="0 0 -1.5708"/></joint></robot>'))
+        ros_probe.spin_for(1.0)
+        # the body now rolled 10 deg (level in pitch): levelled in roll
+        feed(ros_probe, imu, lambda: mounted_imu(-math.pi / 2, 'bug/imu2', math.radians(10), 0.0), 1.5)
+        p2 = pose_of(out[-1])
+        assert p2.roll < -math.radians(2) and abs(p2.pitch - p1.pitch) < math.radians(1.5), (p1, p2)
+        assert "imu frame 'bug/imu2': mounting from the URDF" in node.output
+    finally:
+        assert node.stop() == 0

@@ -1,8 +1,13 @@
 """posture_controller: inclinometer + operator offsets -> `body_pose` (thesis 5.2.1, 6.1.3).
 
 Topics (relative names):
-  sub imu            sensor_msgs/Imu: orientation = body attitude w.r.t. gravity (roll, pitch used;
-                     orientation_covariance[0] == -1, NaN or a zero quaternion: rejected)
+  sub imu            sensor_msgs/Imu: orientation = attitude of header.frame_id w.r.t. gravity,
+                     sensor-data QoS (best effort: accepts best-effort and reliable publishers,
+                     REP-2003). A frame other than base_link is turned into the body's attitude
+                     with its mounting: from the URDF (robot_description) if it has that frame,
+                     else the imu_mount_roll/pitch/yaw parameters. orientation_covariance[0] == -1,
+                     NaN or a zero quaternion: rejected.
+  sub robot_description  std_msgs/String (transient local): where the IMU frame sits
   sub gait_state     tigerbug_msgs/GaitState (optional): no integration while resting/rising/sitting
   sub body_pose_cmd  geometry_msgs/Pose: the operator's offset (x, y, z in m; orientation as
                      roll/pitch/yaw). Its roll/pitch are relative to level while leveling is on.
@@ -23,13 +28,17 @@ import time
 
 from geometry_msgs.msg import Pose, PoseStamped
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu
+from std_msgs.msg import String
 from tigerbug_msgs.msg import GaitState
 
-from tigerbug.body import BodyPose, quaternion_from_rpy, rpy_from_quaternion
+from tigerbug.body import BodyPose, quaternion_from_rpy, rotation_rpy, rpy_from_quaternion
+from tigerbug.imu_mount import body_attitude
 from tigerbug.posture import PostureController, PostureParams
 from tigerbug.ros.diagnostics import OK, WARN, Diagnostics, status
-from tigerbug.ros.frames import FRAME_PREFIX, frame
+from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
+from tigerbug.tf_tree import MOVING, KinematicTree
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet
 
@@ -52,6 +61,11 @@ PARAMS = [
     Param('rate_hz', 50.0, 'body_pose messages per second', min=1.0, max=500.0, read_only=True),
     Param('frame_id', 'base_link', 'header.frame_id of body_pose (under frame_prefix)', read_only=True),
     FRAME_PREFIX,
+    Param('base_frame', 'base_link', 'the body frame (an imu in it needs no mounting)', read_only=True),
+    Param('imu_mount_roll', 0.0, 'rad: roll of the IMU frame in base_link, for an imu frame the URDF '
+          'does not have', min=-3.1416, max=3.1416),
+    Param('imu_mount_pitch', 0.0, 'rad: pitch of that IMU frame in base_link', min=-1.5708, max=1.5708),
+    Param('imu_mount_yaw', 0.0, 'rad: yaw of that IMU frame in base_link', min=-3.1416, max=3.1416),
     Param('diagnostics_period', 1.0, 'seconds between diagnostics messages', min=0.05, max=60.0,
           read_only=True),
 ]
@@ -75,7 +89,12 @@ class PostureControllerNode(Node):
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
         self.core = PostureController(_params_from(self.params.as_dict()))
         self._pub = self.create_publisher(PoseStamped, 'body_pose', 10)
-        self.create_subscription(Imu, 'imu', self._on_imu, 10)
+        self.create_subscription(Imu, 'imu', self._on_imu, qos_profile_sensor_data)
+        self._tree: KinematicTree | None = None
+        self._mounts: dict[str, tuple[object, str]] = {}        # frame -> (R base<-imu, source)
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(String, 'robot_description', self._on_description, latched)
         self.create_subscription(Pose, 'body_pose_cmd', self._on_cmd, 10)
         self.create_subscription(GaitState, 'gait_state', self._on_gait_state, 10)
         self._gait_state: tuple[str, float] | None = None
@@ -92,14 +111,72 @@ class PostureControllerNode(Node):
 
     def _on_params(self, values: dict) -> str | None:
         self.core.configure(_params_from(values))
+        self._mounts.clear()            # the mounting parameters may have changed
         return None
+
+    def _on_description(self, msg: String) -> None:
+        try:
+            self._tree = KinematicTree.from_urdf(msg.data)
+        except ValueError as exc:
+            self.get_logger().warn(f'robot_description unusable for the imu mounting: {exc}')
+            return
+        self._mounts.clear()
+
+    def _mount(self, frame_id: str):
+        """(R base<-imu, where it came from) for an imu frame id, or (None, reason)."""
+        prm = self.params
+        name = unprefixed(prm.frame_prefix, frame_id)
+        if name in ('', prm.base_frame):
+            return None, 'base_link'
+        if name in self._mounts:
+            return self._mounts[name]
+        result = None
+        if self._tree is not None:
+            try:
+                path_joints = self._path_joints(name)
+                if any(j.type in MOVING for j in path_joints):
+                    result = (None, f'imu frame {frame_id!r} hangs on moving joints of the URDF: '
+                                    'its mounting is not fixed')
+                else:
+                    result = (self._tree.pose_in(name, prm.base_frame)[0], 'the URDF')
+            except KeyError:
+                pass
+        if result is None:
+            r = rotation_rpy(prm.imu_mount_roll, prm.imu_mount_pitch, prm.imu_mount_yaw)
+            result = (r, 'the imu_mount_* parameters')
+            self.get_logger().warn(
+                f'imu frame {frame_id!r} is not base_link and not in the URDF: mounted as imu_mount_roll/'
+                f'pitch/yaw say ({prm.imu_mount_roll:g}, {prm.imu_mount_pitch:g}, {prm.imu_mount_yaw:g} rad)')
+        else:
+            self.get_logger().info(f'imu frame {frame_id!r}: mounting from {result[1]}')
+        self._mounts[name] = result
+        return result
+
+    def _path_joints(self, name: str):
+        by_child = {j.child: j for j in self._tree.joints}
+        out, link = [], name
+        while link != self.params.base_frame:
+            j = by_child[link]                 # KeyError: not below base_link
+            out.append(j)
+            link = j.parent
+        return out
 
     def _on_imu(self, msg: Imu) -> None:
         if msg.orientation_covariance[0] == -1.0:
             self._reject('imu without orientation (orientation_covariance[0] = -1) ignored')
             return
+        mount, source = self._mount(msg.header.frame_id)
         try:
-            roll, pitch, _ = _rpy(msg.orientation)
+            q = msg.orientation
+            if not all(math.isfinite(v) for v in (q.x, q.y, q.z, q.w)):
+                raise ValueError('quaternion is not finite')
+            if mount is None and source == 'base_link':
+                roll, pitch, _ = _rpy(q)
+            elif mount is None:
+                self._reject(f'imu rejected: {source}')
+                return
+            else:
+                roll, pitch, _ = body_attitude((q.x, q.y, q.z, q.w), mount)
         except ValueError as exc:
             self._reject(f'imu rejected: {exc}')
             return

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 
 from tigerbug.body import rpy_from_quaternion
@@ -72,7 +73,7 @@ def stand(probe, pub, odom, timeout=30.0):
 def test_lies_until_the_first_pose_then_stands_on_the_slope(robot):
     vt, drv, probe = robot
     odom = probe.subscribe(Odometry, 'ground_truth/odom')
-    imu = probe.subscribe(Imu, 'imu')
+    imu = probe.subscribe(Imu, 'imu', qos_profile_sensor_data)     # best effort, as published
     diag = probe.subscribe(DiagnosticArray, 'diagnostics')
     assert probe.wait_for(lambda: len(odom) > 5 and body_status(diag) is not None, 30)
     s = body_status(diag)

@@ -12,7 +12,7 @@ Topics (relative names):
                    ground under the start position) -> child `base_link`; pose, and twist in
                    base_link. The simulation's exact pose (covariances 0); the robot's own estimate,
                    the leg odometry, is gait_controller's `odom`.
-  pub imu          sensor_msgs/Imu at `imu_rate_hz`, frame base_link: orientation = the body's
+  pub imu          (sensor-data QoS: best effort) sensor_msgs/Imu at `imu_rate_hz`, frame base_link: orientation = the body's
                    attitude w.r.t. gravity (slope included; roll/pitch with Gaussian noise of
                    `imu_noise_stddev` rad: the inclinometer; yaw is the simulation's heading),
                    angular_velocity from the pose change, linear_acceleration the quasi-static
@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu
 
 from tigerbug.body import quaternion_from_rpy, rotation_rpy, rpy_from_rotation
@@ -92,7 +93,7 @@ class VirtualTigerBug(Node):
         self.state = self.body.state
         self._rng = np.random.default_rng(prm.seed or None)
         self._odom = self.create_publisher(Odometry, 'ground_truth/odom', 10)
-        self._imu = self.create_publisher(Imu, 'imu', 10)
+        self._imu = self.create_publisher(Imu, 'imu', qos_profile_sensor_data)   # REP-2003
         self.emulator = Ssc32Emulator(link_path=prm.port_link, baud=prm.baud)
         self.emulator.start()
         self._first_pose_at: float | None = None
