@@ -129,8 +129,8 @@ def test_bad_input_is_rejected(ros_domain, ros_probe):
         assert node.stop() == 0
 
 
-def mounted_imu(yaw_mount, frame_id, roll=0.0, pitch=math.radians(10)):
-    """The reading of an IMU mounted at yaw ``yaw_mount`` on a body at ``roll``, ``pitch``."""
+def mounted_imu(yaw_mount, frame_id, roll=0.0, pitch=0.17453292519943295):
+    """The reading of an IMU mounted at yaw ``yaw_mount`` on a body at ``roll``, ``pitch`` (10 deg)."""
     from tigerbug.body import rotation_rpy, rpy_from_rotation
     r_wi = rotation_rpy(roll, pitch, 0.0) @ rotation_rpy(0.0, 0.0, yaw_mount)
     m = imu_msg(0, 0, quaternion_from_rpy(*rpy_from_rotation(r_wi)))
