@@ -95,7 +95,7 @@ def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
     KinematicsError when ``strict``. Non-finite targets always raise.
     """
     feet = np.asarray(feet, dtype=float)
-    if not np.all(np.isfinite(feet)):
+    if not np.isfinite(feet).all():
         raise KinematicsError('foot target is not finite (NaN or inf)')
     rel = feet - model.hip_positions
     heading = np.arctan2(rel[:, 1], rel[:, 0])
@@ -105,11 +105,14 @@ def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
     z = rel[:, 2]
     l2, l3 = model.femur, model.tibia
     c3 = (r * r + z * z - l2 * l2 - l3 * l3) / (2 * l2 * l3)
-    t3 = np.arccos(np.clip(c3, -1.0, 1.0))
+    t3 = np.arccos(np.minimum(np.maximum(c3, -1.0), 1.0))
     t2 = np.arctan2(z, r) + np.arctan2(l3 * np.sin(t3), l2 + l3 * np.cos(t3))
-    raw = np.stack([t1, t2, t3], axis=1) - model.offsets
+    raw = np.empty((len(feet), 3))
+    raw[:, 0], raw[:, 1], raw[:, 2] = t1, t2, t3
+    raw -= model.offsets
     angles = model.clamp_joints(raw)
-    error = np.linalg.norm(foot_positions(angles, model) - feet, axis=1)
+    d = foot_positions(angles, model) - feet
+    error = np.sqrt(np.einsum('ij,ij->i', d, d))
     reachable = error <= tol
     if strict and not np.all(reachable):
         bad = [f'leg {k + 1} ({error[k] * 1000:.1f} mm off)' for k in np.flatnonzero(~reachable)]

@@ -118,7 +118,7 @@ class RobotModel:
 
     def clamp_joints(self, q: np.ndarray) -> np.ndarray:
         """Clamp servo angles (..., 3) to the Table 1 limits."""
-        return np.clip(q, self.lower_limits, self.upper_limits)
+        return np.minimum(np.maximum(q, self.lower_limits), self.upper_limits)     # = np.clip, cheaper
 
     def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> np.ndarray:
         q = np.asarray(q)

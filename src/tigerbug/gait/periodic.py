@@ -107,6 +107,11 @@ class PeriodicState(LegsState):
     phase_out: np.ndarray       # (6,) leg phases 0..1
     fresh: bool                 # the phase is still to be fitted to the first walk's direction
 
+    def copy(self) -> PeriodicState:
+        return PeriodicState(self.feet.copy(), self.modes.copy(), self.body_moved, self.walking,
+                             self.start.copy(), self.target.copy(), self.progress.copy(), self.span.copy(),
+                             self.amp.copy(), self.last_swung.copy(), self.phi, self.phase_out, self.fresh)
+
 
 class PeriodicGait(GaitBase[PeriodicState]):
     """The periodic gait generator (see the module docstring). Implements ``tigerbug.gait.base.Gait``."""
@@ -190,20 +195,22 @@ class PeriodicGait(GaitBase[PeriodicState]):
         progress, span, amp, last_swung = s.progress, s.span, s.amp, s.last_swung
         walking = moving or not commanded.is_zero()
         swinging = modes == SWING
+        any_swinging = bool(swinging.any())
         lo, hi = self.phase_bounds()
         phi0 = s.phi
         fresh = s.fresh
+        home = self.home
+        home_motion = commanded.ground_motion(home) - home     # the ground at each home foot
         if fresh and walking:                             # now the direction is known: re-fit
-            motion = commanded.ground_motion(self.home) - self.home
-            phi0 = self._best_phase(feet, modes, motion)
+            phi0 = self._best_phase(feet, modes, home_motion)
             last_swung, span = self._phase_state(phi0, modes)
             fresh = False
 
         # Phase advance: by distance (a stroke is stride_length), bounded by the swing times.
-        travel = self.foot_travel(commanded)
         if walking:
-            dphi = min(max(float(travel.max()) * beta / max(p.stride_length, _EPS), lo), hi)
-        elif np.any(swinging):
+            travel = float(np.hypot(home_motion[:, 0], home_motion[:, 1]).max())
+            dphi = min(max(travel * beta / max(p.stride_length, _EPS), lo), hi)
+        elif any_swinging:
             dphi = lo                                     # stopping: finish the swings
         else:
             dphi = 0.0                                    # standing: the gait idles
@@ -213,23 +220,26 @@ class PeriodicGait(GaitBase[PeriodicState]):
 
         # Stance feet move with the ground, rigidly (the body moves over them).
         stance = ~swinging
-        if moving and np.any(stance):
-            feet[stance] = body_step.ground_motion(feet[stance])
+        if moving and not swinging.all():
+            if any_swinging:
+                feet[stance] = body_step.ground_motion(feet[stance])
+            else:
+                feet = s.feet = body_step.ground_motion(feet)
         feet[stance, 2] = self.ground_z
 
         # Touch-down points: the next stance stroke centred on home (at this command and rate).
         if walking and dphi > 0.0:
-            stroke = (commanded.ground_motion(self.home) - self.home) * (beta / dphi)
-            aim = self.home - 0.5 * stroke
+            stroke = home_motion * (beta / dphi)
+            aim = home - 0.5 * stroke
         else:
-            aim = self.home.copy()
+            aim = home.copy()
         aim[:, 2] = self.ground_z
 
         # Swing feet: progress on the Eq. 14 arch towards the (rate-limited) touch-down point.
-        if np.any(swinging):
+        if any_swinging:
             idx = np.flatnonzero(swinging)
-            du = np.clip(dphi / span[idx], 1.0 / max(p.max_swing_cycles, 1.0),
-                         1.0 / max(p.min_swing_cycles, 1.0))
+            du = np.minimum(np.maximum(dphi / span[idx], 1.0 / max(p.max_swing_cycles, 1.0)),
+                            1.0 / max(p.min_swing_cycles, 1.0))
             progress[idx] = np.minimum(progress[idx] + du, 1.0)
             max_move = 2.0 * max(p.step_length, 1e-4)     # a target moves smoothly, never jumps
             delta = aim[idx] - target[idx]
@@ -265,7 +275,7 @@ class PeriodicGait(GaitBase[PeriodicState]):
                         progress[k] = 0.0
         s.last_swung, s.span = last_swung, span          # re-fitted above when fresh
         s.phi, s.fresh, s.walking = phi, fresh, walking
-        s.phase_out = self.pattern.leg_phases(phi)
+        s.phase_out = psi % 1.0                          # = pattern.leg_phases(phi)
         s.body_moved = body_step if moving else BodyStep()
         return s
 

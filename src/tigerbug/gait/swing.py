@@ -47,7 +47,7 @@ def swing_height(s, distance: float, amp: float):
 def ease(progress):
     """Horizontal progress along the swing for time progress ``progress`` in [0, 1]: a cosine
     ramp, 0 -> 1 with zero slope at both ends (no horizontal jerk at lift-off or touch-down)."""
-    u = np.clip(np.asarray(progress, dtype=float), 0.0, 1.0)
+    u = np.minimum(np.maximum(np.asarray(progress, dtype=float), 0.0), 1.0)     # = np.clip, cheaper
     return 0.5 - 0.5 * np.cos(math.pi * u)
 
 
