@@ -35,7 +35,7 @@ TRIPOD_GROUPS = (frozenset({0, 2, 4}), frozenset({1, 3, 5}))     # legs 1,3,5 an
 DEFAULT_REPEATS = 4         # 5.4.1: "at least 4 times in a row"
 
 
-def mode_mask(modes: Sequence[int]) -> int:
+def mode_mask(modes: Sequence[int] | np.ndarray) -> int:
     """The legs in the air as a bit mask (bit k = leg k+1 in swing)."""
     m = 0
     for k, v in enumerate(modes):
@@ -151,7 +151,7 @@ class ConvergenceDetector:
         self._starts.clear()
         self.pattern = None
 
-    def update(self, modes: Sequence[int]) -> Pattern | None:
+    def update(self, modes: Sequence[int] | np.ndarray) -> Pattern | None:
         mask = mode_mask(modes)
         if not self._masks or self._masks[-1] != mask:
             if self._masks:

@@ -283,6 +283,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         recognised_cycle=pat.detected_at if pat else None, recognised_step_cycle=step_rec,
         wall_time=time.perf_counter() - t_wall)
     if traces:
+        assert angles_t is not None                  # allocated when traces are kept
         result.traces = dict(modes=modes_t, restrictedness=r_t, pose=pose_t, margin=margin_t,
                              moved=moved_t, contacts=contacts_t, slip=slip_t, angles=angles_t)
     return result

@@ -115,18 +115,18 @@ class SimState:
     fell: bool                          # the body tipped over this step
     falls: int                          # fall events since reset
     powered: np.ndarray                 # (6,) bool, leg k-1 has all three servos driven
-    feet: np.ndarray = field(repr=False, default=None)     # (6, 3) feet in odom
+    feet: np.ndarray | None = field(repr=False, default=None)     # (6, 3) feet in odom
     #: (6,) N, normal force on foot k-1 (0 when it does not touch). Kinematic body: the static
     #: load share (``contact.static_normal_forces``); MuJoCo body: the contact solver's force.
-    forces: np.ndarray = field(repr=False, default=None)
+    forces: np.ndarray | None = field(repr=False, default=None)
     #: (18,) rad, the joints' actual angles (JOINT_NAMES order): ground truth, which the SSC-32
     #: cannot report. Kinematic body: = ``commanded`` (ideal servos; NaN where limp).
-    joint_angles: np.ndarray = field(repr=False, default=None)
+    joint_angles: np.ndarray | None = field(repr=False, default=None)
     #: (18,) rad, the angles the last step was given (NaN = relaxed channel).
-    commanded: np.ndarray = field(repr=False, default=None)
+    commanded: np.ndarray | None = field(repr=False, default=None)
     #: (3,) m/s^2 in base_link: the specific force an accelerometer at the body reads (noise-free).
     #: Kinematic body: quasi-static R^T (0, 0, g).
-    specific_force: np.ndarray = field(repr=False, default=None)
+    specific_force: np.ndarray | None = field(repr=False, default=None)
 
     @property
     def rpy(self) -> tuple[float, float, float]:
@@ -162,6 +162,8 @@ class SimState:
     def stall(self) -> np.ndarray:
         """(18,) rad, commanded minus actual joint angle (NaN where relaxed): a stalled or lagging
         servo shows here."""
+        if self.commanded is None or self.joint_angles is None:
+            raise ValueError('this SimState carries no joint angles')
         return self.commanded - self.joint_angles
 
 
@@ -349,7 +351,7 @@ class VirtualBody:
         """Support polygon of the contacts ``idx`` (cached while their anchors stay put)."""
         key = idx.tobytes()
         hull = self._hull_cache.get(key)
-        if hull is None or not np.array_equal(self._hull_src.get(key), anchors[idx]):
+        if hull is None or not np.array_equal(self._hull_src[key], anchors[idx]):
             hull = support_polygon(self.ground.to_plane(anchors[idx])) if len(idx) else np.zeros((0, 2))
             self._hull_cache[key] = hull
             self._hull_src[key] = anchors[idx].copy()

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Iterable, Mapping
+from typing import Any, Iterable, Mapping, TypeGuard
 
 import numpy as np
 import yaml
@@ -111,14 +111,15 @@ def _resting_angles() -> tuple[float, float, float]:
     from ..kinematics import inverse_kinematics
     from ..workspace import resting_feet
     ik = inverse_kinematics(resting_feet(0.04, TIGERBUG), TIGERBUG)    # ControllerConfig default
-    return tuple(float(a) for a in ik.angles[0])
+    hip, knee, ankle = (float(a) for a in ik.angles[0])
+    return hip, knee, ankle
 
 
-def _is_int(v) -> bool:
+def _is_int(v: object) -> TypeGuard[int]:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def _is_number(v) -> bool:
+def _is_number(v: object) -> TypeGuard[float]:
     return (isinstance(v, (int, float)) and not isinstance(v, bool)) and math.isfinite(v)
 
 
@@ -379,11 +380,12 @@ class _YamlReader:
         except yaml.YAMLError as exc:
             self.fail(f'bad value: {exc}', node)
 
-    def mapping(self, node, what: str) -> list[tuple[str, object, object]]:
+    def mapping(self, node, what: str) -> list[tuple[str, Any, Any]]:
         """[(key, key_node, value_node)] of a mapping node; duplicate keys are an error."""
         if not isinstance(node, yaml.MappingNode):
             self.fail(f'{what} must be a mapping (key: value)', node)
-        out, seen = [], {}
+        out: list[tuple[str, Any, Any]] = []
+        seen: dict[str, int] = {}
         for knode, vnode in node.value:
             key = self.value(knode)
             if not isinstance(key, str):

@@ -34,7 +34,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field, replace
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -125,7 +125,7 @@ class Ssc32Driver:
         self._cond = threading.Condition()
         self._target = np.full(len(calibration.names), np.nan)
         self._target_seq = 0
-        self._relax_req: list | None = None
+        self._relax_req: list[Any] | None = None      # [done Event, ok, message] of a relax() call
         self._powered = bool(config.powered_on_start)
         self._stopping = False
         self._exit_action = 'hold'
@@ -215,7 +215,7 @@ class Ssc32Driver:
         channels in one line). They stay relaxed until ``enable()``."""
         if timeout is None:
             timeout = 2.0 + self.config.sit_time_s
-        req = [threading.Event(), False, '']
+        req: list[Any] = [threading.Event(), False, '']
         with self._cond:
             self._relax_req = req
             self._cond.notify_all()
@@ -476,6 +476,7 @@ class Ssc32Driver:
     def _do_relax(self) -> None:
         with self._cond:
             req, self._relax_req = self._relax_req, None
+        assert req is not None                          # called only with a relax pending
         try:
             sat = self._sit_down()
             self._power_off()
@@ -559,6 +560,7 @@ class Ssc32Driver:
 
     def _poll_reply(self, now: float) -> None:
         q = self._rb_pending
+        assert q is not None                            # called only with a query pending
         q.buf += self._link.read_available()
         if len(q.buf) >= len(q.idx):
             self._rb_pending = None
