@@ -27,6 +27,13 @@ States (``GaitState.state``):
   legs in the air finish their swing and the robot stands.
 * Gait switch at any time (``set_gait``): the new gait is built from the current feet and modes.
 * ``request_home``: stop walking, then step the legs (one tripod at a time) back to home.
+* Servo power (``set_power``, the driver's `servo_power`): relaxed -> resting at once (the robot
+  lies limp), and it rises again when the servos are powered; while the servos are relaxed or the
+  driver cannot reach the board a stand request waits, and a rise pauses.
+* A restarted controller (``resume_from``, the robot's last commanded joint angles) starts from
+  that pose, never with a jump: with the body up it steps the legs home one tripod at a time at the
+  height the feet are at (then stands); with the body down it moves to the resting pose within
+  ``max_joint_speed``.
 * Restrictedness (``GaitState.restrictedness``): the free gait's own (its joint angles under the
   posture the controller hands it, ``posture``); for a gait that reports none (the fixed gaits),
   Eq. 13 of the joint angles commanded, computed here with the same table and smoothing.
@@ -47,7 +54,7 @@ from .control import (STATES, Attempt, HomingPlan, JointSpeedLimit, StateMachine
 from .control.homing import off_home
 from .gait import gait_names, make_gait
 from .gait.base import SWING, BodyStep, Gait, GaitParams, stability_margin
-from .kinematics import inverse_kinematics
+from .kinematics import foot_positions, inverse_kinematics
 from .model import LEG_COUNT, TIGERBUG, RobotModel
 from .restrictedness import LegReadings, Restrictedness
 from .workspace import STANDING_HEIGHT, check_gait_envelope, check_rise_path, home_feet, resting_feet
@@ -164,6 +171,9 @@ class Controller:
         self._joints = JointSpeedLimit(self.config.max_joint_speed, self.config.rate_hz)
         # Eq. 13 for gaits that report no restrictedness (the fixed gaits): the free gait's table
         self._restrictedness = Restrictedness(smoothing=self.config.gait_params.smoothing, model=model)
+        self._power: str | None = None              # the driver's servo_power (None: not known)
+        self._stand_when_powered = False
+        self._rest_is_start = True                  # resting emits the resting pose as is (power-up)
 
     # ---- inputs ----
     def configure(self, config: ControllerConfig) -> None:
@@ -216,6 +226,9 @@ class Controller:
         return None
 
     def request_stand(self) -> str:
+        if self._power_blocks_rise() and self.states.state in ('resting', 'sitting'):
+            self._stand_when_powered = True
+            return f'waiting for the servos to be powered (servo_power: {self._power})'
         if self.states.state == 'sitting':      # rise back from where the body is
             self._stand_feet = home_feet(self.model, -self.config.standing_height)
         return self.states.request_stand()
@@ -247,6 +260,65 @@ class Controller:
     def resting_angles(self) -> np.ndarray:
         return inverse_kinematics(self._rest_feet, self.model).angles
 
+    # ---- servo power and restarts ----
+    POWER_STATES = ('powered', 'relaxed', 'disconnected')
+
+    def set_power(self, state: str) -> str | None:
+        """The driver's servo power state (`servo_power`). Returns what the controller did."""
+        if state not in self.POWER_STATES:
+            raise ValueError(f'servo power state must be one of {self.POWER_STATES}, got {state!r}')
+        old, self._power = self._power, state
+        if state == old:
+            return None
+        if state == 'relaxed' and self.states.state != 'resting':
+            self._stand_when_powered = True
+            self.states = StateMachine()              # resting, nothing pending
+            self._gait = None
+            self._homing = None
+            self._lift = 0.0
+            self._height_offset = 0.0
+            self._v = self._v_moved = _ZERO3
+            self._angles = self.resting_angles()      # limp: the robot lies down (or fell)
+            self._feet = self._rest_feet.copy()
+            return 'servos relaxed: resting; rising again once they are powered'
+        if state == 'powered' and self._stand_when_powered and self.states.state in ('resting', 'sitting'):
+            self._stand_when_powered = False
+            self.request_stand()
+            return 'servos powered: rising'
+        return None
+
+    def _power_blocks_rise(self) -> bool:
+        return self._power in ('relaxed', 'disconnected')
+
+    def resume_from(self, angles) -> str:
+        """Start from the robot's last commanded pose ((6, 3) or (18,) rad) instead of the resting
+        pose, before the first cycle. With the body up, the legs step home one tripod at a time at
+        the height the feet are at (then it stands); otherwise it moves to the resting pose within
+        max_joint_speed. Returns what it does."""
+        q = np.asarray(angles, dtype=float).reshape(LEG_COUNT, 3)
+        if not np.all(np.isfinite(q)):
+            return 'resting (the last pose is incomplete)'
+        lo = np.array([j.lower for j in self.model.joint_limits])
+        hi = np.array([j.upper for j in self.model.joint_limits])
+        q = np.clip(q, lo, hi)
+        self._angles = q.copy()
+        self._rest_is_start = False
+        feet = foot_positions(q, self.model)
+        self._feet = feet.copy()
+        cfg = self.config
+        ground = float(np.min(feet[:, 2]))
+        mid = -0.5 * (cfg.resting_height + cfg.standing_height)
+        if ground < mid and np.all(inverse_kinematics(feet, self.model).reachable):
+            home = home_feet(self.model, ground)
+            cycles = 0.5 * (cfg.min_swing_time + cfg.max_swing_time) * cfg.rate_hz
+            self._homing = HomingPlan.plan(feet, home, cycles)
+            self._gait = self._build_gait(home, _ALL_STANCE, ground_z=ground)
+            self._lift = 1.0
+            self._height_offset = 0.0
+            self.states.state = 'homing'
+            return f'homing from the last pose (feet {-ground * 1000:.0f} mm below the body)'
+        return 'resting: moving from the last pose to the resting pose'
+
     # ---- one cycle ----
     def tick(self, now: float) -> ControlOutput:
         cfg = self.config
@@ -256,6 +328,8 @@ class Controller:
         state = self.states.state
         if state == 'resting':
             return self._tick_resting()
+        if state == 'rising' and self._power_blocks_rise():
+            return self._hold()                     # no board / servos off: wait where we are
         if state in ('rising', 'sitting'):
             return self._tick_rise_sit(dt)
         if state == 'homing':
@@ -264,10 +338,18 @@ class Controller:
 
     # ---- the states' cycles ----
     def _tick_resting(self) -> ControlOutput:
-        """The resting pose: body down on the ground, no posture."""
+        """The resting pose: body down on the ground, no posture. After ``resume_from`` the angles
+        approach it within max_joint_speed (joint by joint) instead of jumping there."""
         feet = self._rest_feet
         ik = inverse_kinematics(feet, self.model)
         self._applied_pose = NEUTRAL
+        if not self._rest_is_start:
+            step = self.config.max_joint_speed / self.config.rate_hz
+            d = ik.angles - self._angles
+            if float(np.max(np.abs(d))) > 1e-12:
+                angles = self._angles + np.clip(d, -step, step)
+                fb = foot_positions(angles, self.model)
+                return self._emit(Attempt(fb, _ALL_STANCE, NEUTRAL, fb, inverse_kinematics(fb, self.model)))
         return self._emit(Attempt(feet, _ALL_STANCE, NEUTRAL, feet, ik))
 
     def _tick_rise_sit(self, dt: float) -> ControlOutput:
