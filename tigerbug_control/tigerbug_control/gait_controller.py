@@ -17,6 +17,7 @@ seconds more, then rises over ``stand_time``.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections import deque
 
@@ -26,7 +27,9 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
@@ -131,9 +134,21 @@ def config_from(values: dict) -> ControllerConfig:
         gait_params=gp)
 
 
+#: s a new controller looks for another one (discovery on one host takes ~0.3 s), and waits for the
+#: driver's latched joint_states (the pose to start from) once joint_targets has a subscriber
+DISCOVERY_WAIT = 1.0
+_LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class RivalController(RuntimeError):
+    """Another gait controller (or another joint_targets publisher) is running."""
+
+
 class GaitController(Node):
     def __init__(self):
         super().__init__('gait_controller')
+        self._refuse_if_rival()
         # free_rules first: its preset gives the free.* rules their defaults, so that a rule given
         # with -p on top of free_rules:=thesis still wins
         self.preset = ParameterSet(self, [PRESET_PARAM], on_change=self._on_preset)
@@ -156,6 +171,14 @@ class GaitController(Node):
         self.pub_odom = self.create_publisher(Odometry, 'odom', 10)
         self.pub_tf = self.create_publisher(TFMessage, '/tf', 100) if self.params.publish_tf else None
         self.create_subscription(PoseStamped, 'body_pose', self._on_body_pose, 10)
+        # the driver's state: servo power (relaxed -> rest, no rise without the board) and the last
+        # commanded pose (a restarted controller starts from it, no jump to the resting pose)
+        self.create_subscription(String, 'servo_power', self._on_servo_power, _LATCHED)
+        self._resume_sub = self.create_subscription(JointState, 'joint_states', self._on_joint_states,
+                                                    _LATCHED)
+        self._started_at = time.monotonic()
+        self._decided = False
+        self._decide_since: float | None = None
         self._cmd_sub = None
         self._stamped = None
         self._subscribe_cmd_vel(self.params.cmd_vel_stamped)
@@ -189,6 +212,62 @@ class GaitController(Node):
             f'{"will stand once joint_targets has a subscriber" if self._auto_stand else "call ~/stand to rise"}')
 
     # ---- set-up helpers ----
+    def _refuse_if_rival(self) -> None:
+        """Two controllers interleave their joint targets (the robot falls): refuse to start if
+        another gait_controller or any joint_targets publisher is already running."""
+        ns = self.get_namespace()
+        deadline = time.monotonic() + DISCOVERY_WAIT
+        while True:
+            others = [n for n, s in self.get_node_names_and_namespaces()
+                      if n == self.get_name() and s == ns]
+            rivals = self.get_publishers_info_by_topic(self.resolve_topic_name('joint_targets'))
+            if len(others) > 1 or rivals:
+                who = ', '.join(sorted({f'{r.node_namespace.rstrip("/")}/{r.node_name}' for r in rivals}))
+                raise RivalController(
+                    'another controller is running: '
+                    + (f'joint_targets is published by {who}' if rivals else
+                       f'a node {ns.rstrip("/")}/{self.get_name()} exists')
+                    + '; stop it first (two controllers would interleave their joint targets)')
+            if time.monotonic() >= deadline:
+                return
+            time.sleep(0.05)
+
+    def _on_servo_power(self, msg: String) -> None:
+        try:
+            what = self.ctl.set_power(msg.data)
+        except ValueError as exc:
+            self.get_logger().warn(f'servo_power ignored: {exc}', throttle_duration_sec=2.0)
+            return
+        self.get_logger().info(f'servo power: {msg.data}' + (f'; {what}' if what else ''))
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        """Before the first target: start from the driver's last commanded pose."""
+        if self._decided:
+            return
+        pos = dict(zip(msg.name, msg.position))
+        if not all(n in pos for n in JOINT_NAMES):
+            return                              # the driver drives only some servos: not a pose
+        why = self.ctl.resume_from([pos[n] for n in JOINT_NAMES])
+        self._decided = True
+        if self.ctl.state != 'resting':
+            self._auto_stand = False
+        self.get_logger().info(f'started from the last commanded pose (joint_states): {why}')
+
+    def _start_decided(self, now: float) -> bool:
+        """Publish nothing until the last commanded pose is known, or DISCOVERY_WAIT s passed with
+        nothing to resume (then the resting pose, the SSC-32's first move, as after power-up)."""
+        if self._decided:
+            return True
+        if now - self._started_at < DISCOVERY_WAIT:
+            return False
+        if self.pub_joints.get_subscription_count() > 0:
+            if self._decide_since is None:
+                self._decide_since = now
+            if now - self._decide_since < DISCOVERY_WAIT:
+                return False
+        self._decided = True
+        return True
+
     def _set_priority(self, priority: int) -> None:
         """Real-time scheduling of this (the executor's) thread, so other load on the machine
         does not delay the control timer. Needs CAP_SYS_NICE; without it, a warning."""
@@ -310,6 +389,8 @@ class GaitController(Node):
         if self._last_tick is not None:
             self._periods.append(now - self._last_tick)
         self._last_tick = now
+        if not self._start_decided(now):
+            return
         if self._auto_stand and self._ticks > 0:
             self._maybe_stand(now)
         try:
@@ -410,7 +491,11 @@ class GaitController(Node):
 
 
 def main(args=None):
-    return run_node(GaitController, args=args)
+    try:
+        return run_node(GaitController, args=args)
+    except RivalController as exc:
+        print(f'gait_controller: refusing to start: {exc}', file=sys.stderr, flush=True)
+        return 2
 
 
 if __name__ == '__main__':

@@ -6,6 +6,7 @@ posture_controller and gait_controller with the installed `tigerbug` command, wa
 the command: every node must exit with status 0 within a few seconds, and the servos end as
 configured (--on-exit relax: the virtual robot, stopped after the driver, sinks onto its belly).
 """
+import math
 import os
 import re
 import shutil
@@ -76,15 +77,40 @@ def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_dom
         assert abs(y1 - y0) < 0.5 * (x1 - x0)
         assert gait[-1].gait == 'tripod'
 
-        # SIGKILL the gait controller: the supervisor restarts it and the robot walks again.
+        # a second gait controller on the same domain refuses to start, saying why
+        rival = NodeProcess.ros_run('tigerbug_control', 'gait_controller', [], env=ros_domain.env())
+        assert rival.proc.wait(30) == 2, rival.output
+        assert 'refusing to start: another controller is running' in rival.output, rival.output
+        assert 'Traceback' not in rival.output
+
+        # SIGKILL the gait controller: the supervisor restarts it and the robot walks again,
+        # starting from the last commanded pose (no jump to the resting pose, the body stays up)
+        targets = ros_probe.subscribe(JointState, 'joint_targets')
+        ros_probe.spin_for(1.0)                     # stand still (cmd_vel timed out)
+        z_before = odom[-1].pose.pose.position.z
+        n_odom = len(odom)
         first = dict(pids(up))['gait_controller']
         os.kill(first, signal.SIGKILL)
+        ros_probe.spin_for(0.3)
+        n_old = len(targets)
+        last_old = dict(zip(targets[-1].name, targets[-1].position))
         up.wait_for_output(r'gait_controller exited \(killed by SIGKILL\).*restarting in', timeout=20)
         up.wait_for_output(r'restarted gait_controller \(pid \d+\)', timeout=30)
         second = pids(up)[-1][1]
         assert second != first and alive(second)
         gait.clear()
         assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking'), 60), up.output
+        new = targets[n_old:]
+        assert new, 'the restarted controller published nothing'
+        cap = math.radians(545.5) / 50.0 + 1e-6        # rad per 50 Hz cycle
+        prev = last_old
+        for msg in new:
+            cur = dict(zip(msg.name, msg.position))
+            step = max(abs(cur[k] - prev[k]) for k in cur)
+            assert step <= cap, f'a jump of {step:.3f} rad in one cycle after the restart'
+            prev = cur
+        z_min = min(o.pose.pose.position.z for o in odom[n_odom:])
+        assert z_min > z_before - 0.01, f'the body dropped {1000 * (z_before - z_min):.0f} mm at the restart'
         # walks again (how fast depends on the machine's load: up to 20 s for 3 cm at 6 cm/s)
         (x0, _), (x1, _) = walk(ros_probe, pub, odom, 4.0)
         t_end = time.monotonic() + 16.0

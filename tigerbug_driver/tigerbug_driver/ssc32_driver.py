@@ -2,7 +2,8 @@
 
 Topics (relative names):
   sub joint_targets          sensor_msgs/JointState, by name, any subset/order of the 18 joints
-  pub joint_states           what the board was commanded (after clamping), once per processed target
+  pub joint_states           what the board was commanded (after clamping), once per processed target;
+                             transient local (the newest kept): a restarted controller starts there
   pub joint_states_readback  the board's own interpolated widths from QP at `readback_hz` (10 us
                              steps; NaN = servo off); not a measurement: RC servos report nothing
   pub diagnostics            port, baud, link and power state, VER string, command rate, errors;
@@ -84,7 +85,9 @@ class Ssc32DriverNode(Node):
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params, strict=True)
         prm = self.params
         self.calibration = load_calibration(prm.calibration, self.get_logger())
-        self._states = self.create_publisher(JointState, 'joint_states', 10)
+        # latched (transient local, the newest kept): a restarted controller starts from this pose
+        self._states = self.create_publisher(JointState, 'joint_states', QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self._readback = self.create_publisher(JointState, 'joint_states_readback', 10)
         config = DriverConfig(port=prm.port, baud=prm.baud, move_time_ms=prm.move_time_ms,
                               readback_hz=prm.readback_hz, max_rate_hz=prm.max_rate_hz,
@@ -240,7 +243,8 @@ class Ssc32DriverNode(Node):
 
 def main(args=None) -> int:
     try:
-        return run_node(Ssc32DriverNode, args=args, on_shutdown=lambda node: node.shutdown())
+        return run_node(Ssc32DriverNode, args=args, on_shutdown=lambda node: node.shutdown(),
+                        message_info=True)     # joint_targets' sequence numbers: rival publishers
     except CalibrationError as exc:
         print(f'ssc32_driver: calibration refused: {exc}', file=sys.stderr, flush=True)
         return 1

@@ -29,6 +29,8 @@ from typing import IO, Iterable, Mapping, Sequence
 
 from ..ros.ament import ExecutableNotFound, find_executable
 
+#: the supervisor's pid, in every node's environment: a node whose parent changes stops itself
+PARENT_ENV = 'TIGERBUG_PARENT_PID'
 BACKOFF = (0.5, 1.0, 2.0, 4.0, 8.0)     # s before restart 1, 2, 3, ... (the last one repeats)
 SUPERVISOR = 'tigerbug'                 # the prefix of the supervisor's own lines
 
@@ -103,12 +105,16 @@ def describe_exit(code: int | None) -> str:
 
 
 def _die_with_parent() -> None:     # pragma: no cover - runs in the child between fork and exec
-    """If the supervisor dies (even by SIGKILL), its nodes get SIGTERM instead of running on."""
+    """If the supervisor dies (even by SIGKILL), its nodes get SIGTERM instead of running on.
+    (The nodes also watch their parent pid, PARENT_ENV: tigerbug.ros.main.)"""
+    parent = int(os.environ.get(PARENT_ENV, '0') or 0)
     try:
         import ctypes
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
     except Exception:   # noqa: BLE001 - not Linux: no such guarantee
         pass
+    if parent and os.getppid() != parent:      # the supervisor died before the prctl
+        os._exit(1)
 
 
 class _Child:
@@ -212,6 +218,8 @@ class Supervisor:
         env = dict(self.env)
         if spec.env:
             env.update(spec.env)
+        env[PARENT_ENV] = str(os.getpid())
+        os.environ[PARENT_ENV] = env[PARENT_ENV]    # read by _die_with_parent in the child
         if spec.foreground:
             if self.log is not None and getattr(self.log, 'name', None):
                 self.say(f'{spec.name} takes this terminal; the other nodes\' output goes to {self.log.name}')

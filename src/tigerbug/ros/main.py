@@ -13,21 +13,52 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, Si
 from rclpy.signals import SignalHandlerOptions
 
 
+#: A supervisor (``tigerbug up``) puts its pid here: a node whose parent is gone stops by itself.
+PARENT_ENV = 'TIGERBUG_PARENT_PID'
+#: s a node has to finish its shutdown once its supervisor died, before it exits hard
+ORPHAN_GRACE_S = 5.0
+
+
 class _Stop:
     """SIGINT/SIGTERM: a KeyboardInterrupt until the node spins, then a flag the spin loop checks
     (so a signal never interrupts a callback half way, e.g. a serial write, nor the shutdown
-    hook)."""
+    hook). The handler only sets flags: no lock is taken in it, so signals arriving together
+    (the supervisor's SIGINT, its death's SIGTERM) cannot deadlock it.
+
+    Under a supervisor (PARENT_ENV set), a watcher thread also stops the node when the supervisor
+    is gone (re-parented: even if the PR_SET_PDEATHSIG signal was missed), and exits the process
+    hard if the shutdown does not finish within ORPHAN_GRACE_S."""
 
     def __init__(self):
         self.spinning = False
         self.event = threading.Event()
+        self.finished = threading.Event()
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
+        parent = os.environ.get(PARENT_ENV, '')
+        if parent.isdigit():
+            threading.Thread(target=self._watch_parent, args=(int(parent),), name='parent-watch',
+                             daemon=True).start()
 
     def _on_signal(self, *_):
         self.event.set()
         if not self.spinning:
             raise KeyboardInterrupt
+
+    def _watch_parent(self, parent: int) -> None:
+        while os.getppid() == parent:
+            if self.finished.wait(0.2):
+                return
+        self.event.set()
+        if not self.finished.wait(ORPHAN_GRACE_S):
+            os._exit(1)
+
+
+def _spin_until_stopped(executor, node, stop: _Stop) -> None:
+    executor.add_node(node)
+    stop.spinning = True
+    while not stop.event.is_set() and node.context.ok():
+        executor.spin_once(timeout_sec=0.1)
 
 
 def _spin_events(node, stop: _Stop) -> None:
@@ -36,35 +67,31 @@ def _spin_events(node, stop: _Stop) -> None:
     ``spin`` does not return on a signal, so the loop takes what is ready, 0.1 s at most at a
     time, and checks the flag the Python signal handlers set."""
     from rclpy.experimental import EventsExecutor
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
-    stop.spinning = True
-    while not stop.event.is_set() and node.context.ok():
-        executor.spin_once(timeout_sec=0.1)
+    _spin_until_stopped(EventsExecutor(context=node.context), node, stop)
 
 
 def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = False,
-             on_shutdown: Callable[[object], None] | None = None) -> int:
-    """Create the node with ``make_node()`` and spin it until Ctrl-C / SIGTERM / rclpy shutdown.
+             on_shutdown: Callable[[object], None] | None = None, message_info: bool = False) -> int:
+    """Create the node with ``make_node()`` and spin it until Ctrl-C / SIGTERM / rclpy shutdown
+    (or, under a supervisor, until the supervisor is gone).
 
-    ``on_shutdown(node)`` runs once before the node is destroyed (e.g. relax the servos)."""
-    # The events executor unless multithreaded (or TIGERBUG_EXECUTOR=single: rclpy's wait-set
-    # SingleThreadedExecutor, as before).
-    events = not multithreaded and os.environ.get('TIGERBUG_EXECUTOR', 'events') != 'single'
-    rclpy.init(args=sys.argv if args is None else args,
-               signal_handler_options=SignalHandlerOptions.NO if events else SignalHandlerOptions.ALL)
-    stop = _Stop() if events else None
-    if not events:      # SIGTERM (what a supervisor sends) shuts down like SIGINT does.
-        signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    ``on_shutdown(node)`` runs once before the node is destroyed (e.g. relax the servos).
+    ``message_info``: the node has subscription callbacks taking (msg, MessageInfo), which the
+    events executor does not support: rclpy's wait-set SingleThreadedExecutor is used."""
+    # The events executor unless multithreaded / message_info (or TIGERBUG_EXECUTOR=single:
+    # rclpy's wait-set SingleThreadedExecutor). Signals are always handled by _Stop's flag.
+    events = (not multithreaded and not message_info
+              and os.environ.get('TIGERBUG_EXECUTOR', 'events') != 'single')
+    stop = _Stop()
+    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = make_node()
-        if stop is not None:
+        if events:
             _spin_events(node, stop)
         else:
             executor = MultiThreadedExecutor() if multithreaded else SingleThreadedExecutor()
-            executor.add_node(node)
-            executor.spin()
+            _spin_until_stopped(executor, node, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
@@ -86,4 +113,5 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
                           file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()
+        stop.finished.set()
     return 0
