@@ -5,6 +5,7 @@ on every topic of docs/interface.md (imu best-effort, as sensor drivers do) and 
 rosbags' AnyReader *without* a type store of our own: only the definitions embedded in the bag.
 """
 import json
+import os
 import math
 import shutil
 import signal
@@ -154,3 +155,53 @@ def test_record_refuses_an_existing_directory_and_an_unknown_type(tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and 'no message definition for nosuch_msgs/msg/Thing' in out.stderr
     assert not (tmp_path / 'new').exists()
+
+
+def test_a_killed_recorder_loses_at_most_the_last_second(ros_domain, ros_probe, tmp_path):
+    """SIGKILL mid-recording, both storages: what arrived more than ~1 s before the kill is in the
+    bag, which rosbags reads as it is (no recovery step)."""
+    import os
+    import time
+    bags = {'mcap': tmp_path / 'killed_mcap', 'sqlite3': tmp_path / 'killed_db3'}
+    recs = {s: NodeProcess([tigerbug_exe(), 'record', str(b), 'gait_state', '--storage', s],
+                           env=ros_domain.env(), name=f'rec-{s}') for s, b in bags.items()}
+    for rec in recs.values():
+        rec.wait_for_output(r'recording /gait_state', timeout=30)
+    pub = ros_probe.publisher(GaitState, 'gait_state', 100)
+    assert ros_probe.wait_for(lambda: pub.get_subscription_count() >= 2, 30)
+    sent = []                       # (time, cycle)
+    t_end = time.monotonic() + 3.5
+    i = 0
+    while time.monotonic() < t_end:
+        pub.publish(GaitState(cycle=i))
+        sent.append((time.monotonic(), i))
+        i += 1
+        ros_probe.spin_for(0.02)
+    killed_at = time.monotonic()
+    for rec in recs.values():
+        os.kill(rec.proc.pid, signal.SIGKILL)
+        rec.proc.wait(10)
+    for storage, bag in bags.items():
+        counts, _, _, messages = read_bag(bag)
+        cycles = [m.cycle for m in messages['/gait_state']]
+        assert cycles == list(range(len(cycles))), storage            # in order, none missing
+        must = [c for t, c in sent if t < killed_at - 1.5]            # 1 s split + the last flush
+        assert len(cycles) >= len(must), (storage, len(cycles), len(must))
+        assert counts['/gait_state'] == len(cycles)
+
+
+def test_record_to_a_read_only_or_invalid_path_is_a_one_line_error(tmp_path):
+    import subprocess
+    (tmp_path / 'file.txt').write_text('x')
+    cases = [(tmp_path / 'no' / 'such' / 'bag', 'does not exist'), (tmp_path / 'file.txt' / 'bag', 'does not exist'),
+             ('/proc/tigerbug_bag', 'cannot create the bag')]      # read-only even for root
+    if os.geteuid() != 0:
+        ro = tmp_path / 'ro'
+        ro.mkdir(mode=0o500)
+        cases.append((ro / 'bag', 'is not writable'))
+    for target, words in cases:
+        out = subprocess.run([tigerbug_exe(), 'record', str(target), '--duration', '5'], capture_output=True,
+                             text=True, timeout=60)
+        assert out.returncode == 1, out
+        assert words in out.stderr, out.stderr
+        assert 'Traceback' not in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr

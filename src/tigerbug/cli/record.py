@@ -8,7 +8,10 @@ installed ``share/<pkg>/msg/<Type>.msg`` files (found through the ament index, l
 Messages arrive already serialised (CDR, rclpy raw subscriptions: what `ros2 bag record` does too;
 no deserialise/serialise round trip) and are written as they come, stamped with their receive time.
 Ctrl-C (or SIGTERM) stops the subscriptions, takes what DDS has already delivered, then closes the
-bag (metadata.yaml), so nothing received is lost.
+bag (metadata.yaml), so nothing received is lost. Crash-safe: the bag is written in files of
+``split_s`` (1 s) seconds, each completed and listed in metadata.yaml as it closes
+(``tigerbug.cli.segments``), so a SIGKILLed recorder loses at most the last second and the bag
+reads as any other (rosbags, ros2 bag, tigerbug report).
 
 Type-store helpers are ROS-free (``typestore_for``); the recorder imports rclpy when it runs.
 """
@@ -137,10 +140,11 @@ class Recorder:
 
     def __init__(self, path: str | Path, topics: Mapping[str, str | None] | None = None,
                  storage: str = 'mcap', namespace: str | None = None, context=None,
-                 node_name: str = 'tigerbug_recorder'):
+                 node_name: str = 'tigerbug_recorder', split_s: float = 1.0):
         import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        from .segments import SegmentedWriter
         if storage not in STORAGES:
             raise ValueError(f'storage must be one of {STORAGES}')
         self._rclpy = rclpy
@@ -148,8 +152,7 @@ class Recorder:
         self.topics = dict(DEFAULT_TOPICS if topics is None else topics)
         known = [t for t in self.topics.values() if t]
         self.typestore = typestore_for(known)
-        self.writer = Writer(Path(path), version=9,
-                             storage_plugin=StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3)
+        self.writer = SegmentedWriter(Path(path), storage=storage, split_s=split_s, version=9)
         self.writer.open()
         kw = {'namespace': namespace} if namespace else {}
         self.node = rclpy.create_node(node_name, context=context, **kw)
@@ -164,6 +167,7 @@ class Recorder:
             if msgtype:
                 self._subscribe(name, msgtype)
         self._timer = self.node.create_timer(0.5, self._discover)
+        self._flush_timer = self.node.create_timer(0.25, self.writer.flush)   # quiet topics too
 
     def _resolved(self, name: str) -> str:
         return self.node.resolve_topic_name(name)
@@ -237,6 +241,7 @@ class Recorder:
                     last, quiet_since = self.received, time.monotonic()
         self.closed = True
         self.node.destroy_timer(self._timer)
+        self.node.destroy_timer(self._flush_timer)
         for sub in self.subs.values():
             self.node.destroy_subscription(sub)
         self.subs.clear()
@@ -256,17 +261,29 @@ def main(bag: str, topics: Sequence[str] = (), storage: str = 'mcap', namespace:
     except (ValueError, LookupError) as exc:
         print(f'tigerbug record: {exc}', file=sys.stderr)
         return 1
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=['tigerbug_record', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    parent = os.path.dirname(os.path.abspath(bag))
+    if not os.path.isdir(parent) or not os.access(parent, os.W_OK | os.X_OK):
+        why = 'does not exist' if not os.path.isdir(parent) else 'is not writable'
+        print(f'tigerbug record: cannot create the bag {bag}: {parent} {why}', file=sys.stderr)
+        return 1
     stop = {'why': None}
 
     def on_signal(signum, _frame):
         stop['why'] = signal.Signals(signum).name
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, on_signal)
-    recorder = Recorder(bag, wanted, storage=storage, namespace=namespace)
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from .segments import BagError
+    rclpy.init(args=['tigerbug_record', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        recorder = Recorder(bag, wanted, storage=storage, namespace=namespace)
+    except BagError as exc:
+        print(f'tigerbug record: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
     executor = SingleThreadedExecutor()
     executor.add_node(recorder.node)
     names = ', '.join(recorder._resolved(n) for n in wanted)
