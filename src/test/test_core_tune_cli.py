@@ -30,10 +30,10 @@ def _lines(path: Path) -> list[str]:
 def test_ctrl_c_stops_a_study_and_resume_completes_it_without_losing_a_walk(tmp_path, capsys):
     out = tmp_path / 'study'
     journal = out / 'evaluations.jsonl'
-    cmd = [sys.executable, '-m', 'tigerbug.cli', 'tune', '-o', str(out), '--physics', 'kinematic',
-           '--swarm', '3', '--iterations', '2', '--cycles', '30', '--holdout-seeds', '1000',
+    cmd = [sys.executable, '-m', 'tigerbug.cli', 'tune', '-o', str(out), '--physics', 'none',
+           '--swarm', '3', '--iterations', '4', '--cycles', '150', '--holdout-seeds', '1000',
            '--workers', '2', '--seed', '3']
-    total = 2 * 3 * 2 + 4                     # pso + random baseline, then 4 held-out sets x 1 seed
+    total = 2 * 3 * 4 + 4                     # pso + random baseline, then 4 held-out sets x 1 seed
     proc = NodeProcess(cmd, env=_env(), name='tigerbug tune')
     try:
         assert wait_until(lambda: len(_lines(journal)) >= 4 or proc.proc.poll() is not None, 120), proc.output
@@ -56,7 +56,7 @@ def test_ctrl_c_stops_a_study_and_resume_completes_it_without_losing_a_walk(tmp_
     assert main(['tune', '--resume', str(out), '--workers', '1']) == 0
     stdout = capsys.readouterr().out
     assert f'{len(first)} walks saved already' in stdout
-    assert 'iteration   2/2' in stdout
+    assert 'iteration   4/4' in stdout
     final = _lines(journal)
     assert final[:len(first)] == first                  # what was saved stays as it was
     assert len(final) == total                          # ... and nothing ran twice

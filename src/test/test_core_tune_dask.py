@@ -17,7 +17,7 @@ from tigerbug_testing import NodeProcess, wait_until
 pytest.importorskip('distributed', reason='Dask distributed is not installed (pip install -r requirements.txt)')
 
 SRC = str(Path(tigerbug.__file__).resolve().parents[1])
-CONFIG = dict(space='free', optimizer='pso', swarm=3, iterations=2, cycles=8, physics='kinematic',
+CONFIG = dict(space='free', optimizer='pso', swarm=3, iterations=2, cycles=8, physics='none',
               seeds=[0, 1], holdout_seeds=[1000], baseline=False, seed=11)
 
 

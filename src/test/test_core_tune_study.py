@@ -18,7 +18,7 @@ from tigerbug.tune.journal import Journal
 from tigerbug.tune.space import FIXED, FREE, THESIS_BEST, config_with, refusal
 from tigerbug.tune.study import JOURNAL, STATE, Study, StudyConfig, StudyError
 
-TINY = dict(space='free', optimizer='pso', swarm=3, iterations=2, cycles=8, physics='kinematic',
+TINY = dict(space='free', optimizer='pso', swarm=3, iterations=2, cycles=8, physics='none',
             seeds=[0], holdout_seeds=[1000, 1001], seed=5)
 
 
@@ -28,10 +28,17 @@ def _ok(distance=0.1, falls=0, margin=0.02):
 
 def test_space_points_map_to_the_controller_configuration_and_its_checks():
     p = FREE.point({'max_restrictedness': 0.95, 'step_length': 0.006, 'swing_distance': 0.06,
-                    'foot_height': 0.03, 'smoothing': 0.1})
+                    'foot_height': 0.03, 'smoothing': 0.1, 'free.near_band': 0.05, 'free.priority': 'adaptive',
+                    'free.swing_pace': 1.5, 'free.yield_to_restricted': False, 'free.stagger': True})
     cfg = FREE.config(p)
     assert cfg.gait == 'free' and cfg.gait_params.max_restrictedness == 0.95
     assert cfg.gait_params.step_length == 0.006 and cfg.gait_params.smoothing == 0.1
+    rules = cfg.gait_params.free_rules                  # the rule switches, as gait_controller's free.*
+    assert (rules.near_band, rules.priority, rules.swing_pace, rules.yield_to_restricted, rules.stagger) == \
+        (0.05, 'adaptive', 1.5, False, True)
+    assert rules.landing_clamp and rules.wait_unsupported           # never searched: kept on
+    with pytest.raises(ValueError, match='not one of'):
+        FREE.point({**p, 'free.stagger': 1})
     with pytest.raises(ValueError, match='outside'):
         FREE.point({**p, 'swing_distance': 0.5})
     with pytest.raises(ValueError, match='lacks'):
@@ -45,6 +52,7 @@ def test_space_points_map_to_the_controller_configuration_and_its_checks():
     # what gait_controller refuses (validate_config) is refused here too, with its reason
     assert 'workspace' in refusal({'stride_length': 0.12, 'foot_height': 0.08})
     assert 'not gait_controller parameters' in refusal({'swing': 1.0})
+    assert 'unknown free gait rule' in refusal({'free.fly': True})
     assert config_with({'rate_hz': 20.0}).rate_hz == 20.0
     coords = FREE.unit_coordinates(p)
     assert all(0.0 <= c <= 1.0 for c in coords)
@@ -107,6 +115,14 @@ def test_a_walk_the_controller_refuses_is_an_error_result_not_an_exception():
     out = run({'parameters': {**THESIS_BEST, 'stride_length': 0.12, 'foot_height': 0.08},
                'physics': 'kinematic', 'terrain': 'flat', 'seed': 0, 'cycles': 5})
     assert 'refused by gait_controller' in out['error'] and 'distance' not in out
+
+
+def test_a_walk_on_the_kinematic_body_gives_its_metrics():
+    out = run({'parameters': {**THESIS_BEST, 'rate_hz': 20.0}, 'physics': 'kinematic', 'terrain': 'flat',
+               'seed': 0, 'cycles': 12})
+    assert 'error' not in out, out
+    assert 0.0 < out['distance'] <= 12 * 0.006 + 1e-9 and out['falls'] == 0
+    assert out['min_margin'] > 0.0 and out['sim_time'] == 12 / 20.0 and out['cpu'] > 0.0
 
 
 def test_study_config_is_validated():

@@ -7,7 +7,8 @@ from tigerbug.tune.report import node_parameters, write_params_file
 from tigerbug_testing import NodeProcess
 
 TUNED = {'gait': 'free', 'max_restrictedness': 1.137, 'step_length': 0.00712, 'swing_distance': 0.04436,
-         'foot_height': 0.02651, 'smoothing': 0.0831, 'rate_hz': 20.0}
+         'foot_height': 0.02651, 'smoothing': 0.0831, 'rate_hz': 20.0, 'free.near_band': 0.1234,
+         'free.priority': 'adaptive', 'free.swing_pace': 1.5, 'free.yield_to_restricted': False, 'free.stagger': True}
 
 
 def test_gait_controller_loads_the_tuned_parameter_file(tmp_path, ros_probe, ros_domain):
@@ -27,7 +28,8 @@ def test_gait_controller_loads_the_tuned_parameter_file(tmp_path, ros_probe, ros
         values = ros_probe.call(GetParameters, '/tuned/gait_controller/get_parameters', req, timeout=30.0).values
         got = {}
         for name, v in zip(expected, values):
-            got[name] = v.string_value if v.type == ParameterType.PARAMETER_STRING else v.double_value
+            got[name] = {ParameterType.PARAMETER_STRING: v.string_value, ParameterType.PARAMETER_BOOL: v.bool_value,
+                         ParameterType.PARAMETER_DOUBLE: v.double_value}[v.type]
         assert got == expected
         # the controller runs with them: the free gait, at 20 Hz, nothing refused
         assert ros_probe.wait_for(lambda: any(s.gait == 'free' for s in states), 30.0), proc.output

@@ -1,7 +1,7 @@
 """`tigerbug tune`: argument parsing and the run of a study (the work is in tigerbug.tune.study).
 
     tigerbug tune [-o DIR] [--gait free|fixed] [--optimizer pso|cma|de|random|NAME]
-                  [--swarm 30] [--iterations 30] [--cycles 250] [--physics mujoco|kinematic]
+                  [--swarm 30] [--iterations 30] [--cycles 250] [--physics mujoco|kinematic|none]
                   [--terrain NAME[,NAME...]] [--seeds 0] [--holdout-seeds 1000-1004]
                   [--objective distance|speed|margin] [--min-margin M] [--min-distance M]
                   [--no-baseline] [--seed N] [--rate-hz HZ]
@@ -94,7 +94,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument('--swarm', type=_positive, metavar='N', help='candidates per iteration (default 30)')
     s.add_argument('--iterations', type=_positive, metavar='N', help='iterations (default 30)')
     s.add_argument('--cycles', type=_positive, metavar='N', help='algorithm cycles per walk (default 250, Table 3)')
-    s.add_argument('--physics', choices=('mujoco', 'kinematic'), help='body of the virtual TigerBug (default mujoco)')
+    s.add_argument('--physics', choices=('mujoco', 'kinematic', 'none'),
+                   help='body of the virtual TigerBug (default mujoco); none: the gait alone, no body')
     s.add_argument('--terrain', type=name_list, metavar='NAME[,NAME...]',
                    help='terrain(s) every candidate walks, fitness averaged (default flat)')
     s.add_argument('--seeds', type=seed_list, metavar='LIST', help='tuning seeds, e.g. 0,1 (default 0)')

@@ -9,7 +9,8 @@ points into nevergrad parametrizations (for the optimiser), into the core's ``Co
 Spaces (thesis 5.3.2 swept the first three free-gait dimensions by hand, Table 3):
 
     free    max_restrictedness, step_length ("differential leg motion", m per algorithm cycle),
-            swing_distance, foot_height, smoothing (Eq. 12)
+            swing_distance, foot_height, smoothing (Eq. 12), and the free gait's rule switches
+            free.near_band, free.priority, free.swing_pace, free.yield_to_restricted, free.stagger
     fixed   gait (the duty factor: tripod 1/2, ripple 2/3, wave 5/6), step_length, stride_length,
             min_swing_time (the fastest swing), foot_height
 """
@@ -23,6 +24,8 @@ from ..controller import ControllerConfig, validate_config
 from ..gait.base import GaitParams
 
 _GAIT_FIELDS = frozenset(GaitParams.__dataclass_fields__)
+#: gait_controller's prefix of the free gait's rule switches (``free.<FreeRules field>``)
+RULE_PREFIX = 'free.'
 _CONFIG_FIELDS = frozenset(ControllerConfig.__dataclass_fields__) - {'gait_params'}
 
 
@@ -34,7 +37,7 @@ class Dimension:
     upper: float = 1.0
     unit: str = ''
     log: bool = False                       # searched on a log scale
-    choices: tuple[str, ...] = ()           # categorical when given
+    choices: tuple[Any, ...] = ()           # categorical when given (strings, or True/False)
     description: str = ''
 
     @property
@@ -61,8 +64,8 @@ class Dimension:
     def check(self, value: Any) -> Any:
         """``value`` as this dimension's type within its bounds, else ValueError."""
         if self.categorical:
-            if value not in self.choices:
-                raise ValueError(f'{self.name} = {value!r} is not one of {", ".join(self.choices)}')
+            if not any(value == c and type(value) is type(c) for c in self.choices):
+                raise ValueError(f'{self.name} = {value!r} is not one of {", ".join(map(str, self.choices))}')
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ValueError(f'{self.name} must be a finite number, got {value!r}')
@@ -72,7 +75,7 @@ class Dimension:
 
     def describe(self) -> str:
         if self.categorical:
-            return f'{self.name} in {{{", ".join(self.choices)}}}'
+            return f'{self.name} in {{{", ".join(str(c).lower() if isinstance(c, bool) else str(c) for c in self.choices)}}}'
         scale = ' (log)' if self.log else ''
         return f'{self.name} in [{self.lower:g}, {self.upper:g}] {self.unit}{scale}'.rstrip()
 
@@ -122,14 +125,19 @@ class SearchSpace:
 
 
 def config_with(parameters: Mapping[str, Any], base: ControllerConfig | None = None) -> ControllerConfig:
-    """``base`` (the defaults) with gait_controller parameters set by name."""
+    """``base`` (the defaults) with gait_controller parameters set by name (``free.<rule>``: a
+    switch of the free gait's FreeRules, as the node declares them)."""
     base = base or ControllerConfig()
-    gait = {k: v for k, v in parameters.items() if k in _GAIT_FIELDS}
+    gait = {k: v for k, v in parameters.items() if k in _GAIT_FIELDS and k != 'free_rules'}
     top = {k: v for k, v in parameters.items() if k in _CONFIG_FIELDS}
-    unknown = set(parameters) - set(gait) - set(top)
+    rules = {k[len(RULE_PREFIX):]: v for k, v in parameters.items() if k.startswith(RULE_PREFIX)}
+    unknown = set(parameters) - set(gait) - set(top) - {RULE_PREFIX + k for k in rules}
     if unknown:
         raise ValueError(f'not gait_controller parameters: {", ".join(sorted(unknown))}')
-    return replace(base, gait_params=replace(base.gait_params, **gait), **top)
+    gp = replace(base.gait_params, **gait)
+    if rules:
+        gp = replace(gp, free_rules=gp.free_rules.with_values(rules))
+    return replace(base, gait_params=gp, **top)
 
 
 def refusal(parameters: Mapping[str, Any]) -> str | None:
@@ -155,6 +163,13 @@ FREE = SearchSpace('free', (
     Dimension('swing_distance', 0.03, 0.10, 'm', description='free gait swing length (Eq. 14)'),
     Dimension('foot_height', 0.015, 0.045, 'm', description='swing apex above the ground (Eq. 14)'),
     Dimension('smoothing', 0.02, 0.5, '', log=True, description='Eq. 12 smoothing'),
+    # the free gait's rule switches worth searching (tigerbug.gait.free_rules.FreeRules); the two
+    # that keep the robot safe (landing_clamp, wait_unsupported) stay on
+    Dimension('free.near_band', 0.0, 0.3, '', description='a leg may swing at R >= max - near_band'),
+    Dimension('free.priority', choices=('lru', 'fixed', 'adaptive'), description='order legs are checked'),
+    Dimension('free.swing_pace', 1.0, 2.5, '', description='swing speed over the stance feet\'s'),
+    Dimension('free.yield_to_restricted', choices=(True, False), description='yield to a more restricted neighbour'),
+    Dimension('free.stagger', choices=(True, False), description='opposite legs never lift together'),
 ), fixed=(('gait', 'free'),))
 
 FIXED = SearchSpace('fixed', (

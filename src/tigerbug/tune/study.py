@@ -18,6 +18,7 @@ no candidate was tuned on (journalled too), and the outputs are written (``tiger
 from __future__ import annotations
 
 import math
+import os
 import signal
 import sys
 import time
@@ -32,7 +33,9 @@ from .space import DEFAULTS, THESIS_BEST, SearchSpace, refusal, space_named
 
 STATE = 'study.json'
 JOURNAL = 'evaluations.jsonl'
-PHYSICS = ('mujoco', 'kinematic')
+#: bodies of the walks (tigerbug.experiment.PHYSICS); 'none': the gait alone, no body (its distance
+#: is what the gait fed, it never falls: a quick look, and the tests of the loop)
+PHYSICS = ('mujoco', 'kinematic', 'none')
 #: ``--optimizer`` shortcuts; any other name is looked up in nevergrad's registry.
 SHORTCUTS = ('pso', 'cma', 'de', 'random')
 FORMAT = 1
@@ -190,6 +193,9 @@ class Study:
             self.done[_key(rec)] = rec
         self.walks_run = 0              # walks run by this process (not taken from the journal)
         self.started = time.monotonic()
+        #: s of wall time of the last ``run``: 'iterations', 'holdout'; 'load': the 1-min load
+        #: average when the iterations ended
+        self.timings: dict[str, float] = {}
 
     # ---- create / open ----
     @classmethod
@@ -256,6 +262,7 @@ class Study:
                       f'{_seeds(cfg.seeds)}), objective {cfg.objective}; {total} walks on '
                       f'{backend.description}' + (f'; {len(self.done)} walks saved already' if self.done else ''))
         best: dict[str, Score | None] = {label: None for label, _ in opts}
+        t_run = time.monotonic()
         for g in range(cfg.iterations):
             asked = {label: [opt.ask() for _ in range(cfg.swarm)] for label, opt in opts}
             jobs = []
@@ -279,6 +286,8 @@ class Study:
                 text.append(f'{label} best {_fitness_text(b, cfg.objective)}')
             progress.line(f'iteration {g + 1:3d}/{cfg.iterations}: ' + '; '.join(text) + self._rate_text())
 
+        self.timings['iterations'] = time.monotonic() - t_run
+        self.timings['load'] = os.getloadavg()[0]
         summary_tune = self.tune_summary()
         tuned = summary_tune['optimisers'][cfg.labels[0]]['best']
         rate = {'rate_hz': float(cfg.rate_hz)}
@@ -292,7 +301,9 @@ class Study:
         jobs = []
         for name, params in sets:
             jobs += self._jobs('holdout', {'set': name}, params, params, cfg.holdout_seeds)
+        t_held = time.monotonic()
         self._evaluate(jobs, backend, progress, 'held-out seeds')
+        self.timings['holdout'] = time.monotonic() - t_held
         return self.summary()
 
     def walk_parameters(self, point: Mapping[str, Any]) -> dict:
