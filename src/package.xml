@@ -35,7 +35,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <test_depend>ruff</test_depend>
+  <test_depend>python3-ruff</test_depend>
   <test_depend>python3-mypy</test_depend>
   <test_depend>python3-import-linter-pip</test_depend>
 
