@@ -17,7 +17,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
 
-  <!-- tigerbug.cli: the `tigerbug` command (up, run, record, report, demo) -->
+  <!-- tigerbug.cli: the `tigerbug` command (up, run, record, report, demo, experiment, tune) -->
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
