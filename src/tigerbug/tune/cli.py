@@ -87,8 +87,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s = p.add_argument_group('study (saved with it; a resumed study keeps its own)')
     s.add_argument('--gait', choices=('free', 'fixed'),
                    help='what to tune: the free gait (max_restrictedness, step_length, swing_distance, '
-                        'foot_height, smoothing) or a fixed gait (gait = duty factor, step_length, '
-                        'stride_length, min_swing_time, foot_height); default free')
+                        'foot_height, smoothing and the rule switches free.near_band, free.priority, '
+                        'free.swing_pace, free.yield_to_restricted, free.stagger) or a fixed gait (gait = '
+                        'duty factor, step_length, stride_length, min_swing_time, foot_height); default free')
     s.add_argument('--optimizer', metavar='NAME',
                    help='pso (default, the thesis\' 6.3.2), cma, de, random, or any nevergrad optimizer name')
     s.add_argument('--swarm', type=_positive, metavar='N', help='candidates per iteration (default 30)')
