@@ -216,7 +216,8 @@ def test_unreachable_posture_is_scaled_not_sent():
     for o in r.outs:
         assert np.all(TIGERBUG.within_limits(o.angles))
         np.testing.assert_allclose(foot_positions(o.angles), o.feet_body, atol=1e-6)
-    assert any(o.scale < 1.0 for o in r.outs)
+    assert r.c.posture_limited                  # the target was clamped to the reach before use
+    assert not any(o.held for o in r.outs) and r.outs[-1].state == 'walking'
     assert r.max_joint_step() < SERVO_STEP
 
 

@@ -93,7 +93,7 @@ def test_clamps_an_operator_offset_out_of_reach():
     pc.set_command(BodyPose(z=-0.2))                  # 0.2 m down: the legs cannot
     for _ in range(300):
         out = pc.step(DT)
-    assert out.limited and -0.2 < out.pose.z < -0.01
+    assert pc.command_limited and -0.2 < out.pose.z < -0.01     # clamped before use (issue 18)
     assert Reach().ok(out.pose)
     assert pc.set_command(BodyPose(roll=math.nan)) is not None
     assert pc.update_attitude(math.nan, 0.0, DT) is not None

@@ -55,6 +55,7 @@ from .control.homing import off_home
 from .gait import gait_names, make_gait
 from .gait.base import SWING, BodyStep, Gait, GaitParams, stability_margin
 from .kinematics import foot_positions, inverse_kinematics
+from .posture import Reach
 from .model import LEG_COUNT, TIGERBUG, RobotModel
 from .restrictedness import LegReadings, Restrictedness
 from .workspace import STANDING_HEIGHT, check_gait_envelope, check_rise_path, home_feet, resting_feet
@@ -171,6 +172,8 @@ class Controller:
         self._joints = JointSpeedLimit(self.config.max_joint_speed, self.config.rate_hz)
         # Eq. 13 for gaits that report no restrictedness (the fixed gaits): the free gait's table
         self._restrictedness = Restrictedness(smoothing=self.config.gait_params.smoothing, model=model)
+        self._reach: tuple | None = None            # (key, posture.Reach) of the body_pose clamp
+        self.posture_limited = False                # the last body_pose was clamped to the reach
         self._power: str | None = None              # the driver's servo_power (None: not known)
         self._stand_when_powered = False
         self._rest_is_start = True                  # resting emits the resting pose as is (power-up)
@@ -209,10 +212,23 @@ class Controller:
         return None
 
     def set_body_pose(self, pose: BodyPose) -> str | None:
-        """The posture to walk with (from `body_pose`); None if accepted, else why not."""
+        """The posture to walk with (from `body_pose`); None if accepted, else why not. The target
+        is clamped before use to what the legs reach at the standing stance with room for half a
+        stride in x and y (the pose nearest it on the way from neutral): an unreachable request
+        (z = -10 m, x = 10 m, a 1.5 rad roll) never freezes the walk, and a neutral one recovers."""
         if not pose.is_finite():
             return 'body_pose with non-finite values ignored'
-        self._posture_target = pose
+        gp = self.config.gait_params
+        key = (self.config.standing_height, gp.stride_length, gp.foot_height)
+        if self._reach is None or self._reach[0] != key:
+            reach = Reach(self.model, home_feet(self.model, -key[0]), 0.5 * key[1])
+            # and room for the swings: every foot lifted by foot_height, at home and half a stride out
+            lift = np.array([0.0, 0.0, key[2]])
+            reach.stances += [feet + lift for feet in reach.stances]
+            self._reach = (key, reach)
+        clamped, limited = self._reach[1].farthest(NEUTRAL, pose)
+        self._posture_target = clamped
+        self.posture_limited = limited
         return None
 
     def set_gait(self, name: str) -> str | None:

@@ -119,6 +119,7 @@ class PostureController:
         self._stance = stance
         self.configure(self.params)
         self.command = BodyPose()
+        self.command_limited = False
         self.correction = np.zeros(2)
         self.output = BodyPose()
         self.limited = False
@@ -133,10 +134,12 @@ class PostureController:
         self.reach = Reach(self.model, self._stance, params.reach_margin)
 
     def set_command(self, pose: BodyPose) -> str | None:
-        """The operator's offset; None if accepted, else why not."""
+        """The operator's offset; None if accepted, else why not. Clamped before use to what the
+        legs reach (the pose nearest it on the way from neutral): z = -10 m or x = 10 m is the
+        farthest reachable pose in that direction, and ``command_limited`` says so."""
         if not pose.is_finite():
             return 'body_pose_cmd with non-finite values ignored'
-        self.command = pose
+        self.command, self.command_limited = self.reach.farthest(BodyPose(), pose)
         return None
 
     def update_attitude(self, roll: float, pitch: float, dt: float) -> str | None:
@@ -175,7 +178,7 @@ class PostureController:
         out, limited = self.reach.farthest(self.output, stepped)
         # the correction is what the output holds: where the rate limit or the legs stopped it,
         # it stops too (no wind-up)
-        c = np.array([out.roll - cmd.roll, out.pitch - cmd.pitch])
+        c = np.clip(np.array([out.roll - cmd.roll, out.pitch - cmd.pitch]), -p.max_tilt, p.max_tilt)
         self.correction = c
         self.output = out
         self.limited = limited
