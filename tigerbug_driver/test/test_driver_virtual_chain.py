@@ -44,7 +44,8 @@ def chain(ros_domain, ros_probe, tmp_path):
     procs = []
     try:
         vt = NodeProcess.ros_run('tigerbug_driver', 'virtual_tigerbug', [
-            '--ros-args', '-p', f'port_link:={link}', '-p', 'diagnostics_period:=0.25'], env=env)
+            '--ros-args', '-p', f'port_link:={link}', '-p', 'physics:=kinematic',
+            '-p', 'diagnostics_period:=0.25'], env=env)
         procs.append(vt)
         vt.wait_for_output('virtual TigerBug: SSC-32 emulator', 60)
         procs.append(NodeProcess.ros_run('tigerbug_driver', 'ssc32_driver',

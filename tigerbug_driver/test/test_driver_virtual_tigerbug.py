@@ -35,7 +35,7 @@ def robot(ros_domain, ros_probe, tmp_path):
     link = str(tmp_path / 'ssc32')
     env = ros_domain.env()
     vt = NodeProcess.ros_run('tigerbug_driver', 'virtual_tigerbug', [
-        '--ros-args', '-p', f'port_link:={link}', '-p', 'slope_pitch:=0.17453292519943295',
+        '--ros-args', '-p', f'port_link:={link}', '-p', 'physics:=kinematic', '-p', 'slope_pitch:=0.17453292519943295',
         '-p', 'imu_noise_stddev:=0.001', '-p', 'seed:=7', '-p', 'diagnostics_period:=0.2'], env=env)
     procs = [vt]
     try:

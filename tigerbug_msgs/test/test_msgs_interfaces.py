@@ -44,3 +44,10 @@ def test_set_gait_service_over_dds(ros_probe):
     assert ok.success and ok.message == 'switched to wave'
     assert not bad.success and 'gallop' in bad.message
     assert calls == ['wave', 'gallop']
+
+
+def test_foot_contacts_fields():
+    from tigerbug_msgs.msg import FootContacts
+    m = FootContacts(contact=[True, False] * 3, force=[1.0, 0.0, 2.0, 0.0, 3.0, 0.0])
+    assert len(m.contact) == 6 and len(m.force) == 6 and hasattr(m, 'header')
+    assert list(m.contact) == [True, False] * 3 and m.force[4] == 3.0

@@ -1,6 +1,7 @@
 """The `tigerbug` command: start the node graph, run one node, record, report, demo.
 
-    tigerbug up [--sim | --port /dev/ttyUSB0] [--gait tripod|ripple|wave|free] [--teleop]
+    tigerbug up [--sim [--physics mujoco|kinematic] [--terrain PRESET|FILE] | --port /dev/ttyUSB0]
+                [--gait tripod|ripple|wave|free] [--teleop]
                 [--params FILE] [--namespace NS] [--record DIR] [-p [NODE:]NAME:=VALUE ...]
     tigerbug run PKG EXE [args ...]
     tigerbug record DIR [topics ...] [--storage mcap|sqlite3]
@@ -30,6 +31,11 @@ def _parser() -> argparse.ArgumentParser:
     where = up.add_mutually_exclusive_group()
     where.add_argument('--sim', action='store_true', help='drive the virtual TigerBug (started too)')
     where.add_argument('--port', metavar='DEV', help='serial port of the SSC-32 (ssc32_driver `port`)')
+    up.add_argument('--physics', choices=('mujoco', 'kinematic'),
+                    help='with --sim: virtual_tigerbug `physics` (default: the node\'s, mujoco)')
+    up.add_argument('--terrain', metavar='PRESET|FILE',
+                    help='with --sim: virtual_tigerbug `terrain`: flat, slope, steps, rubble, gap, ramp '
+                         '(sized with -p virtual_tigerbug:terrain_height:=... etc.) or a terrain YAML file')
     up.add_argument('--gait', choices=('tripod', 'ripple', 'wave', 'free'),
                     help='gait_controller `gait` (default: the node\'s, tripod)')
     up.add_argument('--teleop', action='store_true',
@@ -147,6 +153,8 @@ def cmd_up(args) -> int:
     def refuse(message: str) -> int:
         print(f'tigerbug up: {message}', file=sys.stderr)
         return 1
+    if (args.physics or args.terrain) and not args.sim:
+        return refuse('--physics and --terrain choose the virtual robot: they need --sim')
     if args.params and not os.path.isfile(args.params):
         return refuse(f'no parameter file {args.params}')
     if args.record and os.path.exists(args.record):
@@ -161,7 +169,8 @@ def cmd_up(args) -> int:
             specs = tigerbug_graph(sim=args.sim, port=args.port, gait=args.gait, teleop=args.teleop,
                                    params_file=args.params, namespace=args.namespace, record=args.record,
                                    params=args.param, record_storage=args.storage, workdir=workdir,
-                                   on_exit=args.on_exit, remaps=args.remap)
+                                   on_exit=args.on_exit, remaps=args.remap, physics=args.physics,
+                                   terrain=args.terrain)
         except (ExecutableNotFound, ValueError) as exc:
             return refuse(str(exc))
         if args.dry_run:

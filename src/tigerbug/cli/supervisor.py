@@ -549,7 +549,8 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
                    record: str | None = None, params: Sequence[str] = (), workdir: str | None = None,
                    record_storage: str = 'mcap', ament_prefix_path: str | None = None,
                    on_exit: str | None = None, remaps: Sequence[str] = (),
-                   warn=None) -> list[NodeSpec]:
+                   warn=None, physics: str | None = None,
+                   terrain: str | None = None) -> list[NodeSpec]:
     """The NodeSpecs of `tigerbug up`, in start order. Raises ExecutableNotFound / ValueError.
 
     With ``sim`` the virtual TigerBug creates its SSC-32 pseudo-terminal at ``<workdir>/ssc32``
@@ -557,9 +558,12 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
     ``remaps`` (``[NODE:]FROM:=TO``) go to every node as ``-r``. Under ``namespace`` the framed
     nodes get ``frame_prefix`` NS/ (unless given), and ``params_file`` is passed as a copy in
     ``workdir`` whose plain node-name keys name the nodes in that namespace. ``warn(text)`` is
-    told what the parameter file sets for no node."""
+    told what the parameter file sets for no node.
+    ``physics`` and ``terrain`` (with ``sim``) are virtual_tigerbug's parameters of those names."""
     if sim and port:
         raise ValueError('--sim and --port exclude each other: the simulated robot has its own port')
+    if (physics or terrain) and not sim:
+        raise ValueError('--physics and --terrain choose the virtual robot: they need --sim')
     if gait is not None and gait not in GAITS:
         raise ValueError(f"unknown gait {gait!r} (one of {', '.join(GAITS)})")
     per_node: dict[str | None, dict[str, str]] = {}
@@ -595,8 +599,13 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
     driver_params: dict[str, object] = {}
     if sim:
         link = str(Path(workdir) / 'ssc32')
-        specs.append(node('tigerbug_driver', 'virtual_tigerbug', {'port_link': link},
-                          stage=3, wait_for_path=link))
+        own: dict[str, object] = {'port_link': link}
+        if physics:
+            own['physics'] = physics
+        if terrain:
+            # a file given relative to where `tigerbug up` runs (the node may run elsewhere)
+            own['terrain'] = os.path.abspath(terrain) if os.path.exists(terrain) else terrain
+        specs.append(node('tigerbug_driver', 'virtual_tigerbug', own, stage=3, wait_for_path=link))
         driver_params['port'] = link
     elif port:
         driver_params['port'] = port

@@ -124,6 +124,10 @@ class SimState:
     joint_angles: np.ndarray | None = field(repr=False, default=None)
     #: (18,) rad, the angles the last step was given (NaN = relaxed channel).
     commanded: np.ndarray | None = field(repr=False, default=None)
+    #: (18,) rad/s and N m: the joints' actual velocities and servo torques (MuJoCo body; None for
+    #: the kinematic body, which has neither)
+    joint_velocities: np.ndarray | None = field(repr=False, default=None)
+    joint_torques: np.ndarray | None = field(repr=False, default=None)
     #: (3,) m/s^2 in base_link: the specific force an accelerometer at the body reads (noise-free).
     #: Kinematic body: quasi-static R^T (0, 0, g).
     specific_force: np.ndarray | None = field(repr=False, default=None)

@@ -505,6 +505,7 @@ class MujocoBody:
             contact, belly, margin, np.asarray(slide, dtype=float), self.slip_total.copy(), bool(fell),
             self.falls, legs_powered, self._feet_world(), forces=np.where(contact, forces, 0.0),
             joint_angles=q, commanded=self._commanded.copy(),
+            joint_velocities=d.qvel[self._dadr].copy(), joint_torques=d.actuator_force.copy(),
             specific_force=d.sensordata[self._acc].copy())
         return self.state
 

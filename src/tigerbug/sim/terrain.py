@@ -198,7 +198,7 @@ _USES: dict[str, tuple[str, ...]] = {
 #: Per-kind defaults that differ from ``Terrain``'s (a named preset = kind + these).
 PRESET_DEFAULTS: dict[str, dict[str, Any]] = {
     'flat': {}, 'slope': {'pitch': math.radians(10.0)}, 'steps': {}, 'rubble': {},
-    'gap': {}, 'ramp': {'height': 0.05},
+    'gap': {}, 'ramp': {},
 }
 
 _FIELDS = {f.name: f for f in fields(Terrain)}
