@@ -1,14 +1,21 @@
 #!/usr/bin/env python3
-"""Virtual TigerBug core benchmark (issue 5): simulated control cycles per second of
-``tigerbug.sim.VirtualBody.step`` (forward kinematics, contacts, rigid fit, support polygon,
-stability margin, slip), fed with a precomputed tripod walk so that only the sim is timed.
+"""Virtual TigerBug benchmark (issues 5 and 11): both body backends side by side in one run.
 
     python bench/sim.py            (inside the workspace environment, or with src/ on PYTHONPATH)
+    python bench/sim.py --quick    (fewer repetitions)
 
-Target: >= 5,000 simulated cycles per second. Prints wall-clock and CPU-time rates (the CPU
-figure is the one that means something on a machine busy with other work; the load average is
-printed with them).
+Each backend (``tigerbug.sim.make_body``: ``kinematic`` and ``mujoco``) is fed the same
+precomputed 500-cycle tripod walk at 50 Hz (the joint angles are computed before the timing, so
+only ``Body.step`` is timed: forward kinematics, contacts, the MuJoCo physics at its 2 ms step,
+support polygon, stability margin, slip) on flat ground, on a 10 deg slope and (MuJoCo only) on a
+rubble height field, and the table gives:
+  cycles/s wall and CPU (process_time: the figure that means something on a machine busy with
+  other work), the real-time factor (simulated seconds per CPU second), and the distance the same
+  500-cycle command made on each backend.
+Targets: kinematic >= 5,000 cycles/s; MuJoCo on a height field >= 2,500 cycles/s (>= 50x real time
+at 50 Hz with a 2 ms physics step, one core). The load average is printed with the figures.
 """
+import argparse
 import math
 import os
 import statistics
@@ -22,28 +29,27 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'src'))
 
 from tigerbug.kinematics import foot_positions, inverse_kinematics  # noqa: E402
 from tigerbug.model import STANDING_ANGLES  # noqa: E402
-from tigerbug.sim import Ground, VirtualBody  # noqa: E402
+from tigerbug.sim import make_body  # noqa: E402
 
 RATE = 50.0
+CYCLES = 500
 
 
-def tripod_angles(vx=0.05, wz=0.1, seconds=20.0, stride=0.04, height=0.03):
-    """Joint angles of a simple tripod walk (a precomputed input, not part of the timing)."""
+def tripod_angles(vx=0.05, cycles=CYCLES, stride=0.04, height=0.03):
+    """Joint angles of a simple tripod walk straight ahead (a precomputed input, not timed)."""
     dt = 1.0 / RATE
     home = foot_positions(STANDING_ANGLES)
     feet = home.copy()
-    half = max(2, int(round(stride / (vx + abs(wz) * 0.24) * RATE)))
+    half = max(2, int(round(stride / vx * RATE)))
     start = feet.copy()
-    c, s = math.cos(wz * dt), math.sin(wz * dt)
     out = []
-    for i in range(int(seconds * RATE)):
+    for i in range(cycles):
         phase, swinging = (i % half + 1) / half, (i // half) % 2
         if i % half == 0:
             start = feet.copy()
         for k in range(6):
             if k % 2 != swinging:
-                px, py = feet[k, 0] - vx * dt, feet[k, 1]
-                feet[k, 0], feet[k, 1] = c * px + s * py, -s * px + c * py
+                feet[k, 0] -= vx * dt
             else:
                 target = home[k, :2] + [vx * half * dt / 2, 0.0]
                 feet[k, :2] = start[k, :2] + (target - start[k, :2]) * phase
@@ -52,36 +58,46 @@ def tripod_angles(vx=0.05, wz=0.1, seconds=20.0, stride=0.04, height=0.03):
     return out
 
 
-def run(angles, ground):
-    """(cycles per wall-clock second, cycles per CPU second of this process, last state)."""
-    body = VirtualBody(ground=ground)
+def run(physics, terrain, angles, **terrain_params):
+    """(cycles/s wall, cycles/s CPU, distance made in the ground plane, falls)."""
+    body = make_body(physics, terrain=terrain, seed=1, **terrain_params)
+    for _ in range(25):                                  # stand (not timed)
+        body.step(STANDING_ANGLES, 1.0 / RATE)
+    p0 = body.state.position.copy()
     t0, c0 = time.perf_counter(), time.process_time()
     for q in angles:
         s = body.step(q, 1.0 / RATE)
-    return len(angles) / (time.perf_counter() - t0), len(angles) / (time.process_time() - c0), s
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    moved = body.terrain.to_terrain(s.position - p0)[:2]
+    return len(angles) / wall, len(angles) / cpu, float(np.hypot(*moved)), s.falls
 
 
-def main():
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--quick', action='store_true', help='3 repetitions instead of 7')
+    args = ap.parse_args(argv)
+    reps = 3 if args.quick else 7
     angles = tripod_angles()
+    commanded = CYCLES / RATE * 0.05
     print(f'load average before: {" ".join(f"{x:.2f}" for x in os.getloadavg())} (on {os.cpu_count()} cores)')
-    for name, ground in (('flat ground', Ground()), ('10 deg slope', Ground(0.0, math.radians(10)))):
-        wall, cpu, last = [], [], None
-        for _ in range(7):
-            w, c, last = run(angles, ground)
+    print(f'the same {CYCLES}-cycle tripod command at {RATE:g} Hz ({commanded:.3f} m commanded), '
+          f'median of {reps} runs:')
+    print(f'{"backend":10s} {"terrain":22s} {"cycles/s wall":>13s} {"cycles/s CPU":>12s} '
+          f'{"x real time":>11s} {"distance":>9s} {"falls":>5s}   target')
+    cases = [('kinematic', 'flat', {}, 5000), ('kinematic', 'slope', {'pitch': math.radians(10)}, 5000),
+             ('mujoco', 'flat', {}, 2500), ('mujoco', 'slope', {'pitch': math.radians(10)}, 2500),
+             ('mujoco', 'rubble', {'rms': 0.01, 'feature': 0.05}, 2500)]
+    for physics, terrain, tp, target in cases:
+        wall, cpu, dist, falls = [], [], 0.0, 0
+        for _ in range(reps):
+            w, c, dist, falls = run(physics, terrain, angles, **tp)
             wall.append(w)
             cpu.append(c)
-        print(f'VirtualBody.step, tripod walk, {name:13s}: median {statistics.median(wall):7.0f} cycles/s wall, '
-              f'{statistics.median(cpu):7.0f} cycles/s CPU, best {max(cpu):7.0f} ({1e6 / max(cpu):5.1f} us/cycle; '
-              f'{len(angles)} cycles x 7; walked {np.linalg.norm(last.position[:2]):.3f} m, '
-              f'falls {last.falls})   (target >= 5000/s)')
-    body = VirtualBody()
-    body.step(STANDING_ANGLES.reshape(18), 0.02)
-    n = 5000
-    t0, c0 = time.perf_counter(), time.process_time()
-    for _ in range(n):
-        body.step(STANDING_ANGLES.reshape(18), 0.02)
-    print(f'VirtualBody.step, standing still:                 {n / (time.perf_counter() - t0):7.0f} cycles/s wall, '
-          f'{n / (time.process_time() - c0):7.0f} cycles/s CPU')
+        label = terrain + (' (height field)' if terrain == 'rubble' else ' 10 deg' if terrain == 'slope' else '')
+        cpu_med = statistics.median(cpu)
+        print(f'{physics:10s} {label:22s} {statistics.median(wall):13.0f} {cpu_med:12.0f} '
+              f'{cpu_med / RATE:10.1f}x {dist:8.3f}m {falls:5d}   >= {target} cycles/s CPU '
+              f'({"met" if cpu_med >= target else "NOT met"})')
     print(f'load average after:  {" ".join(f"{x:.2f}" for x in os.getloadavg())}')
 
 

@@ -3,8 +3,10 @@ ssc32_driver -> pty -> virtual_tigerbug (inclinometer) -> posture_controller.
 
 On a 10 deg slope with leveling on, the body's attitude (the virtual robot's ground truth, `odom`)
 converges to within 1 deg of level and stays there, standing and walking; with leveling off it goes
-back to the slope's 10 deg. On 17 deg the legs cannot reach level: it levels part of the way, the
-diagnostics say it is limited by the legs' reach, and no commanded joint ever leaves Table 1.
+back to the slope's 10 deg (on the physics model, virtual_tigerbug's default physics:=mujoco). On
+17 deg the legs cannot reach level: it levels part of the way, the diagnostics say it is limited by
+the legs' reach, and no commanded joint ever leaves Table 1 (on the kinematic body, whose stance
+height and reach are exact).
 """
 import math
 import time
@@ -43,13 +45,14 @@ def values(s):
 
 @pytest.fixture
 def chain(ros_domain, ros_probe, tmp_path, request):
-    slope_pitch = request.param
+    slope_pitch, physics = request.param
     link = str(tmp_path / 'ssc32')
     env = ros_domain.env()
     procs = []
     try:
         vt = NodeProcess.ros_run('tigerbug_driver', 'virtual_tigerbug', [
             '--ros-args', '-p', f'port_link:={link}', '-p', f'slope_pitch:={slope_pitch!r}',
+            '-p', f'physics:={physics}',
             '-p', 'imu_noise_stddev:=0.003', '-p', 'diagnostics_period:=0.25'], env=env)
         procs.append(vt)
         vt.wait_for_output('virtual TigerBug: SSC-32 emulator', 60)
@@ -80,7 +83,7 @@ def set_leveling(probe, on: bool):
     assert res.results[0].successful
 
 
-@pytest.mark.parametrize('chain', [math.radians(10)], indirect=True)
+@pytest.mark.parametrize('chain', [(math.radians(10), 'mujoco')], indirect=True)   # the physics model
 def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
     vt, probe = chain
     odom = probe.subscribe(Odometry, 'ground_truth/odom')
@@ -129,7 +132,7 @@ def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
     assert 'FALL' not in vt.output
 
 
-@pytest.mark.parametrize('chain', [math.radians(17)], indirect=True)
+@pytest.mark.parametrize('chain', [(math.radians(17), 'kinematic')], indirect=True)   # exact reach
 def test_steeper_slope_levels_as_far_as_the_legs_reach(chain):
     vt, probe = chain
     odom = probe.subscribe(Odometry, 'ground_truth/odom')

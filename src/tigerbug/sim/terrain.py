@@ -48,6 +48,8 @@ from typing import Any
 
 import numpy as np
 
+from ..body import rotation_rpy
+
 #: Terrain kinds, in the order the docs list them.
 KINDS = ('flat', 'slope', 'steps', 'rubble', 'gap', 'ramp')
 #: Kinds that are a single plane (what the kinematic body can stand on).
@@ -80,7 +82,7 @@ class Terrain:
     x_min: float = -1.0             # m: extent along x
     x_max: float = 4.0
     breadth: float = 2.0            # m: extent along y (centred)
-    resolution: float = 0.01        # m: grid spacing of the height field (rubble, ramp)
+    resolution: float = 0.02        # m: grid spacing of the height field (rubble, ramp); finer costs speed
 
     def __post_init__(self):
         _validate(self)
@@ -90,6 +92,15 @@ class Terrain:
     def planar(self) -> bool:
         """The terrain is one plane (flat or tilted): the kinematic body can stand on it."""
         return self.kind in PLANAR_KINDS
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """(3, 3) terrain frame -> world (odom): R = Ry(pitch) Rx(roll)."""
+        return rotation_rpy(self.roll, self.pitch, 0.0)
+
+    def to_terrain(self, points) -> np.ndarray:
+        """World points (..., 3) in the terrain frame (x along the path, y across, z up off it)."""
+        return np.asarray(points, dtype=float) @ self.rotation
 
     def with_seed(self, seed: int) -> Terrain:
         """This terrain with ``seed`` filled in where it has none (rubble)."""
