@@ -57,7 +57,12 @@ def test_relaxed_servos_let_the_body_sink_onto_its_belly_and_that_is_no_fall():
         s = body.step(np.full(18, np.nan), DT)
     assert s.powered_down and s.belly_contact and s.falls == 0 and not s.fell
     assert s.position[2] < 0.045                                          # on its belly
-    # powered again it stands up, as fast as the servos allow
+    # powered again it stands up, as fast as the servos allow; rising from the belly is no fall,
+    # even in long steps (a starved timer) and with the legs coming down one after another
+    q = np.full((6, 3), np.nan)
+    for k in range(6):
+        q[k] = 0.0
+        s = body.step(q, 0.1)
     for _ in range(50):
         s = body.step(STAND, DT)
     assert s.contacts.all() and not s.belly_contact and s.position[2] > 0.1 and s.falls == 0

@@ -28,10 +28,11 @@ Terrain: ``flat``/``slope`` a plane; ``steps`` and ``gap`` boxes (a height field
 edges over one grid cell); ``rubble`` and ``ramp`` a MuJoCo height field; all inside a terrain
 frame tilted by the terrain's roll/pitch, with a catch floor below the extent.
 
-Falls: the body has fallen when, with at least one servo powered, the centre of mass is outside the
-support polygon of the feet in contact (margin < 0) and the body has rotated more than
-``fall_angle`` away from its attitude the last time it was statically supported (it tipped over),
-or it is tilted more than 60 deg (it lies on its side or back). A body whose servos are all relaxed
+Falls: the body has fallen when, having stood on its feet (three or more in contact, the centre
+of mass over them, the belly off the ground) and with a servo powered, the centre of mass is
+outside the support polygon of the feet in contact (margin < 0) and the body has rotated more than
+``fall_angle`` away from its attitude the last time it stood (it tipped over), or it is tilted
+more than 60 deg (it lies on its side or back). Rising from the belly is not a fall. A body whose servos are all relaxed
 sinks onto its belly: that is ``powered_down``, never a fall.
 
 Determinism: no randomness inside (the IMU noise is ``tigerbug.sim.imu``'s, seeded); the same
@@ -417,6 +418,7 @@ class MujocoBody:
         self._falling = False
         self.slip_total = np.zeros(LEG_COUNT)
         self._stable_R = self._rotation()
+        self._stood = False
         self._last_contact = np.zeros(LEG_COUNT, dtype=bool)
         self._last_feet = self._feet_world()
         self._commanded = np.full(3 * LEG_COUNT, math.nan)
@@ -512,14 +514,17 @@ class MujocoBody:
         com = d.subtree_com[self._base]
         margin = support_margin(feet[contact, :2], com[:2])
         rot = d.xmat[self._base].reshape(3, 3).copy()
+        belly = self._plate_touches()
         fell = False
-        if self._powered.any():
-            if margin >= 0.0 and contact.sum() >= 3:
-                self._stable_R = rot
-            else:
-                tipped = _angle(self._stable_R.T @ rot) > p.fall_angle
-                upset = rot[2, 2] < 0.5                       # tilted more than 60 deg
-                fell = (tipped and margin < 0.0) or upset
+        if not self._powered.any() or (belly and not contact.any()):
+            self._stood = False                      # lying or powered down: nothing to fall from
+        elif margin >= 0.0 and contact.sum() >= 3 and not belly:
+            self._stood = True                       # standing on its feet: the attitude to keep
+            self._stable_R = rot
+        elif self._stood:
+            tipped = _angle(self._stable_R.T @ rot) > p.fall_angle
+            upset = rot[2, 2] < 0.5                  # tilted more than 60 deg
+            fell = (tipped and margin < 0.0) or upset
         if fell and not self._falling:
             self.falls += 1
         if not fell and self._falling and margin >= 0.0:
@@ -528,7 +533,7 @@ class MujocoBody:
         legs_powered = np.asarray(self._powered.reshape(LEG_COUNT, 3).all(axis=1))
         self.state = SimState(
             self.time, d.qpos[0:3].copy(), rot, d.qvel[0:3].copy(), d.sensordata[self._gyro].copy(),
-            contact, self._plate_touches(), margin, slide, self.slip_total.copy(), fell,
+            contact, belly, margin, slide, self.slip_total.copy(), fell,
             self.falls, legs_powered, feet, forces=np.where(contact, forces, 0.0),
             joint_angles=d.qpos[self._qadr], commanded=self._commanded,
             joint_velocities=d.qvel[self._dadr], joint_torques=d.actuator_force.copy(),
