@@ -65,7 +65,7 @@ def test_contacts_forces_truth_relax_and_a_fall_on_the_physics_model(robot):
     odom = probe.subscribe(Odometry, 'ground_truth/odom')
     contacts = probe.subscribe(FootContacts, 'foot_contacts', qos_profile_sensor_data)
     truth = probe.subscribe(JointState, 'ground_truth/joint_states')
-    imu = probe.subscribe(Imu, 'imu')
+    imu = probe.subscribe(Imu, 'imu', qos_profile_sensor_data)
     diag = probe.subscribe(DiagnosticArray, 'diagnostics')
     pub = probe.publisher(JointState, 'joint_targets')
     # until the first pose the limp body lies on its belly
