@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'teleop_keyboard = tigerbug_teleop.teleop_keyboard:main',
+            'teleop_joy = tigerbug_teleop.teleop_joy:main',
         ],
     },
 )

@@ -41,7 +41,8 @@ from tigerbug.gait.free_rules import PRESETS, FreeRules, rule_fields
 from tigerbug.model import JOINT_NAMES
 from tigerbug.odometry import LegOdometry, OdometryNoise
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
-from tigerbug.ros.frames import FRAME_PREFIX, frame
+from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
+from tigerbug.ros.stamps import stamp_problem
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet
 from tigerbug.workspace import STANDING_HEIGHT
@@ -63,7 +64,11 @@ PARAMS = [
     Param('stand_on_start', True, 'rise from the resting pose right after start-up'),
     Param('startup_hold', 0.5, 's the resting pose is held once joint_targets has a subscriber', min=0.0, max=30.0),
     Param('cmd_vel_timeout', _D.cmd_vel_timeout, 's without cmd_vel before the walk stops', min=0.01, max=60.0),
-    Param('cmd_vel_stamped', False, 'cmd_vel is geometry_msgs/TwistStamped instead of Twist'),
+    Param('cmd_vel_stamped', False, 'cmd_vel is geometry_msgs/TwistStamped instead of Twist (the same '
+          'name in teleop_keyboard and teleop_joy)'),
+    Param('cmd_vel_max_age', 0.5, 's: a TwistStamped older than this is refused (stale)', min=0.001, max=60.0),
+    Param('cmd_vel_max_future', 0.2, 's: a TwistStamped stamped further ahead than this is refused',
+          min=0.0, max=60.0),
     Param('max_linear_speed', _D.max_linear_speed, 'm/s, cmd_vel linear speed is clamped to it', min=0.0, max=1.0),
     Param('max_angular_speed', _D.max_angular_speed, 'rad/s, cmd_vel yaw rate is clamped to it', min=0.0, max=5.0),
     Param('max_linear_accel', _D.max_linear_accel, 'm/s^2, walk acceleration limit', min=0.01, max=10.0),
@@ -181,6 +186,7 @@ class GaitController(Node):
         self._decide_since: float | None = None
         self._cmd_sub = None
         self._stamped = None
+        self._wrong_type: set[str] = set()
         self._subscribe_cmd_vel(self.params.cmd_vel_stamped)
         self.create_service(SetGait, '~/set_gait', self._srv_set_gait)
         self.create_service(Trigger, '~/home', self._srv_home)
@@ -294,7 +300,7 @@ class GaitController(Node):
             self.destroy_subscription(self._cmd_sub)
         self._stamped = stamped
         if stamped:
-            self._cmd_sub = self.create_subscription(TwistStamped, 'cmd_vel', lambda m: self._on_twist(m.twist), 10)
+            self._cmd_sub = self.create_subscription(TwistStamped, 'cmd_vel', self._on_twist_stamped, 10)
         else:
             self._cmd_sub = self.create_subscription(Twist, 'cmd_vel', self._on_twist, 10)
 
@@ -340,6 +346,36 @@ class GaitController(Node):
         return None
 
     # ---- inputs ----
+    def _on_twist_stamped(self, msg: TwistStamped) -> None:
+        """The header honoured: a stale or future stamp, or a frame other than base_link, refuses it."""
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        now = self.get_clock().now().nanoseconds * 1e-9
+        reason = stamp_problem(stamp, now, self.params.cmd_vel_max_age, self.params.cmd_vel_max_future)
+        frame_id = msg.header.frame_id
+        if reason is None and frame_id and unprefixed(self.params.frame_prefix, frame_id) != self.params.base_frame:
+            reason = f'frame {frame_id!r} is not {self._base_frame!r} (no TF lookup here)'
+        if reason:
+            self._rejected += 1
+            self.get_logger().warn(f'cmd_vel (TwistStamped) refused: {reason}', throttle_duration_sec=2.0)
+            return
+        self._on_twist(msg.twist)
+
+    def _check_cmd_vel_publishers(self) -> None:
+        """A publisher of the other type on cmd_vel never reaches us: say so (once per node)."""
+        want = 'geometry_msgs/msg/TwistStamped' if self._stamped else 'geometry_msgs/msg/Twist'
+        try:
+            infos = self.get_publishers_info_by_topic(self._cmd_sub.topic_name)
+        except Exception:  # noqa: BLE001 - graph queries fail during shutdown
+            return
+        wrong = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name} ({i.topic_type})' for i in infos
+                        if i.topic_type != want})
+        for who in wrong:
+            if who not in self._wrong_type:
+                self.get_logger().warn(
+                    f'{who} publishes cmd_vel of another type: this node takes {want} '
+                    f'(cmd_vel_stamped:={"false" if self._stamped else "true"} takes the other); its commands are not heard')
+        self._wrong_type = set(wrong)
+
     def _on_twist(self, msg: Twist) -> None:
         reason = self.ctl.set_cmd_vel(msg.linear.x, msg.linear.y, msg.angular.z, time.monotonic())
         if reason:
@@ -471,7 +507,10 @@ class GaitController(Node):
     def _report(self):
         t = self.timing()
         out = self._last_out
+        self._check_cmd_vel_publishers()
         level, msg = OK, out.state if out is not None else 'starting'
+        if self._wrong_type:
+            level, msg = WARN, f'{msg}; cmd_vel of another type from {", ".join(sorted(self._wrong_type))}'
         if self._errors:
             level, msg = ERROR, f'{msg}; {self._errors} control cycles failed'
         elif self._held > self._held_reported:
@@ -483,6 +522,7 @@ class GaitController(Node):
                       jitter_p99_ms=f'{t["jitter_p99_ms"]:.4f}', jitter_max_ms=f'{t["jitter_max_ms"]:.4f}',
                       period_samples=t['samples'], held_cycles=self._held, scaled_cycles=self._scaled,
                       rejected_cmd_vel=self._rejected, failed_cycles=self._errors,
+                      cmd_vel_type='geometry_msgs/msg/TwistStamped' if self._stamped else 'geometry_msgs/msg/Twist',
                       stability_margin_m=f'{out.stability_margin:.4f}' if out else '',
                       odom_distance_m=f'{self.odometry.distance:.4f}',
                       odom_unobserved_cycles=self.odometry.unobserved_cycles)

@@ -31,6 +31,7 @@ from tigerbug_msgs.msg import GaitState
 from tigerbug_msgs.srv import SetGait
 
 from tigerbug.body import BodyPose, quaternion_from_rpy
+from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.params import Param, ParameterSet
 
 from .keymap import HELP, STOP, Reaction, Teleop, TeleopConfig, Velocity
@@ -43,9 +44,12 @@ NOT_A_TERMINAL = (
 WIDTH = 79                      # status lines fit an 80-column terminal without wrapping
 
 PARAMS = [
-    Param('stamped', False, 'publish geometry_msgs/TwistStamped on cmd_vel instead of Twist',
+    Param('cmd_vel_stamped', False, 'publish geometry_msgs/TwistStamped on cmd_vel instead of Twist (the '
+          'name gait_controller takes it under)', read_only=True),
+    Param('stamped', False, 'old name of cmd_vel_stamped (still works; either one true = stamped)',
           read_only=True),
-    Param('frame_id', 'base_link', 'header.frame_id of TwistStamped', read_only=True),
+    Param('frame_id', 'base_link', 'header.frame_id of TwistStamped (under frame_prefix)', read_only=True),
+    FRAME_PREFIX,
     Param('linear_speed', 0.05, 'initial walking speed (m/s)', min=0.0, max=1.0),
     Param('angular_speed', 0.3, 'initial turning speed (rad/s)', min=0.0, max=5.0),
     Param('max_linear_speed', 0.1, 'the speed keys stop here (m/s)', min=0.001, max=1.0),
@@ -93,7 +97,11 @@ class TeleopKeyboard(Node):
         self.result = 'none yet'
         self._workers: list[threading.Thread] = []
         self._closing = threading.Event()
+        self.stamped = bool(self.params.cmd_vel_stamped or self.params.stamped)
         if self.params.stamped:
+            self.get_logger().warn('parameter stamped is the old name of cmd_vel_stamped (the name '
+                                   'gait_controller uses): it still works')
+        if self.stamped:
             self._cmd_vel = self.create_publisher(TwistStamped, 'cmd_vel', 10)
         else:
             self._cmd_vel = self.create_publisher(Twist, 'cmd_vel', 10)
@@ -147,10 +155,10 @@ class TeleopKeyboard(Node):
     def publish_velocity(self, v: Velocity) -> None:
         twist = Twist()
         twist.linear.x, twist.linear.y, twist.angular.z = v.x, v.y, v.yaw
-        if self.params.stamped:
+        if self.stamped:
             msg = TwistStamped(twist=twist)
             msg.header.stamp = self.get_clock().now().to_msg()
-            msg.header.frame_id = self.params.frame_id
+            msg.header.frame_id = frame(self.params.frame_prefix, self.params.frame_id)
             self._cmd_vel.publish(msg)
         else:
             self._cmd_vel.publish(twist)
@@ -223,7 +231,7 @@ class TeleopKeyboard(Node):
     # -- the screen -----------------------------------------------------------------------------
     def header(self) -> list[str]:
         c = self.teleop.config
-        kind = 'TwistStamped' if self.params.stamped else 'Twist'
+        kind = 'TwistStamped' if self.stamped else 'Twist'
         lines = [f'TigerBug {NODE_NAME}: cmd_vel ({kind}), body_pose_cmd (Pose)']
         lines += [line.format(timeout=c.key_timeout, up=1 + c.speed_step, down=1 - c.speed_step)
                   for line in HELP]
