@@ -36,6 +36,7 @@ NODES: dict[str, tuple[str, Callable]] = {
     'virtual_tigerbug': ('tigerbug_driver.virtual_tigerbug', lambda m: m.PARAMS),
     'state_publisher': ('tigerbug_driver.state_publisher', lambda m: m.PARAMS),
     'teleop_keyboard': ('tigerbug_teleop.teleop_keyboard', lambda m: m.PARAMS),
+    'teleop_joy': ('tigerbug_teleop.teleop_joy', lambda m: m.PARAMS),
 }
 
 BLOCK = re.compile(r'(<!-- generated: (?P<spec>[^>]*?) -->\n)(?P<body>.*?)(<!-- end generated -->)', re.S)
