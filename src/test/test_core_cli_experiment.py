@@ -23,7 +23,7 @@ def test_experiment_all_quick_writes_report_json_and_figures(tmp_path, capsys):
     t3 = res['table3']['runs']['kinematic/default']
     assert t3['rows'][0]['thesis_cm'] == 25.4 and t3['rows'][0]['distance_cm'] > 0
     assert set(res['table3']['runs']) == {'kinematic/default', 'kinematic/thesis'}
-    assert set(res['table4']['runs']) == {'default/ground', 'default/apex', 'thesis/ground', 'thesis/apex'}
+    assert {'default/ground', 'default/apex', 'thesis/ground', 'thesis/apex'} <= set(res['table4']['runs'])
     assert all(x['same_sequence'] for x in res['table4']['body_check'])
     assert set(res['timing']) == {'table3', 'table4', 'walks', 'priority'}
     md = (out / 'report.md').read_text()
@@ -44,11 +44,14 @@ def test_spearman_trend_and_least_recognition():
     th = [dict(max_r=mr, step_mm=st, swing_mm=sw, distance_cm=c) for (mr, st, sw), c in c5.THESIS_TABLE3]
     assert c5.within_block_trend(th)['every_block']          # 5.3.2: "increased in every case"
     p = GaitParams(step_length=0.005)
-    # 60 mm stance stroke at 5 mm (12 cycles) + the shortest swing (8): a 20-cycle period
-    assert c5.least_recognition((1, 0, 1, 0, 1, 0), 'apex', p) == 80
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p) == 4 + 80
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'ground', p) == 80
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, per='step') == 4 + 40
+    # 60 mm stance stroke at 5 mm (12 cycles) + a swing at the stance pace (12): a 24-cycle period;
+    # legs in mid-air at the start first land (half a swing: 6 cycles)
+    assert c5.least_recognition((1, 0, 1, 0, 1, 0), 'apex', p) == 96
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p) == 6 + 96
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'ground', p) == 96
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, per='step') == 6 + 48
+    # with the fastest swing the bounds allow (8 cycles): a 20-cycle period
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, fastest=True) == 4 + 80
     # no rule of ours beats the bound
     r = run_walk('free', p, BodyStep(0.0, 0.005, 0.0), 200, physics='none', start=(1, 1, 0, 0, 0, 0),
                  start_reading='apex')

@@ -152,3 +152,21 @@ def test_wait_unsupported_holds_the_body_while_neighbours_are_in_the_air():
                      rules=FreeRules(wait_unsupported=wait))
         g.step(FWD)
         assert (not g.body_moved.is_zero()) == moved
+
+
+def test_follow_landing_lifts_a_leg_as_its_neighbour_comes_down():
+    """Leg 2 lands from mid-swing while its neighbours are far from the maximum: with the switch
+    one of them lifts in the next cycle; without, none does."""
+    feet = HOME.copy()
+    feet[1, 2] += 0.03
+    modes = np.array([0, 1, 0, 0, 0, 0], dtype=np.uint8)
+    lifted = {}
+    for follow in (True, False):
+        g = FreeGait(feet, modes, GaitParams(step_length=0.005), swing_progress=[0, .5, 0, 0, 0, 0],
+                     rules=FreeRules(follow_landing=follow))
+        while g.modes[1] == SWING:
+            g.step(FWD)
+        out = g.step(FWD)
+        lifted[follow] = bool(out.modes[0] or out.modes[2])
+        assert out.restrictedness[[0, 2]].max() < 0.75
+    assert lifted == {True: True, False: False}

@@ -64,7 +64,8 @@ def run(what: str, physics: list[str], quick: bool, workers: int, progress=None)
             if 'mujoco' in physics:
                 res['table3']['loss_sensitivity'] = c5.loss_sensitivity(cycles=c3, workers=workers)
         elif part == 'table4':
-            res['table4'] = c5.table4(cycles=c4, starts=one_per_row, workers=workers)
+            res['table4'] = c5.table4({**c5.RULE_SETS, **c5.TABLE4_VARIANTS}, cycles=c4, starts=one_per_row,
+                                      workers=workers)
             bodies = [p for p in physics if p != 'none']
             res['table4']['body_check'] = c5.body_check(c5.RULE_SETS['default'], bodies, cycles=c4,
                                                         workers=workers)
@@ -196,8 +197,10 @@ def _table4_md(t: dict) -> list[str]:
           f"recognised at its {t['repeats']}th repetition (5.4.1). A repetition read as a whole period "
           '(both tripods swing; 24 cycles here) is the primary reading, as one tripod step (12) the '
           'other. Each cell: min / median / max over the starts of the row (a start that did not reach '
-          "the tripod counts as never: '-'). 'least possible': the least recognition any rule could "
-          'reach from each start (tigerbug.experiment.chapter5.least_recognition), median of the row.', '']
+          "the tripod counts as never: '-'). 'least possible': the least recognition any rule deciding "
+          'when legs lift could reach from each start with the gait\'s swing timing (in brackets: with '
+          'the fastest swing the swing-time bounds allow), median of the row '
+          '(tigerbug.experiment.chapter5.least_recognition).', '']
     for v in t['runs'].values():
         md += [f"### rules {v['rules']}, legs starting in swing: {v['start_reading']}", '',
                '| swing legs | starts | thesis | tripod | recognised, whole period | median < thesis? | '
@@ -205,7 +208,8 @@ def _table4_md(t: dict) -> list[str]:
                '|---|---|---|---|---|---|---|---|---|---|']
         for r in v['rows']:
             md.append(f"| {r['swing']} | {r['starts']} | {r['thesis_cycles']} | {r['tripod']}/{r['starts']} | "
-                      f"{_mmm(r['period'])} | {'yes' if r['faster'] else 'NO'} | {_f(r['bound_period']['median'], 'g')} | "
+                      f"{_mmm(r['period'])} | {'yes' if r['faster'] else 'NO'} | {_f(r['bound_period']['median'], 'g')} "
+                      f"({_f(r['bound_fastest']['median'], 'g')}) | "
                       f"{_mmm(r['step'])} | {_f(r['bound_step']['median'], 'g')} | {_mmm(r['onset'])} |")
         md.append('')
     if t.get('body_check'):

@@ -50,6 +50,8 @@ THESIS_TABLE4 = {0: (138.5, 367), 1: (78.0, 213), 2: (46.0, 115), 3: (64.0, 177)
 #: strides of 15 mm": pi/15 rad of yaw per 15 mm stride, i.e. radii of 71.6 and 57.3 mm.
 THESIS_TURNS = {'Figure 19': 0.015 / (math.pi / 15), 'Figure 20': 0.015 / (math.pi / 12)}
 RULE_SETS = {'default': FreeRules(), 'thesis': FreeRules.thesis()}
+#: Table 4 also runs these variants of the default rules (switches off by default, measured).
+TABLE4_VARIANTS = {'default+follow_landing': replace(FreeRules(), follow_landing=True)}
 TABLE4_STEP = 0.005             # m: 5 mm differential leg motion, 60 mm swing (the defaults)
 CYCLES3 = 250
 CYCLES4 = 400
@@ -159,7 +161,8 @@ def table4(rules: dict[str, FreeRules] | None = None, start_readings: Sequence[s
                                 step=w.recognised_step_cycle if tri else None,
                                 period_cycles=w.period_cycles,
                                 bound_period=least_recognition(b, reading, p, repeats, 'period'),
-                                bound_step=least_recognition(b, reading, p, repeats, 'step')))
+                                bound_step=least_recognition(b, reading, p, repeats, 'step'),
+                                bound_fastest=least_recognition(b, reading, p, repeats, 'period', True)))
             out['runs'][f'{rname}/{reading}'] = dict(rules=rname, start_reading=reading, starts=per,
                                                      rows=_rows(per, cycles))
     return out
@@ -192,37 +195,39 @@ def _rows(per: list[dict], cycles: int) -> list[dict]:
                          step=_stat([x['step'] for x in sel], cycles),
                          bound_period=_stat([x['bound_period'] for x in sel], cycles),
                          bound_step=_stat([x['bound_step'] for x in sel], cycles),
+                         bound_fastest=_stat([x['bound_fastest'] for x in sel], cycles),
                          faster=period['median'] is not None and period['median'] < c))
     return rows
 
 
 def least_recognition(start: Sequence[int], reading: str, params: GaitParams, repeats: int = 4,
-                      per: str = 'period') -> int:
-    """The least cycle at which ANY rule could have the tripod recognised from ``start``, under
-    the free gait's constraints (4.2.2, 4.5.3): no two neighbours in the air once the start's
-    pairs are down, a swing covers ``swing_distance`` at most ``swing_distance/min_swing_cycles``
-    a cycle, a stance stroke of the steady tripod is as long as its swing (the feet stay in their
-    workspace) and moves ``step_length`` a cycle.
+                      per: str = 'period', fastest: bool = False) -> int:
+    """The least cycle at which ANY rule deciding when legs lift could have the tripod recognised
+    from ``start``, under the free gait's constraints (4.2.2, 4.5.3): no two neighbours in the air
+    once the start's pairs are down, a swing covers ``swing_distance`` in ``swing`` cycles (the
+    gait's own timing: swing_distance / (swing_pace x step_length) within the swing-time bounds;
+    ``fastest``: min_swing_cycles, any swing speed the bounds allow), and a steady tripod's stance
+    stroke is as long as its swing (the feet stay in their workspace), swing_distance / step_length
+    cycles.
 
     * onset: 0 if the legs that start in swing are exactly one tripod (in step, they are the
       pattern's first state), or if they are on the ground (``reading='ground'``: a leg in swing
       mode still on the ground may be set down and the tripod lifted at once); else the legs in
-      the air must first land, at least (1 - progress) x min_swing_cycles cycles (``apex``: half
-      a swing).
-    * period: the tripod's shortest period: a leg's stance stroke is swing_distance long (its swing
-      brings it back that far), swing_distance / step_length cycles, and its swing takes at least
-      min_swing_cycles; a period is one of each (one tripod step: half of it, rounded up).
+      the air must land first: half a swing (``apex``).
+    * period: one stance stroke plus one swing (the other tripod swings within the stance); one
+      tripod step is half of it, rounded up.
     * recognised: onset + repeats periods (``per='period'``) or + repeats steps (``'step'``).
     """
-    modes = [1 if b else 0 for b in start]
-    air = frozenset(k for k, m in enumerate(modes) if m)
+    air = frozenset(k for k, b in enumerate(start) if b)
     tripods = (frozenset({0, 2, 4}), frozenset({1, 3, 5}))
-    if not air or reading == 'ground' or air in tripods:
-        onset = 0
-    else:
-        onset = int(math.ceil(0.5 * params.min_swing_cycles - 1e-9))
-    period = int(math.ceil(params.swing_distance / params.step_length - 1e-9)) + \
-        int(math.ceil(params.min_swing_cycles - 1e-9))
+    stroke = int(math.ceil(params.swing_distance / params.step_length - 1e-9))
+    pace = params.free_rules.swing_pace
+    swing = params.min_swing_cycles if fastest else \
+        min(max(params.swing_distance / (pace * params.step_length), params.min_swing_cycles),
+            params.max_swing_cycles)
+    swing_cycles = int(math.ceil(swing - 1e-9))
+    onset = 0 if (not air or reading == 'ground' or air in tripods) else int(math.ceil(0.5 * swing - 1e-9))
+    period = stroke + swing_cycles
     unit = period if per == 'period' else (period + 1) // 2
     return onset + repeats * unit
 
@@ -327,6 +332,6 @@ def priority(priorities: Sequence[str] = ('lru', 'fixed', 'adaptive'), physics: 
     return dict(table4=t4, table3=t3)
 
 
-__all__ = ['CYCLES3', 'CYCLES4', 'POSTURES', 'RULE_SETS', 'THESIS_TABLE3', 'THESIS_TABLE4', 'THESIS_TURNS',
+__all__ = ['CYCLES3', 'CYCLES4', 'POSTURES', 'RULE_SETS', 'TABLE4_VARIANTS', 'THESIS_TABLE3', 'THESIS_TABLE4', 'THESIS_TURNS',
            'TURN_RADII', 'body_check', 'walked_radius', 'least_recognition', 'loss_sensitivity', 'priority',
            'spearman', 'starts_with', 'table3', 'table4', 'turn_step', 'walks', 'within_block_trend']

@@ -61,7 +61,7 @@ import numpy as np
 from ..convergence import ConvergenceDetector
 from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
-from ..restrictedness import ANTERIOR, Restrictedness
+from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness
 from ..workspace import home_feet
 from .base import STANCE, SWING, BodyStep, GaitBase, GaitOutput, GaitParams, LegsState, leg_state
 from .free_rules import FreeRules
@@ -264,6 +264,10 @@ class FreeGait(GaitBase[FreeState]):
         rules = self.rules
         stance = modes == STANCE
         wants = stance & (old_r >= p.max_restrictedness - rules.near_band) & (s.rising | s.blocked)
+        if rules.follow_landing:
+            # a leg lifts as its neighbours come down: one of them has just landed, it has not
+            landed_next = s.just_landed[ANTERIOR] | s.just_landed[POSTERIOR]
+            wants = wants | (stance & landed_next & ~s.just_landed & (old_r >= rules.follow_floor))
         if wants.any():
             air = [bool(m) for m in modes]
             want = wants.tolist()

@@ -43,6 +43,11 @@ class FreeRules:
     swing_pace: float = _rule(
         1.0, 'a swing foot travels this many times as fast as the stance feet (within the swing-time '
         'bounds); thesis: 1 (the swing advances by the stance motion, 4.5.3)', 1.0, min=1.0, max=4.0)
+    follow_landing: bool = _rule(
+        False, 'a stance leg also wants to swing in the cycle after a neighbour landed (its R at '
+        'least follow_floor), so legs lift as their neighbours come down', False)
+    follow_floor: float = _rule(
+        0.0, 'least R at which follow_landing lifts a leg', 0.0, min=0.0, max=5.0)
     yield_to_restricted: bool = _rule(
         True, 'a leg does not take the swing from a neighbour that also wants it, could take it and '
         'is more restricted', False)
@@ -62,7 +67,7 @@ class FreeRules:
     def __post_init__(self):
         if self.priority not in PRIORITIES:
             raise ValueError(f'priority must be one of {PRIORITIES}, got {self.priority!r}')
-        for name, lo, hi in (('near_band', 0.0, 1.0), ('swing_pace', 1.0, 4.0)):
+        for name, lo, hi in (('near_band', 0.0, 1.0), ('swing_pace', 1.0, 4.0), ('follow_floor', 0.0, 5.0)):
             b = getattr(self, name)
             if isinstance(b, bool) or not isinstance(b, (int, float)) or not (lo <= b <= hi):
                 raise ValueError(f'{name} must be a number in [{lo:g}, {hi:g}], got {b!r}')
