@@ -35,8 +35,10 @@ def test_thesis_preset_is_every_switch_at_the_thesis_reading():
     assert not (th.yield_to_restricted or th.stagger or th.move_while_relieved or th.landing_clamp
                 or th.wait_unsupported)
     # every rule beyond the thesis differs between the presets, except the LRU reading (kept) and
-    # the swing pace (a faster swing is a switch; at 1.5 the gait no longer settles into a tripod)
-    assert set(FreeRules().differences(th)) == {f.name for f in fields(FreeRules)} - {'priority', 'swing_pace'}
+    # the switches that are off by default (a faster swing: at 1.5 the gait no longer settles into
+    # a tripod; following a landing neighbour: faster from some starts, slower from others)
+    assert set(FreeRules().differences(th)) == {f.name for f in fields(FreeRules)} - {
+        'priority', 'swing_pace', 'follow_landing', 'follow_floor'}
     assert [f[0] for f in rule_fields()] == [f.name for f in fields(FreeRules)]
     with pytest.raises(ValueError):
         FreeRules.preset('fielding')

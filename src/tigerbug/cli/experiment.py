@@ -68,7 +68,7 @@ def run(what: str, physics: list[str], quick: bool, workers: int, progress=None)
                                       workers=workers)
             bodies = [p for p in physics if p != 'none']
             res['table4']['body_check'] = c5.body_check(c5.RULE_SETS['default'], bodies, cycles=c4,
-                                                        workers=workers)
+                                                        workers=workers, rows=(0, 3, 6) if quick else range(7))
         elif part == 'walks':
             postures = dict(list(c5.POSTURES.items())[1:2]) if quick else None
             radii = (c5.TURN_RADII[1],) if quick else c5.TURN_RADII
@@ -308,7 +308,9 @@ def _walks_png(w: dict, out: Path, plt) -> list[Path]:
 def _priority_md(p: dict) -> list[str]:
     md = ['## Leg prioritisation (6.3.4)', '',
           'The order in which the legs are checked for a swing: lru (least recently swung first, 4.5.4), '
-          'fixed (legs 1..6), adaptive (most restricted first); the other rules at their defaults.', '',
+          'fixed (legs 1..6), adaptive (most restricted first). Yielding to a more restricted neighbour '
+          '(a default rule) already lets the more restricted of two candidates go first whatever the order, '
+          'so the priorities are compared without it; the default rules are the reference.', '',
           '| priority | Table 4 median recognition per row (whole period), 0..6 legs in swing | tripod starts |'
           ' Table 3 mean efficiency | Spearman rho |', '|---|---|---|---|---|']
     t3 = p['table3']['runs']

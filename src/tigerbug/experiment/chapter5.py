@@ -233,12 +233,12 @@ def least_recognition(start: Sequence[int], reading: str, params: GaitParams, re
 
 
 def body_check(rules: FreeRules, physics: Sequence[str], reading: str = 'apex',
-               cycles: int = CYCLES4, workers: int = 1) -> list[dict]:
+               cycles: int = CYCLES4, workers: int = 1, rows: Sequence[int] = range(7)) -> list[dict]:
     """One start per row of Table 4 on each body: the support sequence equals the bodiless run's
     (the gait is open loop), with the body's falls and least margin."""
     p = GaitParams(step_length=TABLE4_STEP, free_rules=rules)
     step = BodyStep(0.0, TABLE4_STEP, 0.0)
-    picks = [starts_with(n)[len(starts_with(n)) // 2] for n in range(7)]
+    picks = [starts_with(n)[len(starts_with(n)) // 2] for n in rows]
     out = []
     ref = run_walks([dict(gait='free', params=p, command=step, cycles=cycles, physics='none', start=b,
                           start_reading=reading, traces=False) for b in picks], workers)
@@ -325,8 +325,12 @@ def walks(physics: Sequence[str] = ('kinematic', 'mujoco'), gaits: Sequence[str]
 def priority(priorities: Sequence[str] = ('lru', 'fixed', 'adaptive'), physics: Sequence[str] = ('kinematic',),
              start_reading: str = 'apex', cycles4: int = CYCLES4, cycles3: int = CYCLES3, sets=THESIS_TABLE3,
              starts: Sequence[tuple[int, ...]] | None = None, workers: int = 1) -> dict:
-    """LRU against fixed and adaptive priority (the other rules at their defaults)."""
-    rules = {pr: replace(FreeRules(), priority=pr) for pr in priorities}
+    """LRU against fixed and adaptive priority. With ``yield_to_restricted`` (a default rule) the
+    more restricted of two neighbours that both want the swing goes first whatever the order, so
+    the order only breaks exact ties: each priority is run without it (the order decides), and
+    the default rules are the reference."""
+    rules = {'default (lru + yield)': FreeRules()}
+    rules.update({pr: replace(FreeRules(), priority=pr, yield_to_restricted=False) for pr in priorities})
     t4 = table4(rules, (start_reading,), cycles4, starts, workers)
     t3 = table3(physics, rules, sets, cycles=cycles3, workers=workers)
     return dict(table4=t4, table3=t3)
