@@ -312,14 +312,19 @@ def _priority_md(p: dict) -> list[str]:
           '(a default rule) already lets the more restricted of two candidates go first whatever the order, '
           'so the priorities are compared without it; the default rules are the reference.', '',
           '| priority | Table 4 median recognition per row (whole period), 0..6 legs in swing | tripod starts |'
-          ' Table 3 mean efficiency | Spearman rho |', '|---|---|---|---|---|']
+          ' the same turning in place | tripod starts | Table 3 mean efficiency | Spearman rho |',
+          '|---|---|---|---|---|---|---|']
     t3 = p['table3']['runs']
-    for v in p['table4']['runs'].values():
+    turning = list(p.get('table4_turning', {}).get('runs', {}).values())
+    for i, v in enumerate(p['table4']['runs'].values()):
         pr = v['rules']
         t3k = next((x for x in t3.values() if x['rules'] == pr), None)
         eff = sum(r['efficiency'] for r in t3k['rows']) / len(t3k['rows']) * 100 if t3k else math.nan
+        tv = turning[i]['rows'] if i < len(turning) else []
         md.append(f"| {pr} | {', '.join(_f(r['period']['median'], 'g') for r in v['rows'])} | "
-                  f"{sum(r['tripod'] for r in v['rows'])}/{sum(r['starts'] for r in v['rows'])} | {eff:.0f} % | "
+                  f"{sum(r['tripod'] for r in v['rows'])}/{sum(r['starts'] for r in v['rows'])} | "
+                  f"{', '.join(_f(r['period']['median'], 'g') for r in tv)} | "
+                  f"{sum(r['tripod'] for r in tv)}/{sum(r['starts'] for r in tv)} | {eff:.0f} % | "
                   f"{_f(t3k['spearman_rho'] if t3k else None, '.2f')} |")
     md.append('')
     return md

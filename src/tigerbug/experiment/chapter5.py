@@ -140,12 +140,13 @@ def starts_with(n: int) -> list[tuple[int, ...]]:
 
 def table4(rules: dict[str, FreeRules] | None = None, start_readings: Sequence[str] = START_READINGS,
            cycles: int = CYCLES4, starts: Sequence[tuple[int, ...]] | None = None, workers: int = 1,
-           repeats: int = 4) -> dict:
+           repeats: int = 4, step: BodyStep | None = None) -> dict:
     """Table 4 (see the module docstring): per rule set and start reading, per row the cycles to
-    recognition under both readings of a repetition, and the onsets."""
+    recognition under both readings of a repetition, and the onsets. ``step``: the body's motion
+    per cycle (default: +y at 5 mm, as the thesis walked)."""
     rules = RULE_SETS if rules is None else rules
     all_starts = list(starts) if starts is not None else list(itertools.product((0, 1), repeat=6))
-    step = BodyStep(0.0, TABLE4_STEP, 0.0)
+    step = BodyStep(0.0, TABLE4_STEP, 0.0) if step is None else step
     out: dict[str, Any] = {'cycles': cycles, 'repeats': repeats, 'runs': {}}
     for rname, r in rules.items():
         p = GaitParams(step_length=TABLE4_STEP, free_rules=r)
@@ -267,15 +268,19 @@ TURN_RADII = (THESIS_TURNS['Figure 20'], THESIS_TURNS['Figure 19'], 0.15, 0.3, 0
 
 
 def turn_step(radius: float, travel: float = 0.005) -> BodyStep:
-    """A cycle's BodyStep walking +x on a circle of ``radius`` (m; inf: straight; left turn for
-    radius > 0), scaled so that no home foot travels more than ``travel`` (the controller's cap)."""
-    k = 0.0 if math.isinf(radius) else 1.0 / radius
-    s = BodyStep(1.0, 0.0, k)
+    """A cycle's BodyStep walking +x on a circle of ``radius`` (m; inf: straight; 0: turning in
+    place; left turn for radius > 0), scaled so that no home foot travels more than ``travel``
+    (the controller's cap)."""
+    if radius == 0.0:                                 # turning in place
+        s = BodyStep(0.0, 0.0, 1.0)
+    else:
+        k = 0.0 if math.isinf(radius) else 1.0 / radius
+        s = BodyStep(1.0, 0.0, k)
     home = home_feet()
     moved = s.ground_motion(home) - home
     biggest = float(np.max(np.hypot(moved[:, 0], moved[:, 1])))
     f = travel / biggest
-    return BodyStep(f, 0.0, f * k)
+    return BodyStep(s.dx * f, 0.0, s.dyaw * f)
 
 
 def walked_radius(pose: np.ndarray) -> float:
@@ -332,8 +337,11 @@ def priority(priorities: Sequence[str] = ('lru', 'fixed', 'adaptive'), physics: 
     rules = {'default (lru + yield)': FreeRules()}
     rules.update({pr: replace(FreeRules(), priority=pr, yield_to_restricted=False) for pr in priorities})
     t4 = table4(rules, (start_reading,), cycles4, starts, workers)
+    # turning in place all legs are alike: there the order decides which of two neighbours goes
+    turn = turn_step(0.0)
+    t4_turn = table4(rules, (start_reading,), cycles4, starts, workers, step=turn)
     t3 = table3(physics, rules, sets, cycles=cycles3, workers=workers)
-    return dict(table4=t4, table3=t3)
+    return dict(table4=t4, table4_turning=t4_turn, table3=t3)
 
 
 __all__ = ['CYCLES3', 'CYCLES4', 'POSTURES', 'RULE_SETS', 'TABLE4_VARIANTS', 'THESIS_TABLE3', 'THESIS_TABLE4', 'THESIS_TURNS',
