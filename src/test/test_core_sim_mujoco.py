@@ -106,7 +106,7 @@ def test_same_inputs_give_the_same_trajectory_bit_for_bit():
 def test_bad_parameters_and_instability_are_clear_errors():
     for bad, word in ((dict(friction=-1.0), 'friction'), (dict(timestep=0.05), 'timestep'),
                       (dict(servo_kp=float('nan')), 'servo_kp'), (dict(com=(0, 0)), 'com'),
-                      (dict(backlash=1.0), 'backlash')):
+                      (dict(backlash=1.0), 'backlash'), (dict(cone='round'), 'cone')):
         with pytest.raises(PhysicsError, match=word):
             make_body('mujoco', **bad)
     with pytest.raises(PhysicsError, match='femur'):
