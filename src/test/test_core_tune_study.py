@@ -58,6 +58,19 @@ def test_space_points_map_to_the_controller_configuration_and_its_checks():
     assert all(0.0 <= c <= 1.0 for c in coords)
 
 
+def test_a_held_parameter_leaves_the_search_and_stays_in_the_walks():
+    cfg = StudyConfig(**{**TINY, 'hold': {'step_length': 0.006, 'free.priority': 'fixed'}})
+    space = cfg.search_space()
+    assert 'step_length' not in space.names and 'free.priority' not in space.names
+    assert len(space.names) == len(FREE.names) - 2
+    point = {d.name: (d.choices[0] if d.categorical else d.lower) for d in space.dimensions}
+    params = space.parameters(point)
+    assert params['step_length'] == 0.006 and params['free.priority'] == 'fixed' and params['gait'] == 'free'
+    for bad in ({'stride_length': 0.05}, {'step_length': 0.5}, {'free.priority': 'random'}):
+        with pytest.raises(StudyError, match='hold'):
+            StudyConfig(**{**TINY, 'hold': bad}).validate()
+
+
 def test_round_point_stays_in_bounds_and_keeps_four_digits():
     d = {d.name: d.upper * (1 - 1e-9) for d in FREE.dimensions}
     r = tune_report.round_point(FREE, d)

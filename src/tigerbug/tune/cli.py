@@ -4,7 +4,7 @@
                   [--swarm 30] [--iterations 30] [--cycles 250] [--physics mujoco|kinematic|none]
                   [--terrain NAME[,NAME...]] [--seeds 0] [--holdout-seeds 1000-1004]
                   [--objective distance|speed|margin] [--min-margin M] [--min-distance M]
-                  [--no-baseline] [--seed N] [--rate-hz HZ]
+                  [--hold NAME=VALUE ...] [--no-baseline] [--seed N] [--rate-hz HZ]
                   [--workers N | --scheduler tcp://HOST:8786] [--quiet]
     tigerbug tune --resume DIR [--workers N | --scheduler ...]
 
@@ -22,7 +22,8 @@ import time
 _SETTINGS = {'gait': 'space', 'optimizer': 'optimizer', 'swarm': 'swarm', 'iterations': 'iterations',
              'cycles': 'cycles', 'physics': 'physics', 'terrain': 'terrains', 'seeds': 'seeds',
              'holdout_seeds': 'holdout_seeds', 'objective': 'objective', 'min_margin': 'min_margin',
-             'min_distance': 'min_distance', 'baseline': 'baseline', 'seed': 'seed', 'rate_hz': 'rate_hz'}
+             'min_distance': 'min_distance', 'baseline': 'baseline', 'seed': 'seed', 'rate_hz': 'rate_hz',
+             'hold': 'hold'}
 
 
 def seed_list(text: str) -> list[int]:
@@ -55,6 +56,23 @@ def name_list(text: str) -> list[str]:
     if not names:
         raise argparse.ArgumentTypeError('an empty list')
     return names
+
+
+def held_value(text: str) -> tuple[str, object]:
+    """NAME=VALUE of --hold: a number, true/false, or a word (a choice such as ripple)."""
+    name, sep, raw = text.partition('=')
+    if not sep or not name.strip() or not raw.strip():
+        raise argparse.ArgumentTypeError(f'not NAME=VALUE: {text!r}')
+    raw = raw.strip()
+    value: object
+    if raw.lower() in ('true', 'false'):
+        value = raw.lower() == 'true'
+    else:
+        try:
+            value = float(raw)
+        except ValueError:
+            value = raw
+    return name.strip(), value
 
 
 def _positive(text: str) -> int:
@@ -111,6 +129,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help='constraint of --objective margin: forward displacement of at least M m (default 0)')
     s.add_argument('--no-baseline', dest='baseline', action='store_false', default=None,
                    help='no random-search baseline of the same budget beside the optimiser')
+    s.add_argument('--hold', type=held_value, action='append', metavar='NAME=VALUE',
+                   help='hold a searched parameter at VALUE instead (repeatable), e.g. step_length=0.006 to '
+                        'tune the gait at the thesis\' pace')
     s.add_argument('--seed', type=int, metavar='N', help='the optimisers\' random seed (default 0)')
     s.add_argument('--rate-hz', type=_number, metavar='HZ',
                    help='algorithm cycles per second of the walks, written to the parameter file (default 20)')
@@ -124,6 +145,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _config_from(args):
     from .study import StudyConfig
     values = {field: getattr(args, dest) for dest, field in _SETTINGS.items() if getattr(args, dest) is not None}
+    if 'hold' in values:
+        values['hold'] = dict(values['hold'])
     return StudyConfig(**values), values
 
 

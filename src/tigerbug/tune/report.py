@@ -118,6 +118,10 @@ def summarise(config, space: SearchSpace, records: Sequence[Mapping]) -> dict:
             'std': statistics.pstdev(values) if all(math.isfinite(v) for v in values) else math.nan,
             'per_run': values,
             'distance': _mean(r.get('distance') for r in runs),
+            # forward displacement over the nominal travel (cycles x step_length, 5.3.2): what the
+            # gait made of its pace, apart from the pace itself
+            'efficiency': _mean(r.get('distance') for r in runs) / (config.cycles * float(s['parameters']['step_length']))
+            if s['parameters'].get('step_length') else math.nan,
             'falls': sum(r.get('falls', 0) for r in runs if not r.get('error')),
             'errors': sum(1 for r in runs if r.get('error')),
             'min_margin': min((r['min_margin'] for r in runs if not r.get('error')), default=math.nan),
@@ -298,6 +302,8 @@ def markdown(summary: Mapping, config, space: SearchSpace, extra: Mapping) -> st
               f'{config.min_margin * 1000:g} mm' + (f', distance >= {config.min_distance * 100:g} cm'
                                                     if config.objective == 'margin' else ''),
               f'- held-out seeds (never used in tuning): {", ".join(map(str, config.holdout_seeds))}']
+    if config.hold:
+        lines.append('- held, not searched: ' + ', '.join(f'{k} = {_fmt(v)}' for k, v in config.hold.items()))
     for k, v in extra.items():
         lines.append(f'- {k}: {v}')
     lines += ['', '## Verdict', '', summary['verdict']['text'], '', '## Comparison on held-out seeds', '']
@@ -307,17 +313,20 @@ def markdown(summary: Mapping, config, space: SearchSpace, extra: Mapping) -> st
         for k in s['parameters']:
             if k not in names:
                 names.append(k)
-    head = f'| set | {config.objective} ({unit}) | std | falls | min margin (mm) | feasible | ' + \
+    head = f'| set | {config.objective} ({unit}) | std | efficiency | falls | min margin (mm) | feasible | ' + \
         ' | '.join(names) + ' |'
-    lines += [head, '|' + '---|' * (6 + len(names))]
+    lines += [head, '|' + '---|' * (7 + len(names))]
     for name in ('thesis', 'defaults', 'tuned', 'random'):
         if name not in comp:
             continue
         s = comp[name]
         lines.append(f'| {SET_LABELS[name]} | {s["fitness"] * scale:.2f} | {s["std"] * scale:.2f} | '
-                     f'{s["falls"]} | {s["min_margin"] * 1000:.1f} | {"yes" if s["feasible"] else "NO"} | '
+                     f'{s["efficiency"] * 100:.0f} % | {s["falls"]} | {s["min_margin"] * 1000:.1f} | {"yes" if s["feasible"] else "NO"} | '
                      + ' | '.join(_fmt(s['parameters'].get(n, '')) for n in names) + ' |')
-    lines += ['', '## Convergence', '', '![convergence](convergence.png)', '']
+    lines += ['', 'Efficiency: forward displacement over the nominal travel, cycles x step_length (the share '
+              'of its pace a set turned into progress: where a set wins by a longer step_length alone, '
+              'this shows it; `--hold step_length=0.006` tunes at the thesis\' pace).', '',
+              '## Convergence', '', '![convergence](convergence.png)', '']
     labels = list(summary['optimisers'])
     lines.append('| iteration | ' + ' | '.join(f'{lb} best so far ({unit}) | {lb} iteration best | {lb} spread'
                                                  for lb in labels) + ' |')

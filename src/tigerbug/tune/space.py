@@ -119,6 +119,20 @@ class SearchSpace:
             values['max_swing_time'] = max(d.max_swing_time, float(values['min_swing_time']) + 0.1)
         return values
 
+    def holding(self, values: Mapping[str, Any]) -> 'SearchSpace':
+        """This space with the named dimensions held at ``values`` instead of searched (e.g.
+        step_length at the thesis' 6 mm, to compare gaits at one pace)."""
+        dims = {d.name: d for d in self.dimensions}
+        unknown = [n for n in values if n not in dims]
+        if unknown:
+            raise ValueError(f'not searched in the {self.name} space: {", ".join(unknown)} '
+                             f'(searched: {", ".join(dims)})')
+        held = tuple((n, dims[n].check(v)) for n, v in values.items())
+        left = tuple(d for d in self.dimensions if d.name not in values)
+        if not left:
+            raise ValueError('nothing left to search')
+        return SearchSpace(self.name, left, self.fixed + held)
+
     def config(self, point: Mapping[str, Any], base: ControllerConfig | None = None) -> ControllerConfig:
         """The core controller configuration of a point (``base``: the defaults)."""
         return config_with(self.parameters(point), base)

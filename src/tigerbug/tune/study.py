@@ -70,9 +70,20 @@ class StudyConfig:
     baseline: bool = True               # a random search of the same budget beside it
     seed: int = 0                       # the optimisers' random seed
     rate_hz: float = 20.0               # algorithm cycles per second (gait_controller rate_hz)
+    hold: dict[str, Any] = field(default_factory=dict)  # searched parameters held at a value instead
+
+    def search_space(self) -> SearchSpace:
+        """The space searched: the named one, less the ``hold`` parameters."""
+        space = space_named(self.space)
+        if not isinstance(self.hold, dict):
+            raise StudyError(f'hold must be a mapping of parameter names to values, got {self.hold!r}')
+        try:
+            return space.holding(self.hold) if self.hold else space
+        except ValueError as exc:
+            raise StudyError(f'hold: {exc}') from None
 
     def validate(self) -> None:
-        space_named(self.space)
+        self.search_space()
         for name, v in (('swarm', self.swarm), ('iterations', self.iterations), ('cycles', self.cycles)):
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise StudyError(f'{name} must be a positive integer, got {v!r}')
@@ -107,7 +118,8 @@ class StudyConfig:
         unknown = set(data) - known
         if unknown:
             raise StudyError(f'unknown study settings: {", ".join(sorted(unknown))}')
-        values: dict[str, Any] = {k: (list(v) if isinstance(v, list) else v) for k, v in data.items()}
+        values: dict[str, Any] = {k: (list(v) if isinstance(v, list) else dict(v) if isinstance(v, dict) else v)
+                                  for k, v in data.items()}
         cfg = cls(**values)
         cfg.validate()
         return cfg
@@ -186,7 +198,7 @@ class Study:
     def __init__(self, directory: Path, config: StudyConfig, journal: Journal):
         self.directory = directory
         self.config = config
-        self.space: SearchSpace = space_named(config.space)
+        self.space: SearchSpace = config.search_space()
         self.journal = journal
         self.done: dict[tuple, dict] = {}
         for rec in journal:
