@@ -103,9 +103,12 @@ def test_lies_until_the_first_pose_then_stands_on_the_slope(robot):
     assert np.std(pitches) > 0                               # noisy, as configured
     m = imu[-1]
     assert m.header.frame_id == 'base_link' and m.orientation_covariance[0] == pytest.approx(1e-6)
-    # specific force: gravity's reaction seen from the tilted body
-    assert m.linear_acceleration.z == pytest.approx(9.80665 * math.cos(math.radians(10)), abs=0.05)
-    assert m.linear_acceleration.x == pytest.approx(-9.80665 * math.sin(math.radians(10)), abs=0.05)
+    # specific force: gravity's reaction seen from the tilted body (the accelerometer is noisy,
+    # imu_accel_stddev: the mean of 20 readings)
+    az = np.mean([r.linear_acceleration.z for r in imu[-20:]])
+    ax = np.mean([r.linear_acceleration.x for r in imu[-20:]])
+    assert az == pytest.approx(9.80665 * math.cos(math.radians(10)), abs=0.08)
+    assert ax == pytest.approx(-9.80665 * math.sin(math.radians(10)), abs=0.08)
 
 
 def test_moving_the_body_over_the_feet_moves_the_odometry(robot):
