@@ -125,3 +125,32 @@ class _BrokenModel(type(TIGERBUG)):
     """A robot whose femur has a length MuJoCo must refuse (not a number in the XML)."""
     def __init__(self):
         super().__init__(femur=float('nan'))
+
+
+@pytest.mark.parametrize('kind, params', [
+    ('rubble', {'rms': 0.02, 'feature': 0.08, 'seed': 3, 'roll': 0.1, 'pitch': -0.15}),
+    ('ramp', {'height': 0.05}), ('steps', {'height': 0.04, 'count': 2}), ('gap', {'width': 0.1})])
+def test_the_mujoco_ground_is_the_terrain_described(kind, params):
+    """Rays straight down the terrain frame's z hit the MuJoCo ground (height field, boxes or
+    plane) where ``Terrain.elevation`` says it is."""
+    import mujoco
+    body = make_body('mujoco', terrain=kind, **params)
+    t = body.terrain
+    m, d = body.m, body.d
+    rng = np.random.default_rng(0)
+    xs = rng.uniform(t.x_min + 0.05, t.x_max - 0.05, 30)
+    ys = rng.uniform(-t.breadth / 2 + 0.05, t.breadth / 2 - 0.05, 30)
+    # keep away from the vertical faces of steps and the gap (a ray there is ill-posed)
+    edges = [t.start + i * t.run for i in range(2 * t.count + 1)] + [t.start, t.start + t.width]
+    keep = [all(abs(x - e) > 0.01 for e in edges) and math.hypot(x, y) > 0.4      # not the robot
+            for x, y in zip(xs, ys)]
+    geomid = np.zeros(1, dtype=np.int32)
+    down = -t.rotation[:, 2]
+    for x, y in zip(xs[keep], ys[keep]):
+        top = t.rotation @ np.array([x, y, 1.0])
+        dist = mujoco.mj_ray(m, d, top, down, None, 1, -1, geomid)
+        assert dist > 0
+        z = 1.0 - dist
+        expect = float(t.elevation(x, y))
+        tol = 0.004 if kind in ('rubble', 'ramp') else 1e-6      # a height field is piecewise linear
+        assert z == pytest.approx(expect, abs=tol), (kind, x, y)
