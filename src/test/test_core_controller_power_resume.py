@@ -75,15 +75,16 @@ def test_relaxed_servos_mean_resting_and_power_means_rising_again():
     c.request_stand()
     outs = run(c, 40)
     assert outs[-1].state == 'standing'
-    assert c.set_power('relaxed').startswith('servos relaxed')
-    out = run(c, 1, t0=1.0)[0]
-    assert out.state == 'resting' and np.allclose(out.angles, c.resting_angles())
+    assert c.set_power('relaxed').startswith('servos relaxed: sitting down')
+    sat = run(c, 60, t0=1.0)
+    assert sat[-1].state == 'resting' and np.allclose(sat[-1].angles, c.resting_angles())
+    assert max_joint_step(outs[-1].angles, sat) <= STEP + 1e-9      # no jump, also for a false relax
     assert c.request_stand().startswith('waiting for the servos to be powered')
-    assert run(c, 20, t0=1.1)[-1].state == 'resting'
+    assert run(c, 20, t0=2.3)[-1].state == 'resting'
     assert c.set_power('powered') == 'servos powered: rising'
-    outs = run(c, 40, t0=2.0)
-    assert outs[-1].state == 'standing'
-    assert max_joint_step(out.angles, outs) <= STEP + 1e-9
+    rise = run(c, 40, t0=3.0)
+    assert rise[-1].state == 'standing'
+    assert max_joint_step(sat[-1].angles, rise) <= STEP + 1e-9
 
 
 def test_no_rise_while_the_driver_cannot_reach_the_board():

@@ -27,8 +27,9 @@ States (``GaitState.state``):
   legs in the air finish their swing and the robot stands.
 * Gait switch at any time (``set_gait``): the new gait is built from the current feet and modes.
 * ``request_home``: stop walking, then step the legs (one tripod at a time) back to home.
-* Servo power (``set_power``, the driver's `servo_power`): relaxed -> resting at once (the robot
-  lies limp), and it rises again when the servos are powered; while the servos are relaxed or the
+* Servo power (``set_power``, the driver's `servo_power`): relaxed -> sit down to resting (the
+  driver has sat the robot down itself; a false 'relaxed' only sits it down), and it rises again
+  when the servos are powered; while the servos are relaxed or the
   driver cannot reach the board a stand request waits, and a rise pauses.
 * A restarted controller (``resume_from``, the robot's last commanded joint angles) starts from
   that pose, never with a jump: with the body up it steps the legs home one tripod at a time at the
@@ -287,16 +288,12 @@ class Controller:
         if state == old:
             return None
         if state == 'relaxed' and self.states.state != 'resting':
+            # The driver sat the robot down and powered off; its targets are not sent now. Sit
+            # the same way (walk stopped, legs homed, body lowered over stand_time), never a jump:
+            # a false 'relaxed' (another publisher) then only sits the robot down.
             self._stand_when_powered = True
-            self.states = StateMachine()              # resting, nothing pending
-            self._gait = None
-            self._homing = None
-            self._lift = 0.0
-            self._height_offset = 0.0
-            self._v = self._v_moved = _ZERO3
-            self._angles = self.resting_angles()      # limp: the robot lies down (or fell)
-            self._feet = self._rest_feet.copy()
-            return 'servos relaxed: resting; rising again once they are powered'
+            self.request_sit()
+            return 'servos relaxed: sitting down to rest; rising again once they are powered'
         if state == 'powered' and self._stand_when_powered and self.states.state in ('resting', 'sitting'):
             self._stand_when_powered = False
             self.request_stand()
