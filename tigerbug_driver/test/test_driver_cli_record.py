@@ -205,3 +205,36 @@ def test_record_to_a_read_only_or_invalid_path_is_a_one_line_error(tmp_path):
         assert out.returncode == 1, out
         assert words in out.stderr, out.stderr
         assert 'Traceback' not in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
+
+
+def test_record_warns_of_silent_topics_follows_the_namespace_and_fails_when_empty(ros_domain, ros_probe, tmp_path):
+    """Under --namespace the relative names are the namespace's; a topic nobody publishes is said
+    (once); a bag with no message at all makes the command exit 1, saying so."""
+    bag = tmp_path / 'ns'
+    rec = NodeProcess([tigerbug_exe(), 'record', str(bag), 'gait_state', 'chatter:std_msgs/msg/String',
+                       '--namespace', 'bug1'], env=ros_domain.env(), name='recorder')
+    try:
+        rec.wait_for_output(r'recording /bug1/gait_state, /bug1/chatter', timeout=30)
+        gait = ros_probe.publisher(GaitState, '/bug1/gait_state', 100)
+        other = ros_probe.publisher(GaitState, '/gait_state', 100)         # another namespace: not ours
+        assert ros_probe.wait_for(lambda: gait.get_subscription_count() > 0, 30)
+        for i in range(10):
+            gait.publish(GaitState(cycle=i))
+            other.publish(GaitState(cycle=100 + i))
+            ros_probe.spin_for(0.01)
+        assert gait.wait_for_all_acked(Duration(seconds=10))
+        rec.wait_for_output(r'nobody publishes /bug1/chatter \(yet\)', timeout=20)
+    finally:
+        code = rec.stop(signal.SIGINT, timeout=20)
+    assert code == 0, rec.output
+    assert 'nobody publishes /bug1/gait_state' not in rec.output
+    assert 'warning: no message on /bug1/chatter' in rec.output
+    counts, _, _, messages = read_bag(bag)
+    assert counts == {'/bug1/gait_state': 10} and [m.cycle for m in messages['/bug1/gait_state']] == list(range(10))
+
+    empty = NodeProcess([tigerbug_exe(), 'record', str(tmp_path / 'empty'), 'nothing:std_msgs/msg/String',
+                         '--duration', '3'], env=ros_domain.env(), name='recorder')
+    assert empty.proc.wait(60) == 1, empty.output
+    empty.stop()
+    assert 'nobody publishes /nothing (yet)' in empty.output
+    assert 'wrote no message: nobody published on /nothing' in empty.output

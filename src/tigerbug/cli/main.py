@@ -103,7 +103,51 @@ def _parser() -> argparse.ArgumentParser:
                                       'parameters on the virtual TigerBug (thesis 6.3.2); writes a ROS '
                                       'parameter file and a report. Ctrl-C stops, --resume continues.')
     tune_arguments(tune)
+    _describe(sub)
     return p
+
+
+#: Examples shown by `tigerbug COMMAND --help` (every sub-command has some: a test checks it).
+EXAMPLES = {
+    'up': '''examples:
+  tigerbug up --sim                                  the virtual robot, stands up; drive it on cmd_vel
+  tigerbug up --sim --teleop                         ... with the keyboard teleop in this terminal
+  tigerbug up --port /dev/ttyUSB0 --gait free        the real robot on its SSC-32
+  tigerbug up --sim --namespace bug1 --params tigerbug_control/config/params.yaml
+  tigerbug up --sim -r cmd_vel:=/nav/cmd_vel -p gait_controller:rate_hz:=40
+  tigerbug up --sim --record walk_bag --dry-run      print the node commands only''',
+    'run': '''examples:
+  tigerbug run tigerbug_control gait_controller --ros-args -p gait:=wave
+  tigerbug run tigerbug_teleop teleop_joy --ros-args -p mapping:=ps4''',
+    'record': '''examples:
+  tigerbug record walk_bag                           every topic of the graph (docs/interface.md)
+  tigerbug record b gait_state odom --storage sqlite3
+  tigerbug record b chatter:std_msgs/msg/String --duration 10
+  tigerbug record b --namespace bug1                 /bug1/cmd_vel, /bug1/gait_state, ...
+It warns of topics nobody publishes and exits 1 when it wrote no message.''',
+    'report': '''examples:
+  tigerbug report walk_bag                           writes walk_bag-report/report.md and the figures
+  tigerbug report walk_bag -o /tmp/walk''',
+    'demo': '''examples:
+  tigerbug demo                                      the whole course with the free gait
+  tigerbug demo --short --gait tripod -o /tmp/demo''',
+    'experiment': '''examples:
+  tigerbug experiment table3 --quick -o /tmp/t3      Table 3, a short run
+  tigerbug experiment all --physics kinematic,mujoco --workers 2''',
+    'tune': '''examples:
+  tigerbug tune -o tune_out --physics kinematic --swarm 30 --iterations 30
+  tigerbug tune --resume tune_out                    continue a stopped study''',
+}
+
+
+def _describe(sub) -> None:
+    """Every sub-command's --help: a description (its one-line help if it has none) and examples."""
+    for name, parser in sub.choices.items():
+        if not parser.description:
+            help_text = next((a.help for a in sub._choices_actions if a.dest == name), '')
+            parser.description = (help_text[:1].upper() + help_text[1:] + '.') if help_text else None
+        parser.epilog = EXAMPLES.get(name, parser.epilog)
+        parser.formatter_class = argparse.RawDescriptionHelpFormatter
 
 
 def _split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:

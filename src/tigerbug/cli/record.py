@@ -163,6 +163,9 @@ class Recorder:
         self.counts: dict[str, int] = {}
         self.received = 0
         self.closed = False
+        self.started = time.monotonic()
+        self.silent_warned: set[str] = set()         # topics said to have no publisher
+        self.silent_after = 2.0                      # s of discovery before saying so
         for name, msgtype in self.topics.items():
             if msgtype:
                 self._subscribe(name, msgtype)
@@ -186,8 +189,16 @@ class Recorder:
             self.best_effort.add(name)
 
     def _discover(self) -> None:
-        """Subscribe to topics whose type only discovery tells; match best-effort publishers."""
+        """Subscribe to topics whose type only discovery tells; match best-effort publishers;
+        say which topics nobody publishes (once each, after ``silent_after`` s of discovery)."""
         graph = dict(self.node.get_topic_names_and_types())
+        if time.monotonic() - self.started >= self.silent_after:
+            for name in self.topics:
+                topic = self._resolved(name)
+                if topic not in self.silent_warned and self.node.count_publishers(topic) == 0:
+                    self.silent_warned.add(topic)
+                    self.node.get_logger().warn(f'nobody publishes {topic} (yet): nothing to record there '
+                                                '(a typo, another namespace, or the node is not running?)')
         for name, _wanted in self.topics.items():
             topic = self._resolved(name)
             types = [t for t in graph.get(topic, []) if '/msg/' in t]
@@ -286,7 +297,8 @@ def main(bag: str, topics: Sequence[str] = (), storage: str = 'mcap', namespace:
         return 1
     executor = SingleThreadedExecutor()
     executor.add_node(recorder.node)
-    names = ', '.join(recorder._resolved(n) for n in wanted)
+    resolved = [recorder._resolved(n) for n in wanted]
+    names = ', '.join(resolved)
     print(f'recording {names} to {bag} ({storage}); Ctrl-C to stop', flush=True)
     end = time.monotonic() + duration if duration else None
     try:
@@ -298,4 +310,11 @@ def main(bag: str, topics: Sequence[str] = (), storage: str = 'mcap', namespace:
         rclpy.try_shutdown()
     counts = ', '.join(f'{t} {n}' for t, n in sorted(recorder.counts.items())) or 'no messages'
     print(f'{stop["why"] or "done"}: wrote {recorder.received} messages to {bag}: {counts}', flush=True)
+    empty = [t for t in resolved if t not in recorder.counts]
+    if recorder.received == 0:
+        print(f'tigerbug record: wrote no message: nobody published on {", ".join(empty)} while it ran '
+              f'(namespace {namespace or "/"})', file=sys.stderr, flush=True)
+        return 1
+    if empty:
+        print(f'tigerbug record: warning: no message on {", ".join(empty)}', file=sys.stderr, flush=True)
     return 0

@@ -219,6 +219,15 @@ def convergence(w: Walk) -> dict:
     reported = [(int(c), p) for c, p in zip(w.converged_cycle, w.pattern) if c > 0 and p]
     if reported:
         out['controller_converged_cycle'], out['controller_pattern'] = reported[0]
+    gaits = set(w.gait)
+    out['fixed_gait'] = bool(gaits) and gaits <= set(FIXED_GAITS)
+    if out['fixed_gait']:
+        # A fixed gait is its pattern from its first step: say which (the controller's name for
+        # it, else the gait's own), from the first walking cycle, recognised or not yet.
+        named = [p for p in w.pattern if p] or sorted(gaits)
+        if not out['pattern']:
+            out.update(pattern=named[0], onset_cycle=start_cycle)
+        out['start_cycle'] = start_cycle
     return out
 
 
@@ -334,8 +343,10 @@ def plot(w: Walk, summary: dict, outdir: Path) -> list[str]:
         title = 'Gait diagram (black: stance, white: swing)'
         if conv.get('onset_cycle') is not None:
             ax.axvline(conv['onset_cycle'], color='tab:red', lw=1.5)
-            ax.axvline(conv['detected_cycle'], color='tab:red', lw=1.0, ls='--')
-            title += f" -- converged to {conv['pattern']} (red: onset, dashed: 4 repetitions)"
+            if conv.get('detected_cycle') is not None:
+                ax.axvline(conv['detected_cycle'], color='tab:red', lw=1.0, ls='--')
+            title += (f" -- {conv['pattern']} (fixed gait; red: first step" if conv.get('fixed_gait')
+                      else f" -- converged to {conv['pattern']} (red: onset") + ', dashed: 4 repetitions)'
         ax.set_title(title)
         save(fig, 'gait_diagram.png')
 
@@ -429,7 +440,15 @@ def _fmt(value, unit='', digits=3) -> str:
     return f'{value:.{digits}f}{unit}'
 
 
+FIXED_GAITS = ('tripod', 'ripple', 'wave')
+
+
 def convergence_text(conv: dict) -> str:
+    if conv.get('fixed_gait') and conv.get('pattern'):
+        text = f"{conv['pattern']}: a fixed gait, periodic from its first step (cycle {conv.get('start_cycle')})"
+        if conv.get('detected_cycle') is not None:
+            return text + f"; the legs' pattern repeated 4 times by cycle {conv['detected_cycle']}"
+        return text + '; fewer than 4 repetitions walked'
     if conv.get('cycles_to_converge') is None:
         return 'did not converge to a periodic gait'
     return (f"{conv['pattern']} after {conv['cycles_to_converge']} cycles (pattern from cycle "
