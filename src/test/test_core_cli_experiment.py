@@ -45,13 +45,17 @@ def test_spearman_trend_and_least_recognition():
     assert c5.within_block_trend(th)['every_block']          # 5.3.2: "increased in every case"
     p = GaitParams(step_length=0.005)
     # 60 mm stance stroke at 5 mm (12 cycles) + a swing at the stance pace (12): a 24-cycle period;
-    # legs in mid-air at the start first land (half a swing: 6 cycles)
-    assert c5.least_recognition((1, 0, 1, 0, 1, 0), 'apex', p) == 96
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p) == 6 + 96
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'ground', p) == 96
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, per='step') == 6 + 48
+    # legs in mid-air at the start first land (half a swing: 6 cycles); recognised the cycle the
+    # 4th period ends (onset + 4 x 24 - 1, as the detector counts: 33 -> 128 from all stance)
+    assert c5.least_recognition((1, 0, 1, 0, 1, 0), 'apex', p) == 95
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p) == 6 + 95
+    assert c5.least_recognition((1, 0, 1, 0, 0, 0), 'apex', p) == 6 + 95
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'ground', p) == 95
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, per='step') == 6 + 47
     # with the fastest swing the bounds allow (8 cycles): a 20-cycle period
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, fastest=True) == 4 + 80
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, fastest=True) == 4 + 79
+    r0 = run_walk('free', p, BodyStep(0.0, 0.005, 0.0), 200, physics='none')
+    assert r0.recognised_cycle == r0.onset + 4 * 24 - 1
     # no rule of ours beats the bound
     r = run_walk('free', p, BodyStep(0.0, 0.005, 0.0), 200, physics='none', start=(1, 1, 0, 0, 0, 0),
                  start_reading='apex')

@@ -211,13 +211,16 @@ def least_recognition(start: Sequence[int], reading: str, params: GaitParams, re
     stroke is as long as its swing (the feet stay in their workspace), swing_distance / step_length
     cycles.
 
-    * onset: 0 if the legs that start in swing are exactly one tripod (in step, they are the
-      pattern's first state), or if they are on the ground (``reading='ground'``: a leg in swing
-      mode still on the ground may be set down and the tripod lifted at once); else the legs in
-      the air must land first: half a swing (``apex``).
+    * onset: 0 if no leg starts in the air, or the legs that do are exactly one tripod (in step,
+      they are the pattern's first state), or they are on the ground (``reading='ground'``: a leg
+      in swing mode still on the ground may be set down and a tripod lifted at once). Else
+      (``apex``) the legs in the air land after half a swing, and no leg of either tripod can lift
+      before: each leg's neighbours are all of the other tripod, and a leg lifts only with both
+      neighbours down (4.4.3) -- the tripod begins the cycle after they land.
     * period: one stance stroke plus one swing (the other tripod swings within the stance); one
       tripod step is half of it, rounded up.
-    * recognised: onset + repeats periods (``per='period'``) or + repeats steps (``'step'``).
+    * recognised: the cycle the ``repeats``-th period (``per='period'``) or step (``'step'``)
+      ends, as ``ConvergenceDetector`` counts it: onset + repeats units - 1.
     """
     air = frozenset(k for k, b in enumerate(start) if b)
     tripods = (frozenset({0, 2, 4}), frozenset({1, 3, 5}))
@@ -230,7 +233,7 @@ def least_recognition(start: Sequence[int], reading: str, params: GaitParams, re
     onset = 0 if (not air or reading == 'ground' or air in tripods) else int(math.ceil(0.5 * swing - 1e-9))
     period = stroke + swing_cycles
     unit = period if per == 'period' else (period + 1) // 2
-    return onset + repeats * unit
+    return onset + repeats * unit - 1
 
 
 def body_check(rules: FreeRules, physics: Sequence[str], reading: str = 'apex',
