@@ -106,6 +106,20 @@ def test_port_goes_to_the_driver_and_teleop_is_in_the_foreground(prefix):
     assert by_name['teleop_keyboard'].stage < by_name['gait_controller'].stage < by_name['ssc32_driver'].stage
 
 
+def test_physics_and_terrain_go_to_the_virtual_robot(prefix, tmp_path, monkeypatch):
+    course = tmp_path / 'course.yaml'
+    course.write_text('kind: steps\nheight: 0.04\n')
+    monkeypatch.chdir(tmp_path)
+    specs = tigerbug_graph(sim=True, physics='kinematic', terrain='course.yaml', workdir=str(tmp_path),
+                           ament_prefix_path=str(prefix))
+    vt = {s.name: s for s in specs}['virtual_tigerbug'].command
+    assert 'physics:=kinematic' in vt and f'terrain:={course}' in vt       # a file by its full path
+    specs = tigerbug_graph(sim=True, terrain='rubble', workdir=str(tmp_path), ament_prefix_path=str(prefix))
+    assert 'terrain:=rubble' in {s.name: s for s in specs}['virtual_tigerbug'].command
+    with pytest.raises(ValueError, match='need --sim'):
+        tigerbug_graph(terrain='rubble', ament_prefix_path=str(prefix))
+
+
 def test_bad_arguments_are_refused(prefix):
     with pytest.raises(ValueError):
         tigerbug_graph(sim=True, port='/dev/ttyUSB0', ament_prefix_path=str(prefix))
