@@ -33,13 +33,13 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
-from tigerbug.body import BodyPose, rpy_from_quaternion
 from tigerbug.controller import Controller, ControllerConfig, validate_config
 from tigerbug.gait import gait_names
 from tigerbug.gait.base import GaitParams
 from tigerbug.gait.free_rules import PRESETS, FreeRules, rule_fields
 from tigerbug.model import JOINT_NAMES
 from tigerbug.odometry import LegOdometry, OdometryNoise
+from tigerbug.ros.convert import body_pose_of, joint_positions
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.ros.stamps import stamp_problem
@@ -172,6 +172,8 @@ class GaitController(Node):
         self._base_frame = frame(prefix, self.params.base_frame)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.pub_joints = self.create_publisher(JointState, 'joint_targets', 10)
+        self._js = JointState(name=list(JOINT_NAMES))
+        self._gs = GaitState()
         self.pub_state = self.create_publisher(GaitState, 'gait_state', 10)
         self.pub_odom = self.create_publisher(Odometry, 'odom', 10)
         self.pub_tf = self.create_publisher(TFMessage, '/tf', 100) if self.params.publish_tf else None
@@ -383,13 +385,12 @@ class GaitController(Node):
             self.get_logger().warn(reason, throttle_duration_sec=2.0)
 
     def _on_body_pose(self, msg: PoseStamped) -> None:
-        p, q = msg.pose.position, msg.pose.orientation
         try:
-            roll, pitch, yaw = rpy_from_quaternion(q.x, q.y, q.z, q.w)
+            pose = body_pose_of(msg.pose)
         except ValueError as exc:
             self.get_logger().warn(f'body_pose ignored: {exc}', throttle_duration_sec=2.0)
             return
-        reason = self.ctl.set_body_pose(BodyPose(p.x, p.y, p.z, roll, pitch, yaw))
+        reason = self.ctl.set_body_pose(pose)
         if reason:
             self.get_logger().warn(reason, throttle_duration_sec=2.0)
 
@@ -440,23 +441,22 @@ class GaitController(Node):
         self._held += out.held
         self._scaled += out.scale < 1.0
         stamp = self.get_clock().now().to_msg()
-        js = JointState()
+        js = self._js                                # one message object, refilled each cycle
         js.header.stamp = stamp
-        js.name = list(JOINT_NAMES)
-        js.position = [float(a) for a in out.angles.ravel()]
+        js.position = joint_positions(out.angles)
         self.pub_joints.publish(js)
-        gs = GaitState()
+        gs = self._gs
         gs.header.stamp = stamp
         gs.header.frame_id = self._base_frame
         gs.gait = out.gait
-        gs.leg_mode = [int(m) for m in out.modes]
-        gs.restrictedness = [float(r) for r in out.restrictedness]
+        gs.leg_mode = out.modes
+        gs.restrictedness = out.restrictedness
         gs.cycle = int(out.cycle)
         gs.pattern = out.pattern
         gs.stability_margin = float(out.stability_margin)
         gs.state = out.state
-        gs.vx, gs.vy, gs.wz = (float(v) for v in out.velocity)
-        gs.phase = [float(p) for p in out.phase]
+        gs.vx, gs.vy, gs.wz = out.velocity
+        gs.phase = out.phase
         gs.converged_cycle = int(out.converged_cycle)
         self.pub_state.publish(gs)
         self._publish_odom(self.odometry.update_from(out), stamp)
@@ -470,10 +470,10 @@ class GaitController(Node):
         p = msg.pose.pose
         p.position.x, p.position.y, p.position.z = est.x, est.y, est.z
         p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = est.quaternion
-        msg.pose.covariance = list(est.pose_covariance)
+        msg.pose.covariance = est.pose_covariance
         t = msg.twist.twist
         t.linear.x, t.linear.y, t.angular.z = est.vx, est.vy, est.wz
-        msg.twist.covariance = list(est.twist_covariance)
+        msg.twist.covariance = est.twist_covariance
         self.pub_odom.publish(msg)
         if self.pub_tf is not None:
             tf = TransformStamped()

@@ -33,9 +33,10 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from tigerbug_msgs.msg import GaitState
 
-from tigerbug.body import BodyPose, quaternion_from_rpy, rotation_rpy, rpy_from_quaternion
+from tigerbug.body import rotation_rpy
 from tigerbug.imu_mount import body_attitude
 from tigerbug.posture import PostureController, PostureParams
+from tigerbug.ros.convert import body_pose_of, rpy_of, set_pose
 from tigerbug.ros.diagnostics import OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.tf_tree import MOVING, KinematicTree
@@ -75,20 +76,14 @@ def _params_from(values: dict) -> PostureParams:
     return PostureParams(**{k: values[k] for k in PostureParams.__dataclass_fields__})
 
 
-def _rpy(q) -> tuple[float, float, float]:
-    """Roll, pitch, yaw of a geometry_msgs quaternion; ValueError if NaN/inf or zero."""
-    vals = (q.x, q.y, q.z, q.w)
-    if not all(math.isfinite(v) for v in vals):
-        raise ValueError('quaternion is not finite')
-    return rpy_from_quaternion(*vals)
-
-
 class PostureControllerNode(Node):
     def __init__(self):
         super().__init__('posture_controller')
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
         self.core = PostureController(_params_from(self.params.as_dict()))
         self._pub = self.create_publisher(PoseStamped, 'body_pose', 10)
+        self._msg = PoseStamped()
+        self._msg.header.frame_id = frame(self.params.frame_prefix, self.params.frame_id)
         self.create_subscription(Imu, 'imu', self._on_imu, qos_profile_sensor_data)
         self._tree: KinematicTree | None = None
         self._mounts: dict[str, tuple[object, str]] = {}        # frame -> (R base<-imu, source)
@@ -171,7 +166,7 @@ class PostureControllerNode(Node):
             if not all(math.isfinite(v) for v in (q.x, q.y, q.z, q.w)):
                 raise ValueError('quaternion is not finite')
             if mount is None and source == 'base_link':
-                roll, pitch, _ = _rpy(q)
+                roll, pitch, _ = rpy_of(q)
             elif mount is None:
                 self._reject(f'imu rejected: {source}')
                 return
@@ -198,12 +193,11 @@ class PostureControllerNode(Node):
 
     def _on_cmd(self, msg: Pose) -> None:
         try:
-            roll, pitch, yaw = _rpy(msg.orientation)
+            pose = body_pose_of(msg)
         except ValueError as exc:
             self._reject(f'body_pose_cmd rejected: {exc}')
             return
-        reason = self.core.set_command(BodyPose(msg.position.x, msg.position.y, msg.position.z,
-                                                roll, pitch, yaw))
+        reason = self.core.set_command(pose)
         if reason:
             self._reject(reason)
 
@@ -221,13 +215,9 @@ class PostureControllerNode(Node):
         out = self.core.step(min(max(dt, 0.0), 0.5), hold=self._holding(now))
         self._held = self._holding(now)
         self.out = out
-        msg = PoseStamped()
+        msg = self._msg                              # one message object, refilled each tick
         msg.header.stamp = self.get_clock().now().to_msg()
-        msg.header.frame_id = frame(self.params.frame_prefix, self.params.frame_id)
-        p = out.pose
-        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = p.x, p.y, p.z
-        (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
-         msg.pose.orientation.w) = quaternion_from_rpy(p.roll, p.pitch, p.yaw)
+        set_pose(msg.pose, out.pose)
         self._pub.publish(msg)
 
     def _report(self):

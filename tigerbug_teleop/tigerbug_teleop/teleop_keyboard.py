@@ -30,7 +30,8 @@ from std_srvs.srv import Trigger
 from tigerbug_msgs.msg import GaitState
 from tigerbug_msgs.srv import SetGait
 
-from tigerbug.body import BodyPose, quaternion_from_rpy
+from tigerbug.body import BodyPose
+from tigerbug.ros.convert import set_pose
 from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.params import Param, ParameterSet
 
@@ -165,9 +166,7 @@ class TeleopKeyboard(Node):
 
     def publish_pose(self, p: BodyPose) -> None:
         msg = Pose()
-        msg.position.x, msg.position.y, msg.position.z = p.x, p.y, p.z
-        q = quaternion_from_rpy(p.roll, p.pitch, p.yaw)
-        msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = q
+        set_pose(msg, p)
         self._pose.publish(msg)
 
     def send_stop(self, timeout: float = 1.0) -> None:
