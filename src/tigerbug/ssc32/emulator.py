@@ -159,7 +159,7 @@ class Ssc32Emulator:
         self._chan: int | None = None
         self._hash = 0
         self._query = bytearray()
-        self._pending_offsets = None
+        self._pending_offsets: np.ndarray | None = None   # the offsets of an OFFSET group
         self._stops: list[int] = []
         self._banks: list[tuple[int, int]] = []
         self._regops: list[list] = []
@@ -188,6 +188,7 @@ class Ssc32Emulator:
 
     def _make_link(self) -> None:
         path = self.link_path
+        assert path is not None                      # start() links only with a link_path
         if os.path.lexists(path) and not os.path.islink(path):
             raise FileExistsError(f'{path} exists and is not a symlink; not replacing it')
         tmp = f'{path}.{os.getpid()}.tmp'
@@ -523,9 +524,9 @@ class Ssc32Emulator:
             self._num_sign = 1
             self._num_digits = self._num_started = False
         elif name in _PLAIN_COMMANDS:
-            self._command(name, None)
+            self._command(name)
         elif self._is_input_query(name):
-            self._command(name, None)
+            self._command(name)
         # unknown names are ignored silently (there are no error responses)
 
     def _is_input_query(self, name: str) -> bool:
@@ -576,7 +577,8 @@ class Ssc32Emulator:
         room = 32 - len(self._query)                  # MAX_QUERY_RESULT_BYTES
         self._query += data[:max(0, room)]
 
-    def _command(self, name: str, n: int | None) -> None:
+    def _command(self, name: str, n: int = 0) -> None:
+        """Apply one parsed command; ``n`` is its number (commands without one ignore it)."""
         if name == '#':
             self._hash = n
             self._chan = n if 0 <= n < CHANNELS else None
@@ -597,6 +599,7 @@ class Ssc32Emulator:
         elif name == 'PO':
             if self._chan is not None:
                 self._set_type(OFFSET)
+                assert self._pending_offsets is not None
                 self._pending_offsets[self._chan] = min(max(n, -127), 127)
         elif name == 'Q':
             self._reply(b'+' if self._ms_remaining > 0 else b'.')
@@ -647,6 +650,7 @@ class Ssc32Emulator:
         if kind == PULSE:
             self._execute_pulse()
         elif kind == OFFSET:
+            assert self._pending_offsets is not None    # set with the OFFSET type
             self._offset = self._pending_offsets.copy()
         elif kind == QUERY:
             self._send(bytes(self._query), t)
