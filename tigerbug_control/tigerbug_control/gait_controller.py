@@ -59,7 +59,7 @@ def _known_gait(name: str) -> str | None:
 
 
 PARAMS = [
-    Param('gait', _D.gait, 'gait: tripod | ripple | wave | free (free when installed)', validator=_known_gait),
+    Param('gait', _D.gait, 'gait: ' + ' | '.join(gait_names()), validator=_known_gait),
     Param('rate_hz', _D.rate_hz, 'control rate (Hz): joint_targets and gait_state per second', min=1.0, max=200.0),
     Param('stand_on_start', True, 'rise from the resting pose right after start-up'),
     Param('startup_hold', 0.5, 's the resting pose is held once joint_targets has a subscriber', min=0.0, max=30.0),

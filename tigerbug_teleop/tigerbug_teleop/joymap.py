@@ -27,12 +27,13 @@ from pathlib import Path
 from typing import Sequence
 
 from tigerbug.body import NEUTRAL, BodyPose
+from tigerbug.gait import gait_names
 
 from .keymap import Velocity
 
 AXES = ('linear_x', 'linear_y', 'angular_z', 'body_x', 'body_y', 'body_roll', 'body_pitch')
 BUTTONS = ('deadman', 'turbo', 'posture', 'neutral', 'stand', 'sit', 'home', 'gait')
-GAITS = ('tripod', 'ripple', 'wave', 'free')
+GAITS = gait_names()           # the registry's (tigerbug.gait), cycled in its order
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ import argparse
 import os
 import sys
 
+from ..gait import gait_names
 from ..ros.ament import ExecutableNotFound, find_executable
 
 
@@ -36,7 +37,7 @@ def _parser() -> argparse.ArgumentParser:
     up.add_argument('--terrain', metavar='PRESET|FILE',
                     help='with --sim: virtual_tigerbug `terrain`: flat, slope, steps, rubble, gap, ramp '
                          '(sized with -p virtual_tigerbug:terrain_height:=... etc.) or a terrain YAML file')
-    up.add_argument('--gait', choices=('tripod', 'ripple', 'wave', 'free'),
+    up.add_argument('--gait', choices=gait_names(),
                     help='gait_controller `gait` (default: the node\'s, tripod)')
     up.add_argument('--teleop', action='store_true',
                     help='run teleop_keyboard in this terminal (the other nodes in the background)')
@@ -82,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument('-o', '--output', metavar='DIR', help='where the bag and the report go '
                                                               '(default: ./tigerbug-demo-<time>)')
     demo.add_argument('--short', action='store_true', help='a shortened course (for the test suite)')
-    demo.add_argument('--gait', choices=('tripod', 'ripple', 'wave', 'free'), default='free')
+    demo.add_argument('--gait', choices=gait_names(), default='free')
     demo.add_argument('--quiet', action='store_true', help='no progress line')
 
     exp = sub.add_parser('experiment', help="the thesis' chapter 5 experiments beside its numbers (a report)",

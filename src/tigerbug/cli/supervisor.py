@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Iterable, Mapping, Sequence
 
+from ..gait import gait_names
 from ..ros.ament import ExecutableNotFound, find_executable
 
 #: the supervisor's pid, in every node's environment: a node whose parent changes stops itself
@@ -472,7 +473,7 @@ class StartError(RuntimeError):
 
 
 # ---- the TigerBug graph ---------------------------------------------------------------------------
-GAITS = ('tripod', 'ripple', 'wave', 'free')
+GAITS = gait_names()           # the registry's (tigerbug.gait)
 
 
 def parse_node_param(text: str) -> tuple[str | None, str, str]:

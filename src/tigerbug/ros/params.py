@@ -2,7 +2,7 @@
 
     PARAMS = [
         Param('rate_hz', 50.0, 'control rate', min=1.0, max=200.0),
-        Param('gait', 'tripod', 'gait', choices=('tripod', 'ripple', 'wave', 'free')),
+        Param('gait', 'tripod', 'gait', choices=gait_names()),
     ]
     self.params = ParameterSet(self, PARAMS, on_change=self._apply)
     self.params.rate_hz            # always a float, even after `-p rate_hz:=20`
