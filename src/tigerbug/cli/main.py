@@ -98,6 +98,16 @@ def _parser() -> argparse.ArgumentParser:
     exp.add_argument('--quick', action='store_true', help='a small version of each experiment (seconds)')
     exp.add_argument('--quiet', action='store_true', help='no progress lines')
 
+    cal = sub.add_parser('calibrate', help='calibrate the servos on the real SSC-32, one at a time (interactive)',
+                         description='Interactive servo calibration on the board: nudge one servo\'s pulse, '
+                                     'set its centre, min and max with the leg in known poses, check its '
+                                     'direction; writes a calibration YAML that ssc32_driver loads, showing '
+                                     'the values it replaced. Type "help" for the commands.')
+    cal.add_argument('--port', required=True, metavar='DEV', help='serial port of the SSC-32')
+    cal.add_argument('--baud', type=int, default=115200, help='baud rate of the board (default 115200)')
+    cal.add_argument('--calibration', metavar='FILE', help='start from this calibration (default: the shipped one)')
+    cal.add_argument('-o', '--output', metavar='FILE', default='calibration.yaml',
+                     help='the calibration file to write (default: ./calibration.yaml)')
     from ..tune.cli import add_arguments as tune_arguments
     tune = sub.add_parser('tune', help='optimise gait parameters on the virtual TigerBug (PSO; local or Dask)',
                           description='Particle-swarm (or other nevergrad) optimisation of the gait '
@@ -126,6 +136,10 @@ EXAMPLES = {
   tigerbug record b chatter:std_msgs/msg/String --duration 10
   tigerbug record b --namespace bug1                 /bug1/cmd_vel, /bug1/gait_state, ...
 It warns of topics nobody publishes and exits 1 when it wrote no message.''',
+    'calibrate': '''examples:
+  tigerbug calibrate --port /dev/ttyUSB0 -o my_calibration.yaml
+  tigerbug calibrate --port /dev/ttyUSB0 --calibration my_calibration.yaml -o my_calibration.yaml
+  then: tigerbug up --port /dev/ttyUSB0 -p ssc32_driver:calibration:=$PWD/my_calibration.yaml''',
     'report': '''examples:
   tigerbug report walk_bag                           writes walk_bag-report/report.md and the figures
   tigerbug report walk_bag -o /tmp/walk''',
@@ -175,6 +189,9 @@ def main(argv: list[str] | None = None) -> int:
         from .record import main as record_main
         return record_main(args.bag, args.topics, storage=args.storage, namespace=args.namespace,
                            duration=args.duration, ros_args=ros_args)
+    if args.command == 'calibrate':
+        from .calibrate import run as calibrate_run
+        return calibrate_run(args.port, args.output, calibration=args.calibration, baud=args.baud)
     if args.command == 'report':
         from .report import main as report_main
         return report_main(args.bag, args.output)
