@@ -59,7 +59,8 @@ from .kinematics import foot_positions, inverse_kinematics
 from .posture import Reach
 from .model import LEG_COUNT, TIGERBUG, RobotModel
 from .restrictedness import LegReadings, Restrictedness
-from .workspace import STANDING_HEIGHT, check_gait_envelope, check_rise_path, home_feet, resting_feet
+from .gait.envelope import check_gait_envelope
+from .workspace import STANDING_HEIGHT, check_rise_path, home_feet, resting_feet
 
 _NEUTRAL = NEUTRAL
 _ZERO3 = (0.0, 0.0, 0.0)
