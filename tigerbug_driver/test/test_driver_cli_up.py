@@ -155,3 +155,26 @@ def test_up_exits_non_zero_when_a_node_cannot_start(ros_domain, tmp_path):
     assert up.proc.wait(30) == 1, up.output
     up.stop()
     assert f'tigerbug up: parameter file {bad}' in up.output and 'started' not in up.output
+
+
+def test_nodes_die_with_a_killed_supervisor_and_an_early_ctrl_c_is_clean(ros_domain, tmp_path):
+    # SIGKILL of `tigerbug up`: every node notices (PR_SET_PDEATHSIG, and its parent-pid watch)
+    up = NodeProcess([tigerbug_exe(), 'up', '--sim'], env=ros_domain.env(), name='up')
+    for name in NODES:
+        up.wait_for_output(rf'started {name} \(pid \d+\)', timeout=60)
+    nodes = [pid for _, pid in pids(up)]
+    time.sleep(1.0)
+    up.proc.kill()
+    up.proc.wait(10)
+    deadline = time.monotonic() + 15.0
+    while time.monotonic() < deadline and any(alive(p) for p in nodes):
+        time.sleep(0.2)
+    assert not [p for p in nodes if alive(p)], 'nodes outlived their supervisor'
+    # Ctrl-C within the first second: a clean stop, exit 0, no traceback
+    for delay in (1.0, 2.5):        # after the interpreter started (before: see docs), nodes starting
+        up = NodeProcess([tigerbug_exe(), 'up', '--sim'], env=ros_domain.env(), name='up')
+        time.sleep(delay)
+        code = up.stop(signal.SIGINT, timeout=30)
+        assert code == 0, up.output
+        assert 'Traceback' not in up.output and 'KeyboardInterrupt' not in up.output, up.output
+        assert not [p for _, p in pids(up) if alive(p)]

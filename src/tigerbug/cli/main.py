@@ -172,8 +172,24 @@ def _split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
     return argv, []
 
 
+_EARLY: dict = {'signal': None, 'supervisor': None}
+
+
+def _early_stop(signum, _frame) -> None:
+    """Ctrl-C / SIGTERM before the supervisor runs (imports, building the graph): remember it (and
+    pass it on once a supervisor exists) instead of a KeyboardInterrupt traceback."""
+    import signal
+    _EARLY['signal'] = signal.Signals(signum).name
+    if _EARLY['supervisor'] is not None:
+        _EARLY['supervisor'].request_stop(_EARLY['signal'])
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ['up']:
+        import signal
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, _early_stop)
     # `tigerbug run` passes everything after EXE through untouched (--ros-args included).
     if argv[:1] == ['run'] and len(argv) >= 3:
         return cmd_run(argv[1], argv[2], argv[3:])
@@ -243,7 +259,12 @@ def cmd_up(args) -> int:
         log_path = args.log or (os.path.join(workdir, 'nodes.log') if args.teleop else None)
         log = open(log_path, 'a', buffering=1) if log_path else None
         try:
-            return Supervisor(specs, max_restarts=args.max_restarts, grace=args.grace, log=log).run()
+            sup = Supervisor(specs, max_restarts=args.max_restarts, grace=args.grace, log=log)
+            _EARLY['supervisor'] = sup
+            if _EARLY['signal'] is not None:
+                sup.say(f'{_EARLY["signal"]} before the graph started: nothing to stop')
+                return 0
+            return sup.run()
         finally:
             if log is not None:
                 log.close()

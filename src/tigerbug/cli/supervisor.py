@@ -32,6 +32,7 @@ from ..ros.ament import ExecutableNotFound, find_executable
 
 #: the supervisor's pid, in every node's environment: a node whose parent changes stops itself
 PARENT_ENV = 'TIGERBUG_PARENT_PID'
+RESEND_S = 0.5                          # s between repeated stop SIGINTs to a starting node
 BACKOFF = (0.5, 1.0, 2.0, 4.0, 8.0)     # s before restart 1, 2, 3, ... (the last one repeats)
 SUPERVISOR = 'tigerbug'                 # the prefix of the supervisor's own lines
 
@@ -48,6 +49,10 @@ class NodeSpec:
     restart: bool = True                    # restart when it exits on its own
     wait_for_path: str | None = None        # start later nodes only once this path exists
     env: Mapping[str, str] | None = None    # extra environment for this node
+    # A Python ROS node: it starts with SIGINT ignored (a Ctrl-C while Python is still starting
+    # would be a KeyboardInterrupt traceback; the node's own handler takes over once it runs), and
+    # the stop's SIGINT is repeated every RESEND_S until it exits or the grace ends.
+    python_node: bool = False
 
 
 def format_param(value) -> str:
@@ -91,6 +96,7 @@ def ros_node(package: str, executable: str, *, args: Sequence[str] = (), namespa
     """A NodeSpec that runs ``PKG EXE`` as `ros2 run` does. Raises ExecutableNotFound."""
     path = find_executable(package, executable, ament_prefix_path)
     command = [str(path), *args, *ros_arguments(namespace, params_file, params, remaps, ros_args)]
+    spec.setdefault('python_node', True)
     return NodeSpec(name=spec.pop('name', executable), command=command, **spec)
 
 
@@ -228,12 +234,12 @@ class Supervisor:
                 import termios
                 self._tty_state = termios.tcgetattr(sys.stdin.fileno())
             # Same process group as the supervisor: it owns the terminal (reads keys, gets Ctrl-C).
-            child.proc = subprocess.Popen(spec.command, env=env, preexec_fn=_die_with_parent)
+            child.proc = subprocess.Popen(spec.command, env=env, preexec_fn=self._preexec(spec))
         else:
             # Own session: the terminal's Ctrl-C reaches only the supervisor, which forwards it once.
             child.proc = subprocess.Popen(spec.command, env=env, stdin=subprocess.DEVNULL,
                                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                          start_new_session=True, preexec_fn=_die_with_parent)
+                                          start_new_session=True, preexec_fn=self._preexec(spec))
             child.reader = threading.Thread(target=self._pump, args=(child, child.proc.stdout),
                                             name=f'out-{spec.name}', daemon=True)
             child.reader.start()
@@ -259,6 +265,16 @@ class Supervisor:
                 if not self._wait_for_path(child):
                     self.shutdown()
                     raise StartError(f'{child.spec.name} did not create {child.spec.wait_for_path}')
+
+    @staticmethod
+    def _preexec(spec: NodeSpec):
+        if not spec.python_node:
+            return _die_with_parent
+
+        def preexec() -> None:      # pragma: no cover - in the child between fork and exec
+            _die_with_parent()
+            signal.signal(signal.SIGINT, signal.SIG_IGN)   # Python keeps SIG_IGN until it sets its own
+        return preexec
 
     def _wait_for_path(self, child: _Child) -> bool:
         path = Path(child.spec.wait_for_path)
@@ -410,10 +426,17 @@ class Supervisor:
         return 0 if clean else 1
 
     def _wait(self, group: Sequence[_Child], timeout: float) -> bool:
-        """Wait until every process in ``group`` exited; True if they all did within ``timeout``."""
+        """Wait until every process in ``group`` exited; True if they all did within ``timeout``.
+        A Python node still at SIGINT gets it again every RESEND_S (it may have been starting)."""
         deadline = time.monotonic() + timeout
+        resend = time.monotonic() + RESEND_S
         while True:
             now = time.monotonic()
+            if now >= resend:
+                resend = now + RESEND_S
+                for c in group:
+                    if c.spec.python_node and not c.spec.foreground and c.stop_signal_sent == 'SIGINT':
+                        self._signal(c, signal.SIGINT)
             for c in group:
                 if c.exited_at is None and c.proc is not None and c.proc.poll() is not None:
                     c.exited_at = now
@@ -616,7 +639,7 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
         command = [sys.executable, '-m', 'tigerbug.cli', 'record', os.path.abspath(record), '--storage', record_storage]
         if normalize_namespace(namespace):
             command += ['--namespace', normalize_namespace(namespace)]
-        specs.append(NodeSpec('recorder', command, stage=4, restart=False))
+        specs.append(NodeSpec('recorder', command, stage=4, restart=False, python_node=True))
     specs.append(node('tigerbug_driver', 'ssc32_driver', driver_params, stage=2))
     specs.append(state_publisher_spec(node, ament_prefix_path, Path(workdir), prefix))
     specs.append(node('tigerbug_control', 'posture_controller', {}, stage=1))

@@ -114,4 +114,7 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
             node.destroy_node()
         rclpy.try_shutdown()
         stop.finished.set()
+        # stopped: a supervisor's repeated SIGINT must not kill the interpreter while it exits
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
     return 0
