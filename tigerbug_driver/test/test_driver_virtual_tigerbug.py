@@ -143,3 +143,18 @@ def test_a_fall_is_reported(robot):
     s = body_status(diag)
     assert int(values(s)['falls']) >= 1 and values(s)['last_fall_margin_m'].startswith('-')
     assert s.level in (b'\x01', b'\x02')
+
+
+def test_a_removed_port_link_is_noticed_and_log_lines_read_as_numbers(robot, tmp_path):
+    import os
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    vt, drv, probe = robot
+    diags = probe.subscribe(DiagnosticArray, 'diagnostics')
+    os.unlink(tmp_path / 'ssc32')
+    vt.wait_for_output(r'port link .* was removed', 20)
+    link_status = lambda: [s for d in diags for s in d.status if s.name == 'virtual_tigerbug: link']  # noqa: E731
+    assert probe.wait_for(lambda: link_status() and link_status()[-1].level == DiagnosticStatus.ERROR, 10)
+    assert 'removed' in link_status()[-1].message
+    drv.wait_for_output(r'went away|link lost|No such file', 20)       # and the driver sees it too
+    for out in (vt.output, drv.output):
+        assert 'np.int64' not in out and 'inf mm' not in out

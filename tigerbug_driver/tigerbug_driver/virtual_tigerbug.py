@@ -41,6 +41,7 @@ logged with the parameters to look at and the body is re-seated; the node keeps 
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -189,6 +190,11 @@ def body_from_params(values: dict, terrain: Terrain):
     return make_body('mujoco', terrain=terrain, belly_height=values['belly_height'], **options)
 
 
+
+def _mm(metres: float) -> str:
+    """A length for a log line: '12.3 mm', or 'none' (no support polygon: -inf)."""
+    return f'{metres * 1000:.1f} mm' if math.isfinite(metres) else 'none'
+
 class VirtualTigerBug(Node):
     def __init__(self):
         super().__init__('virtual_tigerbug')
@@ -279,8 +285,8 @@ class VirtualTigerBug(Node):
             if state.falls > self._logged_falls:             # one log line per fall event
                 self._logged_falls = state.falls
                 self.get_logger().error(
-                    f'FALL #{state.falls}: stability margin {state.margin * 1000:.1f} mm with legs '
-                    f'{[k + 1 for k in np.flatnonzero(~state.contacts)]} off the ground; the body tipped over')
+                    f'FALL #{int(state.falls)}: stability margin {_mm(state.margin)} with legs '
+                    f'{[int(k) + 1 for k in np.flatnonzero(~state.contacts)]} off the ground; the body tipped over')
             self._last_fall = (state.time, state.margin)
         self.state = state
         stamp = self.get_clock().now().to_msg()
@@ -367,7 +373,7 @@ class VirtualTigerBug(Node):
             sim_time_s=f'{s.time:.2f}', steps=self._steps, physics_errors=self._physics_errors)
         if s.falls and s.fell:
             body = status('virtual_tigerbug: body', ERROR,
-                          f'falling: stability margin {s.margin * 1000:.1f} mm ({s.falls} falls)', **values)
+                          f'falling: stability margin {_mm(s.margin)} ({int(s.falls)} falls)', **values)
         elif not s.powered.any() and self._first_pose_at is None:
             body = status('virtual_tigerbug: body', WARN,
                           'lying on the ground: the board has not received a pose (channels off)', **values)
@@ -380,15 +386,25 @@ class VirtualTigerBug(Node):
                           **values)
         elif s.falls:
             body = status('virtual_tigerbug: body', WARN,
-                          f'standing after {s.falls} fall(s); margin {s.margin * 1000:.1f} mm', **values)
+                          f'standing after {int(s.falls)} fall(s); margin {_mm(s.margin)}', **values)
         elif s.slip.any():
             body = status('virtual_tigerbug: body', WARN, 'feet slipping', **values)
         else:
             body = status('virtual_tigerbug: body', OK,
-                          f'standing on {int(s.contacts.sum())} feet, margin {s.margin * 1000:.1f} mm', **values)
+                          f'standing on {int(s.contacts.sum())} feet, margin {_mm(s.margin)}', **values)
         emu = self.emulator
-        link = status('virtual_tigerbug: link', OK if emu.running else ERROR,
-                      f'SSC-32 emulator on {emu.port}' if emu.running else 'emulator stopped',
+        linked = os.path.exists(prm.port_link)            # the symlink, and the pty behind it
+        if linked != getattr(self, '_linked', True):
+            if linked:
+                self.get_logger().info(f'port link {prm.port_link} is back')
+            else:
+                self.get_logger().error(f'port link {prm.port_link} was removed: the driver cannot '
+                                        'reach the emulator by that path')
+            self._linked = linked
+        link = status('virtual_tigerbug: link', OK if emu.running and linked else ERROR,
+                      (f'SSC-32 emulator on {emu.port}' if linked else
+                       f'port link {prm.port_link} removed (emulator on {emu.port})')
+                      if emu.running else 'emulator stopped',
                       port_link=prm.port_link, baud=prm.baud, rx_bytes=emu.rx_bytes,
                       lines=emu.line_count, calibration=self.calibration.source,
                       first_pose='yes' if self._first_pose_at is not None else 'no')
