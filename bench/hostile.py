@@ -1,0 +1,75 @@
+"""Falls under a hostile command stream, headless: the core Controller + IK driving a simulated body
+(MuJoCo by default) with random cmd_vel, body_pose and set_gait for --seconds per seed.
+
+    ./bootstrap.sh run python bench/hostile.py [--seeds 10] [--seconds 60] [--physics mujoco|kinematic]
+
+Every 0.5 s (on average) a new random command: velocity up to the maxima and beyond, a body pose
+from neutral to far out of reach (the controller clamps it), and every ~5 s a gait switch. Prints
+the falls per seed (SimState.falls: the support polygon's margin went negative with a leg lifted)
+and the load average, since the machine may be shared.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+from tigerbug.body import BodyPose
+from tigerbug.controller import Controller, ControllerConfig
+from tigerbug.gait import gait_names
+from tigerbug.sim import make_body
+
+RATE = 50.0
+
+
+def run(seed: int, seconds: float, physics: str) -> tuple[int, float]:
+    rng = np.random.default_rng(seed)
+    ctl = Controller(ControllerConfig(stand_time=1.0))
+    body = make_body(physics, seed=seed)
+    ctl.request_stand()
+    gaits = [g for g in gait_names()]
+    t = 0.0
+    dt = 1.0 / RATE
+    cmd = (0.0, 0.0, 0.0)
+    falls0 = None
+    for k in range(int(seconds * RATE)):
+        if t > 3.0:                                  # risen: the hostile part
+            if rng.random() < dt / 0.5:
+                cmd = (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-1.2, 1.2))
+            if rng.random() < dt / 0.7:
+                far = rng.random() < 0.3
+                s = 10.0 if far else 1.0
+                ctl.set_body_pose(BodyPose(*(rng.uniform(-0.03, 0.03, 3) * s), *(rng.uniform(-0.3, 0.3, 3) * s)))
+            if rng.random() < dt / 5.0:
+                ctl.set_gait(str(rng.choice(gaits)))
+        ctl.set_cmd_vel(*cmd, t)
+        out = ctl.tick(t)
+        state = body.step(out.angles.reshape(18), dt)
+        if falls0 is None and t > 3.0:
+            falls0 = state.falls
+        t += dt
+    return int(state.falls - (falls0 or 0)), t
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--seeds', type=int, default=10)
+    ap.add_argument('--seconds', type=float, default=60.0)
+    ap.add_argument('--physics', default='mujoco', choices=('mujoco', 'kinematic'))
+    args = ap.parse_args(argv)
+    total = 0
+    t0 = time.monotonic()
+    for seed in range(args.seeds):
+        falls, _ = run(seed, args.seconds, args.physics)
+        total += falls
+        print(f'seed {seed}: {falls} falls in {args.seconds:g} s ({args.physics})', flush=True)
+    print(f'total: {total} falls in {args.seeds} x {args.seconds:g} s; wall {time.monotonic() - t0:.0f} s; '
+          f'load average {os.getloadavg()[0]:.1f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
