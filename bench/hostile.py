@@ -35,7 +35,7 @@ def run(seed: int, seconds: float, physics: str) -> tuple[int, float]:
     dt = 1.0 / RATE
     cmd = (0.0, 0.0, 0.0)
     falls0 = None
-    for k in range(int(seconds * RATE)):
+    for _ in range(int(seconds * RATE)):
         if t > 3.0:                                  # risen: the hostile part
             if rng.random() < dt / 0.5:
                 cmd = (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-1.2, 1.2))
