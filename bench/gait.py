@@ -50,8 +50,14 @@ def per_call(fn, n):
     return out
 
 
+#: The medians before issue 16 (the controller split and the cheaper cycle; README, best of four
+#: runs on this machine), printed beside today's: the same work per cycle.
+BEFORE_US = {'tripod': 311, 'ripple': 320, 'wave': 338, 'tripod + posture': 304}
+
+
 def core(n: int) -> None:
-    print(f'Core (one process, {n} cycles each, per-call perf_counter; median and p90):')
+    print(f'Core (one process, {n} cycles each, per-call perf_counter; median and p90; '
+          f'load average {os.getloadavg()[0]:.2f}):')
     for gait, cmd, pose in [('tripod', (0.1, 0.0, 0.2), None), ('ripple', (0.06, 0.02, 0.1), None),
                             ('wave', (0.03, 0.0, 0.1), None),
                             ('tripod', (0.1, 0.0, 0.2), BodyPose(0.01, 0.0, 0.01, 0.08, -0.05, 0.1))]:
@@ -73,10 +79,12 @@ def core(n: int) -> None:
             t[0] += 0.02
 
         dt = per_call(cycle, n)
-        label = f'{gait}{" + posture" if pose else ""}, cmd_vel {cmd}'
+        case = f'{gait}{" + posture" if pose else ""}'
+        label = f'{case}, cmd_vel {cmd}'
         print(f'  controller cycle, {label:45s} median {np.median(dt) * 1e6:6.0f} us  '
-              f'p90 {np.percentile(dt, 90) * 1e6:6.0f} us  (target < 500 us; '
-              f'{scaled[0]} of {n} cycles scaled for the workspace)')
+              f'(before issue 16: {BEFORE_US[case]} us; target 200 us)  '
+              f'p90 {np.percentile(dt, 90) * 1e6:6.0f} us  '
+              f'({scaled[0]} of {n} cycles scaled for the workspace)')
     g = make_gait('tripod', home_feet(), np.zeros(6, np.uint8))
     step = BodyStep(0.002, 0.0, 0.004)
     gt = per_call(lambda: g.step(step), n)

@@ -69,9 +69,8 @@ def node_pids(supervisor: int) -> dict[str, int]:
     return found
 
 
-def measure(args, lease, probe, env) -> dict[str, float]:
+def measure(args, lease, probe, env, states: list) -> dict[str, float]:
     from geometry_msgs.msg import Twist
-    from tigerbug_msgs.msg import GaitState
     tmp = tempfile.mkdtemp(prefix='tb-bench-nodes-')
     cmd = [sys.executable, '-m', 'tigerbug.cli', 'up', '--sim', '--gait', args.gait,
            '--log', os.path.join(tmp, 'log.txt'),
@@ -79,7 +78,7 @@ def measure(args, lease, probe, env) -> dict[str, float]:
            '-p', f'virtual_tigerbug:physics:={args.physics}']
     sup = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL)
-    states = probe.subscribe(GaitState, 'gait_state')
+    del states[:]
     pub = probe.publisher(Twist, 'cmd_vel')
     cmd_vel = Twist()
     cmd_vel.linear.x, cmd_vel.angular.z = 0.1, 0.2
@@ -150,10 +149,12 @@ def main() -> int:
     print(f'robot-side graph walking ({args.gait}, cmd_vel 0.1 m/s + 0.2 rad/s, gait_controller '
           f'{args.rate:g} Hz, virtual_tigerbug physics {args.physics}), CPU from /proc over '
           f'{args.seconds:g} s; {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start')
+    from tigerbug_msgs.msg import GaitState
+    states = probe.subscribe(GaitState, 'gait_state')      # one subscription for all runs
     totals = []
     try:
         for i in range(args.repeat):
-            s = measure(args, lease, probe, env)
+            s = measure(args, lease, probe, env, states)
             total = sum(s[n] for n in ROBOT_SIDE)
             totals.append(total)
             parts = '  '.join(f'{n} {100 * s[n]:5.1f} %' for n in ROBOT_SIDE)
