@@ -1,5 +1,6 @@
-"""`tigerbug tune` as a user runs it: a real process, stopped with a real SIGINT (Ctrl-C), then
-continued with --resume: nothing that finished is lost or run twice, and the study completes."""
+"""`tigerbug tune` as a user runs it: a real process, stopped with a real SIGINT to its process
+group (Ctrl-C in a terminal), then continued with --resume: nothing that finished is lost or run
+twice, and the study completes."""
 from __future__ import annotations
 
 import json
@@ -37,8 +38,8 @@ def test_ctrl_c_stops_a_study_and_resume_completes_it_without_losing_a_walk(tmp_
     proc = NodeProcess(cmd, env=_env(), name='tigerbug tune')
     try:
         assert wait_until(lambda: len(_lines(journal)) >= 4 or proc.proc.poll() is not None, 120), proc.output
-        proc.send_signal(signal.SIGINT)
-        code = proc.proc.wait(60)
+        os.killpg(proc.proc.pid, signal.SIGINT)     # Ctrl-C in a terminal: the whole process group,
+        code = proc.proc.wait(60)                   # the pool's worker processes too
     finally:
         proc.stop()
     assert code == 130, proc.output
