@@ -128,8 +128,15 @@ def main() -> int:
           f'({", ".join(terrains)}): {tuned:.1f} s wall for the iterations ({len(cpu_walks)} walks, '
           f'{sum(cpu_walks):.0f} s CPU in the workers = {sum(cpu_walks) / workers:.0f} s on {workers} free '
           f'cores), {held:.1f} s for the held-out comparison; load average {l0} -> {study.timings["load"]:.2f}')
-    print(f'   target < 120 s on 2 cores: {"met" if tuned < 120 else "NOT met"} as measured'
-          f'{"" if tuned < 120 else (" (CPU-time equivalent " + ("met" if sum(cpu_walks) / workers < 120 else "also NOT met") + ")")}')
+    per_walk = sum(cpu_walks) / max(1, len(cpu_walks))
+    full = 900 * per_walk / workers
+    if (args.swarm, args.iterations, args.cycles) == (30, 30, 250) and not args.baseline:
+        print(f'   target < 120 s on 2 cores: {"met" if tuned < 120 else "NOT met"} as measured; CPU-time '
+              f'equivalent {full:.0f} s: {"met" if full < 120 else "NOT met"}')
+    else:
+        print(f'   scaled to a 30 x 30 PSO study of 250-cycle walks: {per_walk * 1000:.0f} ms CPU per walk x 900 / '
+              f'{workers} cores = {full * 250 / args.cycles:.0f} s on free cores (target < 120 s: '
+              f'{"met" if full * 250 / args.cycles < 120 else "NOT met"})')
     comp = summary['comparison']
     for name in ('thesis', 'defaults', 'tuned', 'random'):
         if name in comp:

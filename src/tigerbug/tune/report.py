@@ -154,8 +154,10 @@ def verdict(comparison: Mapping, config) -> dict:
     beat = bool(t['feasible'] and margin > 0 and (not h['feasible'] or wins == len(diffs)))
     n = len(diffs)
     if not t['feasible']:
-        text = (f'The tuned set did NOT beat the thesis\' best set: it fell or was statically unstable '
-                f'on the held-out seeds (violation {t["violation"]:.2f}).')
+        text = (f'The tuned set did NOT beat the thesis\' best set: on the held-out seeds it fell '
+                f'{t["falls"]} time(s) or was statically unstable (violation {t["violation"]:.2f}; the thesis\' '
+                f'set: {h["falls"]} fall(s), violation {h["violation"]:.2f}); its {config.objective} there: '
+                f'{margin * scale:+.2f} {unit} ({rel:+.0f} %) against the thesis\' set, better on {wins} of {n}.')
     elif beat:
         text = (f'The tuned set beat the thesis\' best set on the held-out seeds by {margin * scale:.2f} '
                 f'{unit} ({rel:+.0f} %), mean of {n} walk{"s" if n != 1 else ""}, better on {wins} of {n}.')
