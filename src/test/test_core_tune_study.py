@@ -227,3 +227,15 @@ def test_tiny_study_end_to_end_and_resume_from_a_journal_cut_short(tmp_path):
     with pytest.raises(StudyError, match='no study'):
         Study.open(tmp_path / 'nothing')
     assert math.isfinite(best['fitness'])
+
+
+@pytest.mark.parametrize('optimizer', ['cma', 'de', 'TwoPointsDE'])
+def test_other_optimisers_run_the_same_loop(tmp_path, optimizer):
+    cfg = StudyConfig(**{**TINY, 'optimizer': optimizer, 'swarm': 4, 'iterations': 2, 'baseline': False,
+                         'holdout_seeds': [1000]})
+    study = Study.create(tmp_path / optimizer, cfg)
+    summary = study.run(SerialBackend())
+    study.close()
+    opt = summary['optimisers'][cfg.labels[0]]
+    assert opt['candidates'] == 8 and len(opt['iterations']) == 2
+    assert opt['best'] is not None and 'tuned' in summary['comparison']
