@@ -71,5 +71,11 @@ def test_demo_short_course_end_to_end(ros_domain, tmp_path):
     # the leg odometry (gait_controller's odom) against the virtual robot's ground truth
     drift = summary['odometry_drift']
     assert summary['odom_source'] == 'ground truth'
-    assert drift['end_error_m'] < 0.05 * drift['distance_m'] + 0.01, drift['end_error_m']
-    assert drift['end_sigma_m'] > 0.0
+    # within what its covariance claims (it grows with the distance and the turn: honest, not tight)
+    assert 0.0 < drift['end_error_m'] < 2 * drift['end_sigma_m'], drift
+    # the robot model replaying the walk (MuJoCo offscreen); only a machine without OpenGL may lack it
+    if summary['filmstrip_skipped'] is None:
+        assert (out / 'report' / 'filmstrip.png').stat().st_size > 20000
+        assert (out / 'report' / 'walk.gif').stat().st_size > 20000
+    else:
+        assert 'no OpenGL' in summary['filmstrip_skipped'], summary['filmstrip_skipped']

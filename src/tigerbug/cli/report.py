@@ -13,6 +13,8 @@ with matplotlib (Agg):
 - ``odometry.png``       where both were recorded: the leg odometry's position error against the
                          ground truth over the distance walked (its drift per metre)
 - ``stability.png``      static stability margin per cycle (negative: statically unstable)
+- ``filmstrip.png``, ``walk.gif``  the robot model replaying the walk (MuJoCo offscreen, EGL;
+                         ``tigerbug.cli.filmstrip``); without OpenGL the report says so and goes on
 - ``report.md``          a one-page summary with the figures, and ``summary.json`` (the numbers)
 
 Convergence follows the thesis (5.4.1): the legs' support sequence must repeat a periodic gait
@@ -487,6 +489,8 @@ def markdown(summary: dict, figures: list[str], bag: str) -> str:
         f'| falls | {"n/a" if summary["falls"] is None else summary["falls"]} |',
         '', '## Figures', '',
     ]
+    if summary.get('filmstrip_skipped'):
+        lines += [f'No filmstrip of the robot: {summary["filmstrip_skipped"]}.', '']
     for name in figures:
         lines += [f'![{name[:-4]}]({name})', '']
     lines += ['## Topics', '', '| topic | messages |', '|---|---|']
@@ -494,13 +498,20 @@ def markdown(summary: dict, figures: list[str], bag: str) -> str:
     return '\n'.join(lines) + '\n'
 
 
-def report(bag: str | Path, output: str | Path | None = None) -> tuple[Path, dict]:
-    """Write the figures and the summary of ``bag`` to ``output``; returns (dir, summary)."""
+def report(bag: str | Path, output: str | Path | None = None, render_video: bool = True) -> tuple[Path, dict]:
+    """Write the figures and the summary of ``bag`` to ``output``; returns (dir, summary).
+    ``render_video``: also the filmstrip and GIF of the robot model (tigerbug.cli.filmstrip)."""
     bag = Path(bag)
     outdir = Path(output) if output else bag.with_name(bag.name + '-report')
     w = load(bag)
     summary = summarize(w)
     figures = plot(w, summary, outdir)
+    if render_video:
+        from .filmstrip import render
+        frames, why = render(bag, outdir)
+        figures += frames
+        summary['filmstrip'] = frames[0] if frames else None
+        summary['filmstrip_skipped'] = why
     summary['figures'] = figures
     (outdir / 'report.md').write_text(markdown(summary, figures, str(bag)))
     (outdir / 'summary.json').write_text(json.dumps(summary, indent=2, default=float) + '\n')
@@ -519,6 +530,8 @@ def main(bag: str, output: str | None = None) -> int:
     print(f'{outdir}/report.md: {len(summary["figures"])} figures; distance {summary["distance_m"]:.3f} m, '
           f'convergence: {convergence_text(summary["convergence"])}, falls: '
           f'{"n/a" if summary["falls"] is None else summary["falls"]}')
+    if summary.get('filmstrip_skipped'):
+        print(f'tigerbug report: no filmstrip of the robot: {summary["filmstrip_skipped"]}', file=sys.stderr)
     return 0
 
 
