@@ -194,7 +194,7 @@ case "$cmd" in
         # (pytest-xdist; TIGERBUG_TEST_WORKERS=0 runs it in one process).
         workers="${TIGERBUG_TEST_WORKERS:-3}"
         if [ "$workers" != 0 ] && python3 -c "import xdist" 2>/dev/null; then
-            exec pytest -p no:cacheprovider -n "$workers" "$@"
+            exec pytest -p no:cacheprovider -n "$workers" --dist loadgroup "$@"
         fi
         exec pytest -p no:cacheprovider "$@"
         ;;

@@ -50,6 +50,12 @@ from tigerbug_msgs.msg import GaitState
 from tigerbug_msgs.srv import SetGait
 
 _D = ControllerConfig()
+
+# cmd_vel is a stream whose newest value is all that counts: best effort. A reliable reader is sent
+# every command its writer still holds once a lost link comes back, and the robot would walk on
+# stale commands after a network outage (tigerbug_driver/test/test_driver_network.py). Best effort
+# matches reliable and best-effort publishers alike.
+CMD_VEL_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 _G = GaitParams()
 _N = OdometryNoise()
 
@@ -302,9 +308,9 @@ class GaitController(Node):
             self.destroy_subscription(self._cmd_sub)
         self._stamped = stamped
         if stamped:
-            self._cmd_sub = self.create_subscription(TwistStamped, 'cmd_vel', self._on_twist_stamped, 10)
+            self._cmd_sub = self.create_subscription(TwistStamped, 'cmd_vel', self._on_twist_stamped, CMD_VEL_QOS)
         else:
-            self._cmd_sub = self.create_subscription(Twist, 'cmd_vel', self._on_twist, 10)
+            self._cmd_sub = self.create_subscription(Twist, 'cmd_vel', self._on_twist, CMD_VEL_QOS)
 
     # ---- parameters ----
     @staticmethod

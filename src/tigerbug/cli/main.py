@@ -3,6 +3,7 @@
     tigerbug up [--sim [--physics mujoco|kinematic] [--terrain PRESET|FILE] | --port /dev/ttyUSB0]
                 [--gait tripod|ripple|wave|free] [--teleop]
                 [--params FILE] [--namespace NS] [--record DIR] [-p [NODE:]NAME:=VALUE ...]
+                [--localhost | --peers HOST,...]
     tigerbug run PKG EXE [args ...]
     tigerbug record DIR [topics ...] [--storage mcap|sqlite3]
     tigerbug report BAG [-o DIR]
@@ -60,6 +61,13 @@ def _parser() -> argparse.ArgumentParser:
     up.add_argument('--log', metavar='FILE', help='also write every output line to FILE (with --teleop the '
                                                    'background nodes write only there; default: a file next '
                                                    'to the virtual robot\'s port)')
+    who = up.add_mutually_exclusive_group()
+    who.add_argument('--localhost', action='store_true',
+                     help='only this host can see and command the robot (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
+                          'Fast DDS bound to 127.0.0.1)')
+    who.add_argument('--peers', metavar='HOST,...',
+                     help='discover only this host and these hosts (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
+                          'ROS_STATIC_PEERS); default: the ROS environment\'s settings, printed at start')
     up.add_argument('--dry-run', action='store_true', help='print the commands instead of running them')
 
     run = sub.add_parser('run', help='run one executable the way `ros2 run PKG EXE` does')
@@ -240,9 +248,24 @@ def cmd_up(args) -> int:
     if args.teleop and not args.dry_run and not (sys.stdin.isatty() and sys.stdout.isatty()):
         return refuse('--teleop needs a terminal (it reads the keyboard): start it from one, or run '
                       '`tigerbug up` here and `tigerbug run tigerbug_teleop teleop_keyboard` in a terminal')
+    from . import discovery
+    peers = None
+    if args.peers is not None:
+        try:
+            peers = discovery.parse_peers(args.peers)
+        except ValueError as exc:
+            return refuse(str(exc))
     workdir = tempfile.mkdtemp(prefix='tigerbug-')
     generated = ('params.yaml', 'robot_state_publisher.yaml')
     try:
+        env = dict(os.environ)
+        try:
+            if args.localhost:
+                env = discovery.localhost_env(env, workdir)
+            elif peers is not None:
+                env = discovery.peers_env(env, peers)
+        except ValueError as exc:
+            return refuse(str(exc))
         try:
             specs = tigerbug_graph(sim=args.sim, port=args.port, gait=args.gait, teleop=args.teleop,
                                    params_file=args.params, namespace=args.namespace, record=args.record,
@@ -251,6 +274,11 @@ def cmd_up(args) -> int:
                                    terrain=args.terrain)
         except (ExecutableNotFound, ValueError) as exc:
             return refuse(str(exc))
+        # (with --dry-run on stderr: stdout stays the command lines)
+        says = sys.stderr if args.dry_run else sys.stdout
+        print(f'[tigerbug] {discovery.describe(env)}', file=says, flush=True)
+        if args.localhost and discovery.rmw_note(env):
+            print(f'[tigerbug] warning: {discovery.rmw_note(env)}', file=says, flush=True)
         if args.dry_run:
             import shlex
             for spec in specs:
@@ -259,7 +287,7 @@ def cmd_up(args) -> int:
         log_path = args.log or (os.path.join(workdir, 'nodes.log') if args.teleop else None)
         log = open(log_path, 'a', buffering=1) if log_path else None
         try:
-            sup = Supervisor(specs, max_restarts=args.max_restarts, grace=args.grace, log=log)
+            sup = Supervisor(specs, env=env, max_restarts=args.max_restarts, grace=args.grace, log=log)
             _EARLY['supervisor'] = sup
             if _EARLY['signal'] is not None:
                 sup.say(f'{_EARLY["signal"]} before the graph started: nothing to stop')
@@ -269,7 +297,7 @@ def cmd_up(args) -> int:
             if log is not None:
                 log.close()
     finally:
-        for name in generated if not args.dry_run else ():     # a dry run's commands name them
+        for name in (*(generated if not args.dry_run else ()), discovery.PROFILE_NAME):  # a dry run's commands name them
             try:
                 os.unlink(os.path.join(workdir, name))
             except OSError:
