@@ -2,7 +2,7 @@
 """cmd_vel -> joint_targets latency across a network link, beside the same on one host (issue 17).
 
 Builds two hosts on a bridged subnet of Linux network namespaces (tigerbug_testing.netns; needs
-root or CAP_NET_ADMIN), runs the robot graph with `tigerbug up --sim` on `robot` (SUBNET
+root or CAP_NET_ADMIN), runs the robot graph with `tigerbug up --sim --physics kinematic` on `robot` (SUBNET
 discovery: multicast over the bridge), and commands it from a probe node in a process on
 `operator` (across the link) and from one on `robot` itself (one host). The probe publishes
 cmd_vel at 20 Hz, stepping forward speed between 0.04 and 0.08 m/s every ``--hold`` s while the
@@ -127,7 +127,8 @@ def main() -> int:
     try:
         with netns.Network(('robot', 'operator'), domain_id=lease.id) as net:
             robot, operator = net.hosts['robot'], net.hosts['operator']
-            up = robot.start([exe, 'up', '--sim', '--gait', 'tripod'], env=robot.env(), name='up')
+            up = robot.start([exe, 'up', '--sim', '--physics', 'kinematic', '--gait', 'tripod'],
+                             env=robot.env(), name='up')
             probes = {'one host (robot -> robot)': robot.probe('bench_local'),
                       'across the link (operator -> robot)': operator.probe('bench_remote')}
             load0 = os.getloadavg()

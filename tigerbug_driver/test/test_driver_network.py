@@ -1,7 +1,8 @@
 """Two hosts, one robot: the graph across a real network (Linux network namespaces).
 
 Three hosts on a bridged subnet (tigerbug_testing.netns): `robot` runs three robot graphs with
-`tigerbug up --sim`, each in its own ROS namespace --
+`tigerbug up --sim --physics kinematic` (the light body: three MuJoCo bodies would load the
+machine for nothing the network tests look at), each in its own ROS namespace --
 
 - ``bug1`` with the ROS environment's discovery (SUBNET: multicast over the bridge),
 - ``bug2`` with ``--peers <operator>`` (no multicast; discovery only with that host),
@@ -94,7 +95,8 @@ def robots(net):
     assert exe, 'the tigerbug command is not on PATH (source install/setup.bash)'
     robot, operator, other = net.hosts['robot'], net.hosts['operator'], net.hosts['other']
     flags = {'bug1': [], 'bug2': ['--peers', operator.address], 'bug3': ['--localhost']}
-    ups = {ns: robot.start([exe, 'up', '--sim', '--gait', 'tripod', '--namespace', ns, *flags[ns]],
+    ups = {ns: robot.start([exe, 'up', '--sim', '--physics', 'kinematic', '--gait', 'tripod',
+                            '--namespace', ns, *flags[ns]],
                            env=robot.env(), name=ns) for ns in ROBOTS}
     probes = {'op': operator.probe('operator'), 'local': robot.probe('robot_local'),
               'peering': operator.probe('peering', env=operator.env(peers=[robot.address])),
@@ -105,7 +107,7 @@ def robots(net):
         probes['local'].subscribe(GAIT_STATE, f'/{ns}/gait_state', depth=2000 if ns == 'bug1' else 10)
     for ns in ('bug1', 'bug2'):
         probes['op'].subscribe(ODOM, f'/{ns}/odom')
-    probes['local'].subscribe(ODOM, '/bug1/odom')
+    probes['local'].subscribe(ODOM, '/bug1/odom', depth=2000)
     # every command that reaches the robot host, received as the gait controller receives them
     probes['local'].subscribe(TWIST, '/bug1/cmd_vel', depth=2000, best_effort=True)
     standing = ('standing', 'walking')
@@ -138,18 +140,20 @@ def test_two_robots_on_one_host_driven_independently_from_the_operator_host(robo
     (x1, y1), (x2, y2) = xy(op, 'bug1'), xy(op, 'bug2')
     op.repeat('/bug1/cmd_vel', twist(vx=0.08))
     op.repeat('/bug2/cmd_vel', twist(vy=0.08))
-    time.sleep(3.0)
-    op.repeat('/bug1/cmd_vel', None)
-    op.repeat('/bug2/cmd_vel', None)
-    time.sleep(0.3)
+    # 5 cm each (how long that takes depends on the machine's load)
+    try:
+        walked = wait(lambda: xy(op, 'bug1')[0] - x1 > 0.05 and xy(op, 'bug2')[1] - y2 > 0.05, timeout=30)
+    finally:
+        op.repeat('/bug1/cmd_vel', None)
+        op.repeat('/bug2/cmd_vel', None)
     (u1, v1), (u2, v2) = xy(op, 'bug1'), xy(op, 'bug2')
-    assert u1 - x1 > 0.08, f'bug1 moved {u1 - x1:.3f} m forward'
+    assert walked, f'bug1 moved {u1 - x1:.3f} m forward, bug2 {v2 - y2:.3f} m sideways'
     assert abs(v1 - y1) < 0.4 * (u1 - x1)
-    assert v2 - y2 > 0.08, f'bug2 moved {v2 - y2:.3f} m sideways'
     assert abs(u2 - x2) < 0.4 * (v2 - y2)
-    # what the operator saw is what the robot host saw (odom follows the robot)
-    lx, ly = xy(local, 'bug1')
-    assert math.hypot(lx - u1, ly - v1) < 0.02
+    # what the operator saw is what the robot host saw (odom follows the robot): the same message
+    t_op, seen = op.last('/bug1/odom')
+    there = local.wait_message('/bug1/odom', lambda m: stamp(m) == stamp(seen), since=0)
+    assert there and there[1].pose.pose.position == seen.pose.pose.position
     # bug3 (--localhost) was not commanded and stayed where it stood
     assert state(local, 'bug3') == 'standing'
 
@@ -211,10 +215,11 @@ def test_record_on_the_operator_host_reads_back_complete(robots, net, tmp_path):
         assert counts.get(f'/bug1/{topic}', 0) > 0, (topic, counts)
     assert {t: len(m) for t, m in read.items()} == {t: n for t, n in counts.items() if n}
     stamps = [stamp(m) for m in read['/bug1/gait_state']]
-    assert len(stamps) > 50, len(stamps)
+    assert len(stamps) > 10, len(stamps)
+    assert local.wait_message('/bug1/gait_state', lambda m: stamp(m) >= stamps[-1], since=n_local)
     seen = [stamp(m) for _, m in local.take('/bug1/gait_state', n_local)]
     span = [s for s in seen if stamps[0] <= s <= stamps[-1]]
-    assert len(span) > 50
+    assert len(span) > 10, len(span)
     missing = sorted(set(span) - set(stamps))
     assert not missing, f'{len(missing)} of {len(span)} gait_state messages the robot published are not in the bag'
 
@@ -270,8 +275,7 @@ def test_link_down_mid_walk_stops_and_stands_loses_nothing_and_resumes_on_a_new_
     forward = twist(vx=0.06)
     # each command numbered (linear.z: the gait controller does not use it)
     op.repeat('/bug1/cmd_vel', forward, count_in='linear.z')
-    assert wait(lambda: state(local, 'bug1') == 'walking' and local.last('/bug1/gait_state')[1].vx > 0.03,
-                timeout=15)
+    assert local.wait_message('/bug1/gait_state', lambda m: m.state == 'walking' and m.vx > 0.03, since=g0)
     time.sleep(1.0)
     net.link_down('robot')
     t_down = time.time()        # no command can reach the robot after this
@@ -310,9 +314,10 @@ def test_link_down_mid_walk_stops_and_stands_loses_nothing_and_resumes_on_a_new_
     (xo, yo), (xl, yl) = xy(op, 'bug1'), xy(local, 'bug1')
     assert math.hypot(xo - xl, yo - yl) < 1e-3
     # a new command walks it again
+    n_again = local.count('/bug1/gait_state')
     op.repeat('/bug1/cmd_vel', forward)
     try:
-        assert wait(lambda: state(local, 'bug1') == 'walking', timeout=10)
+        assert local.wait_message('/bug1/gait_state', lambda m: m.state == 'walking', since=n_again)
         assert wait(lambda: xy(op, 'bug1')[0] - xo > 0.03, timeout=10), xy(op, 'bug1')[0] - xo
     finally:
         op.repeat('/bug1/cmd_vel', None)

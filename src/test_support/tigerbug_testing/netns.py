@@ -489,6 +489,23 @@ class RemoteProbe:
             raise AttributeError(method)
         return lambda *args, **kwargs: self._call(method, *args, **kwargs)
 
+    def wait_message(self, topic: str, predicate, timeout: float = 30.0, since: int | None = None):
+        """The first message of ``topic`` received from index ``since`` on (default: from now)
+        for which ``predicate(msg)`` holds, as (t, msg); None after ``timeout`` s. Every message
+        is looked at, so a probe lagging behind on a loaded machine is judged on what the robot
+        sent, not on how late the probe took it in."""
+        index = self.count(topic) if since is None else since
+        deadline = time.monotonic() + timeout
+        while True:
+            new = self.take(topic, index)
+            index += len(new)
+            for t, msg in new:
+                if predicate(msg):
+                    return t, msg
+            if time.monotonic() > deadline:
+                return None
+            time.sleep(0.05)
+
     def wait_for(self, predicate, timeout: float = 10.0, interval: float = 0.05) -> bool:
         deadline = time.monotonic() + timeout
         while not predicate():
