@@ -50,6 +50,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .body import NEUTRAL, BodyPose
+from .config import parameter
 from .control import (STATES, Attempt, HomingPlan, JointSpeedLimit, StateMachine, cap_step, follow_pose,
                       largest_acceptable, ramp_velocity, recovery_rate, search_walk)
 from .control.homing import off_home
@@ -72,21 +73,27 @@ _ALL_STANCE = np.zeros(LEG_COUNT, dtype=np.uint8)
 @dataclass
 class ControllerConfig:
     """Everything the controller is configured with (the node's parameters of the same names)."""
-    gait: str = 'tripod'
-    rate_hz: float = 50.0
-    cmd_vel_timeout: float = 0.5            # s
-    max_linear_speed: float = 0.15          # m/s
-    max_angular_speed: float = 0.6          # rad/s
-    max_linear_accel: float = 0.3           # m/s^2
-    max_angular_accel: float = 1.5          # rad/s^2
-    stand_time: float = 2.0                 # s, resting <-> standing
-    standing_height: float = STANDING_HEIGHT   # m, feet below base_link when standing
-    resting_height: float = 0.04            # m, feet below base_link when resting (body down)
-    min_swing_time: float = 0.25            # s, fastest swing of a fixed gait
-    max_swing_time: float = 0.8             # s, slowest swing (a slow walk takes shorter strides)
-    posture_linear_speed: float = 0.05      # m/s, how fast the applied posture follows body_pose
-    posture_angular_speed: float = 0.5      # rad/s
-    max_joint_speed: float = math.radians(545.5)   # rad/s: RS-1270 at 7.4 V (2.2.2); never exceeded
+    gait: str = 'tripod'                    # a registered gait (tigerbug.gait.gait_names)
+    rate_hz: float = parameter(50.0, 'control rate (Hz): joint_targets and gait_state per second',
+                               min=1.0, max=200.0)
+    cmd_vel_timeout: float = parameter(0.5, 's without cmd_vel before the walk stops', min=0.01, max=60.0)
+    max_linear_speed: float = parameter(0.15, 'm/s, cmd_vel linear speed is clamped to it', min=0.0, max=1.0)
+    max_angular_speed: float = parameter(0.6, 'rad/s, cmd_vel yaw rate is clamped to it', min=0.0, max=5.0)
+    max_linear_accel: float = parameter(0.3, 'm/s^2, walk acceleration limit', min=0.01, max=10.0)
+    max_angular_accel: float = parameter(1.5, 'rad/s^2, turn acceleration limit', min=0.01, max=50.0)
+    stand_time: float = parameter(2.0, 's: resting <-> standing', min=0.1, max=30.0)
+    standing_height: float = parameter(STANDING_HEIGHT, 'm: feet below base_link when standing',
+                                       min=0.05, max=0.16)
+    resting_height: float = parameter(0.04, 'm: feet below base_link when resting (body down)',
+                                      min=0.03, max=0.15)
+    # a slow walk takes shorter strides rather than swinging slower than max_swing_time
+    min_swing_time: float = parameter(0.25, 's: fastest swing of a fixed gait', min=0.02, max=5.0)
+    max_swing_time: float = parameter(0.8, 's: slowest swing of a fixed gait', min=0.05, max=10.0)
+    posture_linear_speed: float = parameter(0.05, 'm/s: how fast the body follows body_pose', min=0.001, max=1.0)
+    posture_angular_speed: float = parameter(0.5, 'rad/s: how fast the body follows body_pose', min=0.01, max=10.0)
+    # RS-1270 at 7.4 V (2.2.2); never exceeded
+    max_joint_speed: float = parameter(math.radians(545.5), 'rad/s: no joint target moves faster (RS-1270: 9.52)',
+                                       min=0.5, max=50.0)
     gait_params: GaitParams = field(default_factory=GaitParams)
 
     def effective_gait_params(self) -> GaitParams:

@@ -33,6 +33,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
+from tigerbug.config import from_values
 from tigerbug.controller import Controller, ControllerConfig, validate_config
 from tigerbug.gait import gait_names
 from tigerbug.gait.base import GaitParams
@@ -44,8 +45,7 @@ from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.ros.stamps import stamp_problem
 from tigerbug.ros.main import run_node
-from tigerbug.ros.params import Param, ParameterSet
-from tigerbug.workspace import STANDING_HEIGHT
+from tigerbug.ros.params import Param, ParameterSet, params_of
 from tigerbug_msgs.msg import GaitState
 from tigerbug_msgs.srv import SetGait
 
@@ -66,33 +66,15 @@ def _known_gait(name: str) -> str | None:
 
 PARAMS = [
     Param('gait', _D.gait, 'gait: ' + ' | '.join(gait_names()), validator=_known_gait),
-    Param('rate_hz', _D.rate_hz, 'control rate (Hz): joint_targets and gait_state per second', min=1.0, max=200.0),
+    *params_of(ControllerConfig),           # rate_hz ... max_joint_speed: the config's fields
     Param('stand_on_start', True, 'rise from the resting pose right after start-up'),
     Param('startup_hold', 0.5, 's the resting pose is held once joint_targets has a subscriber', min=0.0, max=30.0),
-    Param('cmd_vel_timeout', _D.cmd_vel_timeout, 's without cmd_vel before the walk stops', min=0.01, max=60.0),
     Param('cmd_vel_stamped', False, 'cmd_vel is geometry_msgs/TwistStamped instead of Twist (the same '
           'name in teleop_keyboard and teleop_joy)'),
     Param('cmd_vel_max_age', 0.5, 's: a TwistStamped older than this is refused (stale)', min=0.001, max=60.0),
     Param('cmd_vel_max_future', 0.2, 's: a TwistStamped stamped further ahead than this is refused',
           min=0.0, max=60.0),
-    Param('max_linear_speed', _D.max_linear_speed, 'm/s, cmd_vel linear speed is clamped to it', min=0.0, max=1.0),
-    Param('max_angular_speed', _D.max_angular_speed, 'rad/s, cmd_vel yaw rate is clamped to it', min=0.0, max=5.0),
-    Param('max_linear_accel', _D.max_linear_accel, 'm/s^2, walk acceleration limit', min=0.01, max=10.0),
-    Param('max_angular_accel', _D.max_angular_accel, 'rad/s^2, turn acceleration limit', min=0.01, max=50.0),
-    Param('step_length', _G.step_length, 'm per cycle: cap of a foot\'s stance motion per cycle', min=0.0005, max=0.02),
-    Param('stride_length', _G.stride_length, 'm: stance stroke of the fixed gaits', min=0.005, max=0.12),
-    Param('swing_distance', _G.swing_distance, 'm: swing length of the free gait (Eq. 14)', min=0.01, max=0.15),
-    Param('foot_height', _G.foot_height, 'm: swing apex above the ground (Eq. 14 amp)', min=0.005, max=0.08),
-    Param('max_restrictedness', _G.max_restrictedness, 'free gait: R at which a stance leg swings', min=0.1, max=5.0),
-    Param('smoothing', _G.smoothing, 'Eq. 12 smoothing (the value inside ln())', min=0.001, max=0.99),
-    Param('min_swing_time', _D.min_swing_time, 's: fastest swing of a fixed gait', min=0.02, max=5.0),
-    Param('max_swing_time', _D.max_swing_time, 's: slowest swing of a fixed gait', min=0.05, max=10.0),
-    Param('stand_time', _D.stand_time, 's: resting <-> standing', min=0.1, max=30.0),
-    Param('standing_height', STANDING_HEIGHT, 'm: feet below base_link when standing', min=0.05, max=0.16),
-    Param('resting_height', _D.resting_height, 'm: feet below base_link when resting (body down)', min=0.03, max=0.15),
-    Param('posture_linear_speed', _D.posture_linear_speed, 'm/s: how fast the body follows body_pose', min=0.001, max=1.0),
-    Param('posture_angular_speed', _D.posture_angular_speed, 'rad/s: how fast the body follows body_pose', min=0.01, max=10.0),
-    Param('max_joint_speed', _D.max_joint_speed, 'rad/s: no joint target moves faster (RS-1270: 9.52)', min=0.5, max=50.0),
+    *params_of(GaitParams),                 # step_length ... smoothing
     Param('odom_frame', 'odom', 'frame id of odom (the leg odometry\'s fixed frame)', read_only=True),
     Param('base_frame', 'base_link', 'child frame id of odom, frame id of gait_state', read_only=True),
     FRAME_PREFIX,
@@ -130,19 +112,9 @@ def rules_from(values: dict) -> FreeRules:
 
 
 def config_from(values: dict) -> ControllerConfig:
-    gp = GaitParams(step_length=values['step_length'], stride_length=values['stride_length'],
-                    swing_distance=values['swing_distance'], foot_height=values['foot_height'],
-                    max_restrictedness=values['max_restrictedness'], smoothing=values['smoothing'],
-                    free_rules=rules_from(values))
-    return ControllerConfig(
-        gait=values['gait'], rate_hz=values['rate_hz'], cmd_vel_timeout=values['cmd_vel_timeout'],
-        max_linear_speed=values['max_linear_speed'], max_angular_speed=values['max_angular_speed'],
-        max_linear_accel=values['max_linear_accel'], max_angular_accel=values['max_angular_accel'],
-        stand_time=values['stand_time'], standing_height=values['standing_height'],
-        resting_height=values['resting_height'], min_swing_time=values['min_swing_time'],
-        max_swing_time=values['max_swing_time'], posture_linear_speed=values['posture_linear_speed'],
-        posture_angular_speed=values['posture_angular_speed'], max_joint_speed=values['max_joint_speed'],
-        gait_params=gp)
+    """The ControllerConfig of the node's parameter values (tigerbug.config: one place per parameter)."""
+    gp = from_values(GaitParams, values, free_rules=rules_from(values))
+    return from_values(ControllerConfig, values, gait=values['gait'], gait_params=gp)
 
 
 #: s a new controller looks for another one (discovery on one host takes ~0.3 s), and waits for the

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, ClassVar, Generic, Protocol, TypeVar, runtime_
 
 import numpy as np
 
+from ..config import parameter
 from ..model import LEG_COUNT
 from ..support import points_margin
 from .free_rules import FreeRules
@@ -66,12 +67,17 @@ class BodyStep:
 @dataclass
 class GaitParams:
     """Gait parameters (node parameters of the same names); may change between cycles."""
-    step_length: float = 0.006          # m per algorithm cycle: cap of the stance motion ("differential leg motion")
-    stride_length: float = 0.05         # m: fixed gaits' stance stroke through the workspace centre
-    swing_distance: float = 0.06        # m: free gait's swing length (sets omega of Eq. 14)
-    foot_height: float = 0.03           # m: swing apex above the ground (amp of Eq. 14)
-    max_restrictedness: float = 0.9     # free gait: R at which a stance leg wants to swing (4.4.3)
-    smoothing: float = 0.1              # Eq. 12: the value inside ln(); 0.1 in the thesis
+    # the cap of the stance motion: the thesis' "differential leg motion"
+    step_length: float = parameter(0.006, 'm per cycle: cap of a foot\'s stance motion per cycle',
+                                   min=0.0005, max=0.02)
+    # through the workspace centre
+    stride_length: float = parameter(0.05, 'm: stance stroke of the fixed gaits', min=0.005, max=0.12)
+    swing_distance: float = parameter(0.06, 'm: swing length of the free gait (Eq. 14)', min=0.01, max=0.15)
+    foot_height: float = parameter(0.03, 'm: swing apex above the ground (Eq. 14 amp)', min=0.005, max=0.08)
+    # 4.4.3
+    max_restrictedness: float = parameter(0.9, 'free gait: R at which a stance leg swings', min=0.1, max=5.0)
+    # 0.1 in the thesis
+    smoothing: float = parameter(0.1, 'Eq. 12 smoothing (the value inside ln())', min=0.001, max=0.99)
     # Fixed gaits: bounds of a swing's duration in algorithm cycles (the gait controller sets them
     # from its min/max_swing_time and rate_hz). Shorter would be a snap; longer, a crawl in the air.
     min_swing_cycles: float = 8.0

@@ -24,6 +24,8 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
+from ..config import parameter_fields, parameter_spec
+
 
 @dataclass(frozen=True)
 class Param:
@@ -92,6 +94,17 @@ class Param:
         d.additional_constraints = '; '.join(constraints)
         return d
 
+
+
+def params_of(cls: type, instance: Any = None) -> list[Param]:
+    """One Param per ``tigerbug.config.parameter`` field of the dataclass ``cls`` (name, default,
+    description, range from the field; the default from ``instance`` when given)."""
+    out = []
+    for f in parameter_fields(cls):
+        name, default, spec = parameter_spec(f, instance)
+        out.append(Param(name, default, spec['description'], min=spec['min'], max=spec['max'],
+                         choices=spec['choices'], read_only=spec['read_only']))
+    return out
 
 def _one_line(exc: Exception) -> str:
     return ' '.join(str(exc).split())
