@@ -53,8 +53,9 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from tigerbug_msgs.msg import FootContacts
 
-from tigerbug.body import quaternion_from_rpy, rotation_rpy, rpy_from_rotation
+from tigerbug.body import rotation_rpy, rpy_from_rotation
 from tigerbug.model import JOINT_NAMES
+from tigerbug.ros.convert import set_quaternion
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
@@ -302,8 +303,7 @@ class VirtualTigerBug(Node):
         msg.child_frame_id = frame(prm.frame_prefix, prm.base_frame)
         p = msg.pose.pose
         p.position.x, p.position.y, p.position.z = (float(v) for v in s.position)
-        qx, qy, qz, qw = quaternion_from_rpy(*rpy_from_rotation(s.rotation))
-        p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = qx, qy, qz, qw
+        set_quaternion(p.orientation, *rpy_from_rotation(s.rotation))
         v = s.rotation.T @ s.linear_velocity                # twist in the child frame
         msg.twist.twist.linear.x, msg.twist.twist.linear.y, msg.twist.twist.linear.z = (float(x) for x in v)
         w = s.angular_velocity

@@ -25,7 +25,8 @@ from sensor_msgs.msg import Joy
 from std_srvs.srv import Trigger
 from tigerbug_msgs.srv import SetGait
 
-from tigerbug.body import BodyPose, quaternion_from_rpy
+from tigerbug.body import BodyPose
+from tigerbug.ros.convert import set_pose
 from tigerbug.ros.ament import ExecutableNotFound, share_directory
 from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
@@ -133,9 +134,7 @@ class TeleopJoy(Node):
 
     def publish_pose(self, p: BodyPose) -> None:
         msg = Pose()
-        msg.position.x, msg.position.y, msg.position.z = p.x, p.y, p.z
-        (msg.orientation.x, msg.orientation.y, msg.orientation.z,
-         msg.orientation.w) = quaternion_from_rpy(p.roll, p.pitch, p.yaw)
+        set_pose(msg, p)
         self._pose.publish(msg)
 
     def _call(self, service: str) -> None:
