@@ -211,12 +211,12 @@ def test_record_warns_of_silent_topics_follows_the_namespace_and_fails_when_empt
     """Under --namespace the relative names are the namespace's; a topic nobody publishes is said
     (once); a bag with no message at all makes the command exit 1, saying so."""
     bag = tmp_path / 'ns'
+    gait = ros_probe.publisher(GaitState, '/bug1/gait_state', 100)         # there before the recorder
+    other = ros_probe.publisher(GaitState, '/gait_state', 100)             # another namespace: not ours
     rec = NodeProcess([tigerbug_exe(), 'record', str(bag), 'gait_state', 'chatter:std_msgs/msg/String',
                        '--namespace', 'bug1'], env=ros_domain.env(), name='recorder')
     try:
         rec.wait_for_output(r'recording /bug1/gait_state, /bug1/chatter', timeout=30)
-        gait = ros_probe.publisher(GaitState, '/bug1/gait_state', 100)
-        other = ros_probe.publisher(GaitState, '/gait_state', 100)         # another namespace: not ours
         assert ros_probe.wait_for(lambda: gait.get_subscription_count() > 0, 30)
         for i in range(10):
             gait.publish(GaitState(cycle=i))
