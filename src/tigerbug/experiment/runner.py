@@ -184,8 +184,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     if gait == 'free':
         kw.setdefault('swing_progress', progress0)
     g = make_gait(gait, feet0, modes0, params, TIGERBUG, ground_z=ground_z, **kw)
-    if hasattr(g, 'posture'):
-        g.posture = posture
+    g.posture = posture                 # tigerbug.gait.base.Gait: step() reads the angles under it
     body = make_body(physics, terrain, seed, **(body_options or {})) if physics != 'none' \
         else _NoBody(rate_hz)
     dt = 1.0 / rate_hz
@@ -240,7 +239,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
             except KinematicsError:             # a singular Jacobian (3.3): re-home this cycle
                 q = inverse_kinematics(fb).angles
         body_feet_prev = fb
-        moved = getattr(g, 'body_moved', steps[min(i, len(steps) - 1)])
+        moved = g.body_moved
         if isinstance(body, _NoBody):
             body.advance(moved)
         state = body.step(q, dt)
