@@ -18,6 +18,8 @@ EXECUTABLES = [
     ('tigerbug_control', 'posture_controller'),
     ('tigerbug_driver', 'ssc32_driver'),
     ('tigerbug_driver', 'virtual_tigerbug'),
+    ('tigerbug_driver', 'state_publisher'),
+    ('tigerbug_teleop', 'teleop_joy'),
 ]
 
 
