@@ -44,6 +44,7 @@ def test_nan_cmd_vel_ignored_values_clamped_twist_stamped(gait_controller, gait_
     def stamped(vx, vy, wz):
         m = TwistStamped()
         m.header.frame_id = 'base_link'
+        m.header.stamp = node.probe.node.get_clock().now().to_msg()     # a zero stamp is refused
         m.twist.linear.x, m.twist.linear.y, m.twist.angular.z = vx, vy, wz
         return m
 

@@ -117,9 +117,10 @@ def config_from(values: dict) -> ControllerConfig:
     return from_values(ControllerConfig, values, gait=values['gait'], gait_params=gp)
 
 
-#: s a new controller looks for another one (discovery on one host takes ~0.3 s), and waits for the
-#: driver's latched joint_states (the pose to start from) once joint_targets has a subscriber
-DISCOVERY_WAIT = 1.0
+#: s a new controller looks for another one (discovery on one host takes ~0.3 s, over 1 s on a
+#: loaded machine), and waits for the driver's latched joint_states (the pose to start from) once
+#: joint_targets has a subscriber
+DISCOVERY_WAIT = 2.0
 _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

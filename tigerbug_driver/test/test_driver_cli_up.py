@@ -99,16 +99,22 @@ def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_dom
         second = pids(up)[-1][1]
         assert second != first and alive(second)
         gait.clear()
-        assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking'), 60), up.output
+        # (its publishers match the probe one by one under load: wait for its joint_targets too)
+        assert ros_probe.wait_for(lambda: gait and gait[-1].state in ('standing', 'walking')
+                                  and len(targets) > n_old, 60), up.output
         new = targets[n_old:]
-        assert new, 'the restarted controller published nothing'
         cap = math.radians(545.5) / 50.0 + 1e-6        # rad per 50 Hz cycle
-        prev = last_old
+
+        def stamp(m):
+            return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+        prev, prev_t = last_old, None
         for msg in new:
             cur = dict(zip(msg.name, msg.position))
+            # cycles between two messages the probe got (it may miss some while discovery matches)
+            cycles = 1 if prev_t is None else max(1, round((stamp(msg) - prev_t) * 50.0))
             step = max(abs(cur[k] - prev[k]) for k in cur)
-            assert step <= cap, f'a jump of {step:.3f} rad in one cycle after the restart'
-            prev = cur
+            assert step <= cap * cycles, f'a jump of {step:.3f} rad in {cycles} cycle(s) after the restart'
+            prev, prev_t = cur, stamp(msg)
         z_min = min(o.pose.pose.position.z for o in odom[n_odom:])
         assert z_min > z_before - 0.01, f'the body dropped {1000 * (z_before - z_min):.0f} mm at the restart'
         # walks again (how fast depends on the machine's load: up to 20 s for 3 cm at 6 cm/s)

@@ -236,8 +236,9 @@ def test_reconnects_when_the_pty_comes_back(ros_probe, tmp_path, start_ssc32_dri
         wire = Wire(ros_probe, emu)
         wire.send(JOINT_NAMES, [0.1] * 18)
         emu.stop()                                                     # unplugged
-        st = wait_diag(ros_probe, diags, lambda s: s.level == DiagnosticStatus.ERROR)
-        assert values(st)['link'] != 'connected'
+        # (under load a read-back timeout may show 'connected, recent error' first)
+        st = wait_diag(ros_probe, diags, lambda s: s.level == DiagnosticStatus.ERROR
+                       and values(s)['link'] != 'connected')
         wire.pub.publish(JointState(name=['leg1_knee'], position=[0.2]))   # while it is gone
         ros_probe.spin_for(0.3)
         emu = wire.emu = Ssc32Emulator(link_path=link).start()         # plugged in again

@@ -308,6 +308,9 @@ def main(bag: str, topics: Sequence[str] = (), storage: str = 'mcap', namespace:
         recorder.close(executor)
         executor.shutdown()
         rclpy.try_shutdown()
+        # closed: a supervisor's repeated SIGINT must not kill the interpreter while it exits
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, signal.SIG_IGN)
     counts = ', '.join(f'{t} {n}' for t, n in sorted(recorder.counts.items())) or 'no messages'
     print(f'{stop["why"] or "done"}: wrote {recorder.received} messages to {bag}: {counts}', flush=True)
     empty = [t for t in resolved if t not in recorder.counts]
