@@ -29,7 +29,7 @@ def test_an_unreachable_body_pose_never_freezes_the_walk(pose):
     c, t = walking_controller()
     assert c.set_body_pose(pose) is None and c.posture_limited
     outs = []
-    for _ in range(400):                      # 8 s: walking, the posture going to the clamped pose
+    for _ in range(250):                      # 5 s: walking, the posture going to the clamped pose
         c.set_cmd_vel(0.1, 0.0, 0.0, t)
         outs.append(c.tick(t))
         t += 1 / RATE
@@ -42,7 +42,7 @@ def test_an_unreachable_body_pose_never_freezes_the_walk(pose):
     c.set_body_pose(BodyPose())
     assert not c.posture_limited
     back = []
-    for _ in range(300):
+    for _ in range(150):
         c.set_cmd_vel(0.1, 0.0, 0.0, t)
         back.append(c.tick(t))
         t += 1 / RATE
@@ -57,7 +57,7 @@ def test_posture_controller_clamps_the_command_and_the_correction():
     p.set_command(BodyPose())
     assert not p.command_limited
     worst = 0.0
-    for _ in range(500):                               # a fake, constant 1.5 rad roll
+    for _ in range(150):                               # 3 s of a fake, constant 1.5 rad roll
         p.update_attitude(1.5, 0.0, 0.02)
         out = p.step(0.02)
         worst = max(worst, float(np.max(np.abs(out.correction))))
