@@ -35,6 +35,27 @@ __all__ = ['DomainLease', 'NodeProcess', 'RosProbe', 'ros_domain', 'ros_probe', 
            'wait_until']
 
 
+#: every NodeProcess started (stopped at the end of the test that leased the domain: see ros_domain)
+_STARTED: list['NodeProcess'] = []
+
+
+def stop_leftovers(since: int = 0) -> list[str]:
+    """Stop (SIGKILL, process group) every NodeProcess started after the first ``since`` that is
+    still running; returns their names. A test that fails half way must not leave a node alive on
+    a domain the next test is leased."""
+    names = []
+    for p in _STARTED[since:]:
+        if p.proc.poll() is None:
+            names.append(p.name)
+            try:
+                os.killpg(p.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.proc.wait(10)
+    del _STARTED[since:]
+    return names
+
+
 class NodeProcess:
     """A node (or any command) in its own process, its output collected line by line."""
 
@@ -49,6 +70,7 @@ class NodeProcess:
                                      start_new_session=True)
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
+        _STARTED.append(self)
 
     @classmethod
     def ros_run(cls, package: str, executable: str, args: Iterable[str] = (), env: dict | None = None,
@@ -186,7 +208,9 @@ def ros_domain(monkeypatch):
     lease = DomainLease.acquire()
     for k, v in lease.env({}).items():
         monkeypatch.setenv(k, v)
+    started = len(_STARTED)
     yield lease
+    stop_leftovers(started)     # nothing the test started outlives it on this domain
     lease.release()
 
 
