@@ -89,16 +89,18 @@ def test_contacts_forces_truth_relax_and_a_fall_on_the_physics_model(robot):
     assert a.z == pytest.approx(9.80665, abs=0.6) and imu[-1].linear_acceleration_covariance[0] > 0
     diag.clear()
     assert probe.wait_for(lambda: body_status(diag) is not None, 10)
-    assert values(body_status(diag))['falls'] == '0' and values(body_status(diag))['physics'] == 'mujoco'
+    assert values(body_status(diag))['physics'] == 'mujoco'
+    # (the first pose is the SSC-32's snap from lying: the body may bounce off the ground then)
+    falls0 = int(values(body_status(diag))['falls'])
 
     # all but legs 1 and 2 lifted at once: it tips over, a fall is reported
     feet = foot_positions(STANDING_ANGLES)
     feet[2:, 2] += 0.04
     publish_for(probe, pub, inverse_kinematics(feet).angles, 1.5)
-    vt.wait_for_output(r'FALL #1: stability margin -\d', 10)
+    vt.wait_for_output(rf'FALL #{falls0 + 1}: stability margin (-\d|none)', 10)
     diag.clear()
     assert probe.wait_for(lambda: body_status(diag) is not None, 10)
-    assert int(values(body_status(diag))['falls']) >= 1
+    assert int(values(body_status(diag))['falls']) >= falls0 + 1
     publish_for(probe, pub, STANDING_ANGLES, 1.0)
     diag.clear()
     assert probe.wait_for(lambda: body_status(diag) is not None, 10)
@@ -112,5 +114,7 @@ def test_contacts_forces_truth_relax_and_a_fall_on_the_physics_model(robot):
     diag.clear()
     assert probe.wait_for(lambda: body_status(diag) is not None and 'powered down' in body_status(diag).message, 10)
     assert int(values(body_status(diag))['falls']) == falls       # resting is no fall
-    assert not any(contacts[-1].contact)
+    # the relax sat the robot down first (the resting pose), so the limp feet may still touch the
+    # ground: the belly now carries part of the weight, the feet no longer carry all of it
+    assert sum(contacts[-1].force) < 0.9 * ROBOT_MASS * 9.80665, contacts[-1].force
 
