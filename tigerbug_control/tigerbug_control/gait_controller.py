@@ -121,6 +121,8 @@ def config_from(values: dict) -> ControllerConfig:
 #: loaded machine), and waits for the driver's latched joint_states (the pose to start from) once
 #: joint_targets has a subscriber
 DISCOVERY_WAIT = 2.0
+#: s after start during which a rival found late still stops a new controller (_check_rival_late)
+RIVAL_WINDOW = 10.0
 _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -163,6 +165,7 @@ class GaitController(Node):
         self._resume_sub = self.create_subscription(JointState, 'joint_states', self._on_joint_states,
                                                     _LATCHED)
         self._started_at = time.monotonic()
+        self._next_rival_check = self._started_at
         self._decided = False
         self._decide_since: float | None = None
         self._cmd_sub = None
@@ -202,22 +205,39 @@ class GaitController(Node):
     def _refuse_if_rival(self) -> None:
         """Two controllers interleave their joint targets (the robot falls): refuse to start if
         another gait_controller or any joint_targets publisher is already running."""
-        ns = self.get_namespace()
         deadline = time.monotonic() + DISCOVERY_WAIT
         while True:
-            others = [n for n, s in self.get_node_names_and_namespaces()
-                      if n == self.get_name() and s == ns]
-            rivals = self.get_publishers_info_by_topic(self.resolve_topic_name('joint_targets'))
-            if len(others) > 1 or rivals:
-                who = ', '.join(sorted({f'{r.node_namespace.rstrip("/")}/{r.node_name}' for r in rivals}))
-                raise RivalController(
-                    'another controller is running: '
-                    + (f'joint_targets is published by {who}' if rivals else
-                       f'a node {ns.rstrip("/")}/{self.get_name()} exists')
-                    + '; stop it first (two controllers would interleave their joint targets)')
+            why = self._rival(own_publishers=0)
+            if why:
+                raise RivalController(why)
             if time.monotonic() >= deadline:
                 return
             time.sleep(0.05)
+
+    def _rival(self, own_publishers: int) -> str | None:
+        """Why another controller is running (another gait_controller of this name, or a
+        joint_targets publisher beside this node's ``own_publishers``), or None."""
+        ns = self.get_namespace()
+        others = [n for n, s in self.get_node_names_and_namespaces() if n == self.get_name() and s == ns]
+        pubs = self.get_publishers_info_by_topic(self.resolve_topic_name('joint_targets'))
+        if len(others) <= 1 and len(pubs) <= own_publishers:
+            return None
+        who = ', '.join(sorted({f'{r.node_namespace.rstrip("/")}/{r.node_name}' for r in pubs}))
+        return ('another controller is running: '
+                + (f'joint_targets is published by {who}' if len(pubs) > own_publishers else
+                   f'a node {ns.rstrip("/")}/{self.get_name()} exists')
+                + '; stop it first (two controllers would interleave their joint targets)')
+
+    def _check_rival_late(self, now: float) -> None:
+        """Discovery of a running graph can take longer than DISCOVERY_WAIT on a loaded machine:
+        for RIVAL_WINDOW s after start a rival found late still stops this (newer) node; the
+        older one, past its window, keeps running (and the driver holds while both publish)."""
+        if now - self._started_at >= RIVAL_WINDOW or now < self._next_rival_check:
+            return
+        self._next_rival_check = now + 0.25
+        why = self._rival(own_publishers=1)
+        if why:
+            raise RivalController(why)
 
     def _on_servo_power(self, msg: String) -> None:
         try:
@@ -405,6 +425,7 @@ class GaitController(Node):
         if self._last_tick is not None:
             self._periods.append(now - self._last_tick)
         self._last_tick = now
+        self._check_rival_late(now)
         if not self._start_decided(now):
             return
         if self._auto_stand and self._ticks > 0:
