@@ -230,14 +230,17 @@ class GaitController(Node):
 
     def _check_rival_late(self, now: float) -> None:
         """Discovery of a running graph can take longer than DISCOVERY_WAIT on a loaded machine:
-        for RIVAL_WINDOW s after start a rival found late still stops this (newer) node; the
-        older one, past its window, keeps running (and the driver holds while both publish)."""
+        for RIVAL_WINDOW s after start another gait_controller found late still stops this
+        (newer) node; the older one, past its window, keeps running (and the driver holds while
+        both publish). Other joint_targets publishers found late (a tool, a test) are the
+        driver's to hold against, not a reason for a running controller to stop."""
         if now - self._started_at >= RIVAL_WINDOW or now < self._next_rival_check:
             return
         self._next_rival_check = now + 0.25
-        why = self._rival(own_publishers=1)
-        if why:
-            raise RivalController(why)
+        ns = self.get_namespace()
+        if sum(1 for n, s in self.get_node_names_and_namespaces() if n == self.get_name() and s == ns) > 1:
+            raise RivalController(f'another controller is running: a node {ns.rstrip("/")}/{self.get_name()} '
+                                  'exists; stop it first (two controllers would interleave their joint targets)')
 
     def _on_servo_power(self, msg: String) -> None:
         try:

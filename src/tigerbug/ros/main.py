@@ -52,6 +52,10 @@ class _Stop:
         self.event.set()
         if not self.finished.wait(ORPHAN_GRACE_S):
             os._exit(1)
+        # shut down, yet still here after the grace (e.g. a thread holding the interpreter's exit):
+        # an orphan must not live on (the daemon thread ends with a process that does exit)
+        time.sleep(ORPHAN_GRACE_S)
+        os._exit(0)
 
 
 def _spin_until_stopped(executor, node, stop: _Stop) -> None:
