@@ -18,15 +18,13 @@ import sys
 import time
 from pathlib import Path
 
-from geometry_msgs.msg import Pose, Twist, TwistStamped
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Joy
 from std_srvs.srv import Trigger
 from tigerbug_msgs.srv import SetGait
 
 from tigerbug.body import BodyPose
-from tigerbug.ros.convert import set_pose
 from tigerbug.ros.ament import ExecutableNotFound, share_directory
 from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
@@ -34,6 +32,7 @@ from tigerbug.ros.params import Param, ParameterSet
 
 from .joymap import JoyConfig, JoyMapping, JoyTeleop, mapping_names
 from .keymap import Velocity
+from .output import TeleopOutput
 
 PACKAGE = 'tigerbug_teleop'
 
@@ -86,9 +85,8 @@ class TeleopJoy(Node):
         path = mapping_path(self.params.mapping)
         self.teleop = JoyTeleop(JoyMapping.load(path), config_from(self.params.as_dict()))
         self.stamped = bool(self.params.cmd_vel_stamped)
-        self._cmd_vel = self.create_publisher(TwistStamped if self.stamped else Twist, 'cmd_vel', 10)
-        self._pose = self.create_publisher(Pose, 'body_pose_cmd', QoSProfile(
-            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.output = TeleopOutput(self, self.stamped,
+                                   lambda: frame(self.params.frame_prefix, self.params.frame_id))
         self._triggers = {name: self.create_client(Trigger, f'gait_controller/{name}') for name in ('stand', 'sit', 'home')}
         self._set_gait = self.create_client(SetGait, 'gait_controller/set_gait')
         self.create_subscription(Joy, 'joy', self._on_joy, qos_profile_sensor_data)
@@ -122,20 +120,10 @@ class TeleopJoy(Node):
             self.publish_velocity(v)
 
     def publish_velocity(self, v: Velocity) -> None:
-        twist = Twist()
-        twist.linear.x, twist.linear.y, twist.angular.z = v.x, v.y, v.yaw
-        if self.stamped:
-            msg = TwistStamped(twist=twist)
-            msg.header.stamp = self.get_clock().now().to_msg()
-            msg.header.frame_id = frame(self.params.frame_prefix, self.params.frame_id)
-            self._cmd_vel.publish(msg)
-        else:
-            self._cmd_vel.publish(twist)
+        self.output.publish_velocity(v)
 
     def publish_pose(self, p: BodyPose) -> None:
-        msg = Pose()
-        set_pose(msg, p)
-        self._pose.publish(msg)
+        self.output.publish_pose(p)
 
     def _call(self, service: str) -> None:
         name, _, gait = service.partition(' ')

@@ -20,22 +20,21 @@ import time
 import traceback
 
 import rclpy
-from geometry_msgs.msg import Pose, Twist, TwistStamped
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 from tigerbug_msgs.msg import GaitState
 from tigerbug_msgs.srv import SetGait
 
 from tigerbug.body import BodyPose
-from tigerbug.ros.convert import set_pose
 from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.params import Param, ParameterSet
 
 from .keymap import HELP, STOP, Reaction, Teleop, TeleopConfig, Velocity
+from .output import TeleopOutput
 from .terminal import RawTerminal, Screen, split_keys
 
 NODE_NAME = 'teleop_keyboard'
@@ -102,16 +101,8 @@ class TeleopKeyboard(Node):
         if self.params.stamped:
             self.get_logger().warn('parameter stamped is the old name of cmd_vel_stamped (the name '
                                    'gait_controller uses): it still works')
-        if self.stamped:
-            self._cmd_vel = self.create_publisher(TwistStamped, 'cmd_vel', 10)
-        else:
-            self._cmd_vel = self.create_publisher(Twist, 'cmd_vel', 10)
-        # Transient local: a posture controller that starts later still gets the last pose;
-        # such a publisher also matches volatile subscribers.
-        self._pose = self.create_publisher(
-            Pose, 'body_pose_cmd',
-            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.output = TeleopOutput(self, self.stamped,
+                                   lambda: frame(self.params.frame_prefix, self.params.frame_id))
         self._set_gait = self.create_client(SetGait, 'gait_controller/set_gait')
         self._home = self.create_client(Trigger, 'gait_controller/home')
         self.create_subscription(GaitState, 'gait_state', self._on_gait_state, qos_profile_sensor_data)
@@ -154,27 +145,17 @@ class TeleopKeyboard(Node):
 
     # -- output ---------------------------------------------------------------------------------
     def publish_velocity(self, v: Velocity) -> None:
-        twist = Twist()
-        twist.linear.x, twist.linear.y, twist.angular.z = v.x, v.y, v.yaw
-        if self.stamped:
-            msg = TwistStamped(twist=twist)
-            msg.header.stamp = self.get_clock().now().to_msg()
-            msg.header.frame_id = frame(self.params.frame_prefix, self.params.frame_id)
-            self._cmd_vel.publish(msg)
-        else:
-            self._cmd_vel.publish(twist)
+        self.output.publish_velocity(v)
 
     def publish_pose(self, p: BodyPose) -> None:
-        msg = Pose()
-        set_pose(msg, p)
-        self._pose.publish(msg)
+        self.output.publish_pose(p)
 
     def send_stop(self, timeout: float = 1.0) -> None:
         """The final stop: publish it and wait (briefly) until subscribers have it."""
         with self.lock:
             self.teleop.press('k', time.monotonic())
         self.publish_velocity(STOP)
-        self._cmd_vel.wait_for_all_acked(Duration(seconds=timeout))
+        self.output.cmd_vel.wait_for_all_acked(Duration(seconds=timeout))
 
     # -- services (never block the key loop) ----------------------------------------------------
     def _call(self, client, request, label: str) -> None:
