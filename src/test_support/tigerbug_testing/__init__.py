@@ -56,6 +56,30 @@ def stop_leftovers(since: int = 0) -> list[str]:
     return names
 
 
+#: set to a token unique to each ros_domain lease, in the test's environment (so in every process
+#: it starts, and theirs): how the lease's teardown finds the processes the test left behind
+LEASE_ENV = 'TIGERBUG_TEST_LEASE'
+
+
+def stop_descendants(token: str) -> list[int]:
+    """SIGKILL every process of this user whose environment holds ``LEASE_ENV=token`` (except
+    this one); returns their pids. Finds what stop_leftovers cannot: a grandchild in its own
+    session whose parent (e.g. `tigerbug up`) was killed by the test."""
+    needle = f'{LEASE_ENV}={token}'.encode()
+    killed = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            if needle not in (entry / 'environ').read_bytes().split(b'\0'):
+                continue
+            os.kill(int(entry.name), signal.SIGKILL)
+            killed.append(int(entry.name))
+        except (OSError, ValueError):
+            continue        # gone, or not ours
+    return killed
+
+
 class NodeProcess:
     """A node (or any command) in its own process, its output collected line by line."""
 
@@ -208,9 +232,12 @@ def ros_domain(monkeypatch):
     lease = DomainLease.acquire()
     for k, v in lease.env({}).items():
         monkeypatch.setenv(k, v)
+    token = f'{os.getpid()}-{lease.id}-{time.monotonic_ns()}'
+    monkeypatch.setenv(LEASE_ENV, token)    # inherited by everything the test starts
     started = len(_STARTED)
     yield lease
     stop_leftovers(started)     # nothing the test started outlives it on this domain
+    stop_descendants(token)     # nor what those started (a node orphaned by its supervisor)
     lease.release()
 
 

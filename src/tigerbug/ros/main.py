@@ -48,14 +48,21 @@ class _Stop:
     def _watch_parent(self, parent: int) -> None:
         while os.getppid() == parent:
             if self.finished.wait(0.2):
-                return
+                return      # shut down with the supervisor alive: exit_soon() bounds the rest
         self.event.set()
         if not self.finished.wait(ORPHAN_GRACE_S):
             os._exit(1)
-        # shut down, yet still here after the grace (e.g. a thread holding the interpreter's exit):
-        # an orphan must not live on (the daemon thread ends with a process that does exit)
-        time.sleep(ORPHAN_GRACE_S)
-        os._exit(0)
+
+    def exit_soon(self) -> None:
+        """The node has shut down: if the process is still alive ORPHAN_GRACE_S later (a thread
+        holding the interpreter's exit, a hung atexit hook), it exits hard with status 0. A daemon
+        thread, so a process that exits normally is not held by it. Without this, a node whose
+        supervisor's death signal (PR_SET_PDEATHSIG) stopped it could hang on as an orphan with
+        SIGINT/SIGTERM ignored."""
+        def exit_hard() -> None:
+            time.sleep(ORPHAN_GRACE_S)
+            os._exit(0)
+        threading.Thread(target=exit_hard, name='exit-watch', daemon=True).start()
 
 
 def _spin_until_stopped(executor, node, stop: _Stop) -> None:
@@ -118,6 +125,7 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
             node.destroy_node()
         rclpy.try_shutdown()
         stop.finished.set()
+        stop.exit_soon()
         # stopped: a supervisor's repeated SIGINT must not kill the interpreter while it exits
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
