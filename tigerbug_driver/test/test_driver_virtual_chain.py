@@ -157,3 +157,37 @@ def test_walk_turn_and_arc(chain):
     assert probe.wait_for(lambda: body_values(diag) is not None, 10)
     assert body_values(diag)['falls'] == '0'
     assert 'FALL' not in vt.output
+
+
+def test_relax_rests_the_controller_and_enable_raises_the_robot(chain):
+    """Issue 18, point 1, end to end: ssc32_driver/relax sits the robot down and powers the servos
+    off; the gait controller sees `servo_power` relaxed and goes to resting (it does not re-power
+    them, however long it runs); ssc32_driver/enable powers them again and the controller rises and
+    stands on its own."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    vt, probe = chain
+    odom = probe.subscribe(Odometry, 'ground_truth/odom')
+    states = probe.subscribe(GaitState, 'gait_state', qos=100)
+    power = probe.subscribe(String, 'servo_power', qos=latched)
+    wait_standing(probe, odom, states)
+    assert probe.wait_for(lambda: power and power[-1].data == 'powered', 10), power
+
+    res = probe.call(Trigger, 'ssc32_driver/relax', Trigger.Request(), timeout=20)
+    assert res is not None and res.success, res
+    assert probe.wait_for(lambda: power[-1].data == 'relaxed', 10), [m.data for m in power]
+    assert probe.wait_for(lambda: states[-1].state == 'resting', 10), states[-1].state
+    vt.wait_for_output('powered down: every servo relaxed', 10)
+    # relaxed stays relaxed: 2 s of controller cycles later, still resting, the body still down
+    probe.spin_for(2.0)
+    assert states[-1].state == 'resting' and power[-1].data == 'relaxed'
+    assert odom[-1].pose.pose.position.z < 0.08, odom[-1].pose.pose.position.z
+
+    res = probe.call(Trigger, 'ssc32_driver/enable', Trigger.Request(), timeout=20)
+    assert res is not None and res.success, res
+    assert probe.wait_for(lambda: power[-1].data == 'powered', 10)
+    wait_standing(probe, odom, states, timeout=30)
+    seen = [s.state for s in states]
+    assert 'rising' in seen[seen.index('resting'):], 'the controller stood up without rising'
