@@ -3,22 +3,29 @@
 A config dataclass declares a parameter with ``parameter(default, description, min=, max=)``
 (a dataclass field whose metadata holds the description and the range); the ROS glue
 (``tigerbug.ros.params.params_of``) turns those fields into declared, described, validated ROS
-parameters of the same names, and ``from_values`` builds the dataclass back from the node's
-parameter values. So a parameter is written once: field, default, description, range.
+parameters, and ``from_values`` builds the dataclass back from the node's parameter values. So a
+parameter is written once: field, default, description, range. The ROS parameter has the field's
+name unless ``name=`` gives another (e.g. a core field ``sit_time_s`` that the node calls
+``sit_time``); ``validator`` is a function of the value returning a reason to refuse it, or None.
+
+The core's configurations (ControllerConfig, GaitParams, PostureParams, DriverConfig, ...) and
+each node's own parameters (a dataclass in the node's module) are declared this way.
 """
 from __future__ import annotations
 
 from dataclasses import MISSING, Field, field, fields
-from typing import Any
+from typing import Any, Callable
 
 PARAMETER = 'parameter'
 
 
 def parameter(default: Any, description: str, *, min: float | None = None, max: float | None = None,
-              choices: tuple[str, ...] | None = None, read_only: bool = False) -> Any:
-    """A dataclass field that is a node parameter of the same name."""
+              choices: tuple[str, ...] | None = None, read_only: bool = False, name: str | None = None,
+              validator: Callable[[Any], str | None] | None = None) -> Any:
+    """A dataclass field that is a node parameter (of the field's name, or ``name``)."""
     return field(default=default, metadata={PARAMETER: dict(description=description, min=min, max=max,
-                                                            choices=choices, read_only=read_only)})
+                                                            choices=choices, read_only=read_only,
+                                                            name=name, validator=validator)})
 
 
 def parameter_fields(cls: type) -> list[Field]:
@@ -26,19 +33,27 @@ def parameter_fields(cls: type) -> list[Field]:
     return [f for f in fields(cls) if PARAMETER in f.metadata]
 
 
+def parameter_name(f: Field) -> str:
+    """The ROS parameter name of a parameter field."""
+    return f.metadata[PARAMETER]['name'] or f.name
+
+
 def parameter_spec(f: Field, instance: Any = None) -> tuple[str, Any, dict[str, Any]]:
-    """(name, default, {description, min, max, choices, read_only}) of a parameter field; the
-    default from ``instance`` when given."""
+    """(parameter name, default, {description, min, max, choices, read_only, validator}) of a
+    parameter field; the default from ``instance`` when given."""
     default = getattr(instance, f.name) if instance is not None else f.default
     if default is MISSING:
         raise ValueError(f'parameter {f.name} needs a default')
-    return f.name, default, dict(f.metadata[PARAMETER])
+    spec = dict(f.metadata[PARAMETER])
+    del spec['name']
+    return parameter_name(f), default, spec
 
 
 def from_values(cls: type, values: dict[str, Any], **others: Any) -> Any:
-    """``cls`` with its parameter fields from ``values`` (by name) and the rest from ``others``
-    (or their defaults)."""
-    return cls(**{f.name: values[f.name] for f in parameter_fields(cls) if f.name in values}, **others)
+    """``cls`` with its parameter fields from ``values`` (by parameter name) and the rest from
+    ``others`` (or their defaults)."""
+    return cls(**{f.name: values[parameter_name(f)] for f in parameter_fields(cls)
+                  if parameter_name(f) in values}, **others)
 
 
-__all__ = ['PARAMETER', 'from_values', 'parameter', 'parameter_fields', 'parameter_spec']
+__all__ = ['PARAMETER', 'from_values', 'parameter', 'parameter_fields', 'parameter_name', 'parameter_spec']

@@ -29,15 +29,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .body import NEUTRAL, BodyPose, rotation_rpy, rpy_from_rotation
+from .config import parameter
 from .gait.base import STANCE
 
 
 @dataclass(frozen=True)
 class OdometryNoise:
     """How fast the odometry's uncertainty grows (1 sigma)."""
-    linear: float = 0.05            # m per sqrt(m) walked: position random walk
-    angular: float = 0.05           # rad per sqrt(rad) turned: heading random walk
-    heading_per_metre: float = 0.03  # rad per sqrt(m) walked: heading error from walking straight
+    linear: float = parameter(0.05, 'm per sqrt(m) walked: growth of the odometry\'s position sigma',
+                              min=0.0, max=1.0, name='odom_linear_noise')
+    angular: float = parameter(0.05, 'rad per sqrt(rad) turned: growth of its heading sigma',
+                               min=0.0, max=1.0, name='odom_angular_noise')
+    heading_per_metre: float = parameter(0.03, 'rad per sqrt(m) walked: heading sigma from walking',
+                                         min=0.0, max=1.0, name='odom_heading_noise')
     unobserved: float = 0.2         # rad, m: z, roll and pitch (not dead-reckoned)
 
 

@@ -31,20 +31,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from .body import BodyPose
+from .config import parameter
 from .kinematics import foot_positions, inverse_kinematics
 from .model import STANDING_ANGLES, TIGERBUG, RobotModel
 
 
 @dataclass
 class PostureParams:
-    leveling: bool = True
-    gain: float = 2.0                   # 1/s: the correction's integral gain
-    filter_time_constant: float = 0.2   # s: inclinometer low-pass
-    max_rate: float = 0.2               # rad/s: output roll/pitch/yaw rate limit
-    max_linear_rate: float = 0.05       # m/s: output translation rate limit
-    max_tilt: float = 0.4               # rad: bound of the roll and the pitch correction
-    reach_margin: float = 0.03          # m: strides the legs must keep room for
-    imu_timeout: float = 0.5            # s: an older attitude is not integrated
+    """The leveling's settings; each is a posture_controller parameter of the same name."""
+    leveling: bool = parameter(True, 'keep the body parallel to the horizontal from the inclinometer (6.1.3)')
+    gain: float = parameter(2.0, 'integral gain of the roll/pitch correction, 1/s', min=0.0, max=50.0)
+    filter_time_constant: float = parameter(0.2, 'inclinometer low-pass time constant, s', min=0.0, max=10.0)
+    max_rate: float = parameter(0.2, 'rate limit of the output roll/pitch/yaw, rad/s', min=0.001, max=10.0)
+    max_linear_rate: float = parameter(0.05, 'rate limit of the output translation, m/s',
+                                       min=0.0001, max=5.0)
+    max_tilt: float = parameter(0.4, 'bound of the roll and of the pitch correction, rad', min=0.0, max=1.0)
+    reach_margin: float = parameter(0.03, 'm of stride (x and y) every foot must keep reachable',
+                                    min=0.0, max=0.1)
+    imu_timeout: float = parameter(0.5, 's after which an attitude is too old to level on',
+                                   min=0.01, max=60.0)
 
 
 @dataclass

@@ -20,6 +20,7 @@ import os
 import sys
 import time
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, TransformStamped, Twist, TwistStamped
@@ -33,7 +34,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from tf2_msgs.msg import TFMessage
 
-from tigerbug.config import from_values
+from tigerbug.config import from_values, parameter
 from tigerbug.controller import Controller, ControllerConfig, validate_config
 from tigerbug.gait import gait_names
 from tigerbug.gait.base import GaitParams
@@ -57,37 +58,40 @@ _D = ControllerConfig()
 # matches reliable and best-effort publishers alike.
 CMD_VEL_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 _G = GaitParams()
-_N = OdometryNoise()
 
 
 def _known_gait(name: str) -> str | None:
     return None if name in gait_names() else f"unknown gait {name!r}; known: {', '.join(gait_names())}"
 
 
+@dataclass(frozen=True)
+class GaitControllerNodeParams:
+    """gait_controller's own parameters (the controller's, the gait's and the odometry's are ControllerConfig's, GaitParams' and OdometryNoise's)."""
+
+    gait: str = parameter(_D.gait, 'gait: ' + ' | '.join(gait_names()), validator=_known_gait)
+    stand_on_start: bool = parameter(True, 'rise from the resting pose right after start-up')
+    startup_hold: float = parameter(
+        0.5, 's the resting pose is held once joint_targets has a subscriber', min=0.0, max=30.0)
+    cmd_vel_stamped: bool = parameter(False, 'cmd_vel is geometry_msgs/TwistStamped instead of Twist (the same '
+        'name in teleop_keyboard and teleop_joy)')
+    cmd_vel_max_age: float = parameter(
+        0.5, 's: a TwistStamped older than this is refused (stale)', min=0.001, max=60.0)
+    cmd_vel_max_future: float = parameter(
+        0.2, 's: a TwistStamped stamped further ahead than this is refused', min=0.0, max=60.0)
+    odom_frame: str = parameter('odom', 'frame id of odom (the leg odometry\'s fixed frame)', read_only=True)
+    base_frame: str = parameter('base_link', 'child frame id of odom, frame id of gait_state', read_only=True)
+    publish_tf: bool = parameter(True, 'also broadcast odom -> base_link on /tf from the leg odometry (off when '
+        'another estimator, e.g. robot_localization, owns that transform)', read_only=True)
+    realtime_priority: int = parameter(
+        0, 'SCHED_FIFO priority of the control thread (1-99; 0: normal scheduling)', min=0, max=99, read_only=True)
+
+
 PARAMS = [
-    Param('gait', _D.gait, 'gait: ' + ' | '.join(gait_names()), validator=_known_gait),
-    *params_of(ControllerConfig),           # rate_hz ... max_joint_speed: the config's fields
-    Param('stand_on_start', True, 'rise from the resting pose right after start-up'),
-    Param('startup_hold', 0.5, 's the resting pose is held once joint_targets has a subscriber', min=0.0, max=30.0),
-    Param('cmd_vel_stamped', False, 'cmd_vel is geometry_msgs/TwistStamped instead of Twist (the same '
-          'name in teleop_keyboard and teleop_joy)'),
-    Param('cmd_vel_max_age', 0.5, 's: a TwistStamped older than this is refused (stale)', min=0.001, max=60.0),
-    Param('cmd_vel_max_future', 0.2, 's: a TwistStamped stamped further ahead than this is refused',
-          min=0.0, max=60.0),
-    *params_of(GaitParams),                 # step_length ... smoothing
-    Param('odom_frame', 'odom', 'frame id of odom (the leg odometry\'s fixed frame)', read_only=True),
-    Param('base_frame', 'base_link', 'child frame id of odom, frame id of gait_state', read_only=True),
+    *params_of(GaitControllerNodeParams),
+    *params_of(ControllerConfig),
+    *params_of(GaitParams),
     FRAME_PREFIX,
-    Param('publish_tf', True, 'also broadcast odom -> base_link on /tf from the leg odometry (off when '
-          'another estimator, e.g. robot_localization, owns that transform)', read_only=True),
-    Param('odom_linear_noise', _N.linear, 'm per sqrt(m) walked: growth of the odometry\'s position sigma',
-          min=0.0, max=1.0),
-    Param('odom_angular_noise', _N.angular, 'rad per sqrt(rad) turned: growth of its heading sigma',
-          min=0.0, max=1.0),
-    Param('odom_heading_noise', _N.heading_per_metre, 'rad per sqrt(m) walked: heading sigma from walking',
-          min=0.0, max=1.0),
-    Param('realtime_priority', 0, 'SCHED_FIFO priority of the control thread (1-99; 0: normal scheduling)',
-          min=0, max=99, read_only=True),
+    *params_of(OdometryNoise),
 ]
 
 
@@ -311,8 +315,7 @@ class GaitController(Node):
     # ---- parameters ----
     @staticmethod
     def _odometry_noise(values: dict) -> OdometryNoise:
-        return OdometryNoise(linear=values['odom_linear_noise'], angular=values['odom_angular_noise'],
-                             heading_per_metre=values['odom_heading_noise'])
+        return from_values(OdometryNoise, values)
 
     def _on_preset(self, values: dict) -> str | None:
         """free_rules changed at run time: set every free.* parameter to the preset (just after

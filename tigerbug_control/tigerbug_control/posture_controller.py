@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from dataclasses import dataclass
 
 from geometry_msgs.msg import Pose, PoseStamped
 from rclpy.node import Node
@@ -34,6 +35,7 @@ from std_msgs.msg import String
 from tigerbug_msgs.msg import GaitState
 
 from tigerbug.body import rotation_rpy
+from tigerbug.config import from_values, parameter
 from tigerbug.imu_mount import body_attitude
 from tigerbug.posture import PostureController, PostureParams
 from tigerbug.ros.convert import body_pose_of, rpy_of, set_pose
@@ -41,39 +43,35 @@ from tigerbug.ros.diagnostics import OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.tf_tree import MOVING, KinematicTree
 from tigerbug.ros.main import run_node
-from tigerbug.ros.params import Param, ParameterSet
+from tigerbug.ros.params import ParameterSet, params_of
 
-_D = PostureParams()
+
+@dataclass(frozen=True)
+class PostureNodeParams:
+    """posture_controller's own parameters (the leveling's are PostureParams')."""
+
+    hold_unless_standing: bool = parameter(True, 'integrate only while gait_state says standing or walking '
+        '(no wind-up while the body rests or rises); without gait_state messages it always integrates')
+    rate_hz: float = parameter(50.0, 'body_pose messages per second', min=1.0, max=500.0, read_only=True)
+    frame_id: str = parameter('base_link', 'header.frame_id of body_pose (under frame_prefix)', read_only=True)
+    base_frame: str = parameter('base_link', 'the body frame (an imu in it needs no mounting)', read_only=True)
+    imu_mount_roll: float = parameter(0.0, 'rad: roll of the IMU frame in base_link, for an imu frame the URDF '
+        'does not have', min=-3.1416, max=3.1416)
+    imu_mount_pitch: float = parameter(0.0, 'rad: pitch of that IMU frame in base_link', min=-1.5708, max=1.5708)
+    imu_mount_yaw: float = parameter(0.0, 'rad: yaw of that IMU frame in base_link', min=-3.1416, max=3.1416)
+    diagnostics_period: float = parameter(
+        1.0, 'seconds between diagnostics messages', min=0.05, max=60.0, read_only=True)
+
+
 PARAMS = [
-    Param('leveling', True, 'keep the body parallel to the horizontal from the inclinometer (6.1.3)'),
-    Param('gain', _D.gain, 'integral gain of the roll/pitch correction, 1/s', min=0.0, max=50.0),
-    Param('filter_time_constant', _D.filter_time_constant, 'inclinometer low-pass time constant, s',
-          min=0.0, max=10.0),
-    Param('max_rate', _D.max_rate, 'rate limit of the output roll/pitch/yaw, rad/s', min=0.001, max=10.0),
-    Param('max_linear_rate', _D.max_linear_rate, 'rate limit of the output translation, m/s',
-          min=0.0001, max=5.0),
-    Param('max_tilt', _D.max_tilt, 'bound of the roll and of the pitch correction, rad', min=0.0, max=1.0),
-    Param('reach_margin', _D.reach_margin, 'm of stride (x and y) every foot must keep reachable',
-          min=0.0, max=0.1),
-    Param('imu_timeout', _D.imu_timeout, 's after which an attitude is too old to level on',
-          min=0.01, max=60.0),
-    Param('hold_unless_standing', True, 'integrate only while gait_state says standing or walking '
-          '(no wind-up while the body rests or rises); without gait_state messages it always integrates'),
-    Param('rate_hz', 50.0, 'body_pose messages per second', min=1.0, max=500.0, read_only=True),
-    Param('frame_id', 'base_link', 'header.frame_id of body_pose (under frame_prefix)', read_only=True),
+    *params_of(PostureParams),
+    *params_of(PostureNodeParams),
     FRAME_PREFIX,
-    Param('base_frame', 'base_link', 'the body frame (an imu in it needs no mounting)', read_only=True),
-    Param('imu_mount_roll', 0.0, 'rad: roll of the IMU frame in base_link, for an imu frame the URDF '
-          'does not have', min=-3.1416, max=3.1416),
-    Param('imu_mount_pitch', 0.0, 'rad: pitch of that IMU frame in base_link', min=-1.5708, max=1.5708),
-    Param('imu_mount_yaw', 0.0, 'rad: yaw of that IMU frame in base_link', min=-3.1416, max=3.1416),
-    Param('diagnostics_period', 1.0, 'seconds between diagnostics messages', min=0.05, max=60.0,
-          read_only=True),
 ]
 
 
 def _params_from(values: dict) -> PostureParams:
-    return PostureParams(**{k: values[k] for k in PostureParams.__dataclass_fields__})
+    return from_values(PostureParams, values)
 
 
 class PostureControllerNode(Node):

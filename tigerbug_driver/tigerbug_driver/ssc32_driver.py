@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import dataclass
 
 import time
 
@@ -37,42 +38,32 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from tigerbug.config import from_values, parameter
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import run_node
-from tigerbug.ros.params import Param, ParameterError, ParameterSet
+from tigerbug.ros.params import ParameterError, ParameterSet, params_of
 from tigerbug.ssc32.calibration import CalibrationError
 from tigerbug.ssc32.driver import EXIT_ACTIONS, DriverConfig, SourceMonitor, Ssc32Driver
 from tigerbug.throttle import ReasonThrottle
 
 from .calibration_file import load_calibration
 
+
+@dataclass(frozen=True)
+class Ssc32DriverNodeParams:
+    """ssc32_driver's own parameters (the driver's settings are DriverConfig's)."""
+
+    calibration: str = parameter('', 'calibration YAML (empty: the thesis Tables B1/B2 + Eq. B1 shipped in '
+        'share/tigerbug_driver/config/calibration.yaml)', read_only=True)
+    on_exit: str = parameter('hold', 'on shutdown: hold the last pose, or relax (sit down, then power the '
+        'servos down)', choices=EXIT_ACTIONS)
+    diagnostics_period: float = parameter(
+        1.0, 'seconds between diagnostics messages', min=0.05, max=60.0, read_only=True)
+
+
 PARAMS = [
-    Param('port', '/dev/ttyUSB0', 'serial device of the SSC-32', read_only=True),
-    Param('baud', 115200, 'baud rate the SSC-32 is set to (8N1)', min=300, max=4_000_000,
-          read_only=True),
-    Param('calibration', '', 'calibration YAML (empty: the thesis Tables B1/B2 + Eq. B1 shipped in '
-          'share/tigerbug_driver/config/calibration.yaml)', read_only=True),
-    Param('move_time_ms', 20, 'T of each group move in ms (the controller period); 0 = no T',
-          min=0, max=65535),
-    Param('on_exit', 'hold', 'on shutdown: hold the last pose, or relax (sit down, then power the '
-          'servos down)', choices=EXIT_ACTIONS),
-    Param('max_joint_speed', round(DriverConfig().max_joint_speed, 4), 'rad/s: no servo is moved faster, whatever joint_targets asks '
-          '(the group move T is lengthened)', min=0.1, max=50.0),
-    Param('powered_on_start', True, 'power the servos with the first target; false: relaxed until '
-          '~/enable', read_only=True),
-    Param('sit_time', 1.5, 's: relax and on_exit relax lower the body this long before powering off',
-          min=0.0, max=10.0),
-    Param('readback_hz', 2.0, 'QP read-back rate (joint_states_readback, reset detection); 0 = off',
-          min=0.0, max=50.0),
-    Param('max_rate_hz', 0.0, 'cap on group moves per second; 0 = as fast as the line carries them',
-          min=0.0, max=1000.0),
-    Param('require_version', True, "refuse a port whose VER reply does not start with 'SSC32'",
-          read_only=True),
-    Param('write_timeout', 0.5, 'serial write timeout in s', min=0.01, max=10.0, read_only=True),
-    Param('reconnect_max', 2.0, 'longest back-off between reconnect attempts in s', min=0.1,
-          max=60.0, read_only=True),
-    Param('diagnostics_period', 1.0, 'seconds between diagnostics messages', min=0.05, max=60.0,
-          read_only=True),
+    *params_of(DriverConfig),
+    *params_of(Ssc32DriverNodeParams),
 ]
 
 
@@ -89,11 +80,7 @@ class Ssc32DriverNode(Node):
         self._states = self.create_publisher(JointState, 'joint_states', QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self._readback = self.create_publisher(JointState, 'joint_states_readback', 10)
-        config = DriverConfig(port=prm.port, baud=prm.baud, move_time_ms=prm.move_time_ms,
-                              readback_hz=prm.readback_hz, max_rate_hz=prm.max_rate_hz,
-                              require_version=prm.require_version, write_timeout_s=prm.write_timeout,
-                              reconnect_max_s=prm.reconnect_max, max_joint_speed=prm.max_joint_speed,
-                              powered_on_start=prm.powered_on_start, sit_time_s=prm.sit_time)
+        config = from_values(DriverConfig, prm.as_dict())
         self.driver = Ssc32Driver(self.calibration, config, on_command=self._publish_command,
                                   on_readback=self._publish_readback, on_event=self._log_event)
         self._throttle = ReasonThrottle(2.0)

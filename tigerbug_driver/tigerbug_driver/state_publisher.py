@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from geometry_msgs.msg import TransformStamped
@@ -26,22 +27,31 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
+from tigerbug.config import parameter
 from tigerbug.ros.ament import ExecutableNotFound, share_directory
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
-from tigerbug.ros.params import Param, ParameterSet
+from tigerbug.ros.params import ParameterSet, params_of
 from tigerbug.tf_tree import KinematicTree
 
 PACKAGE = 'tigerbug_driver'
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
 
+
+@dataclass(frozen=True)
+class StatePublisherParams:
+    """state_publisher's parameters (ROS parameters of the same names)."""
+
+    robot_description: str = parameter('', 'the URDF (XML text); empty: the installed '
+        'share/tigerbug_driver/urdf/tigerbug.urdf', read_only=True)
+    publish_frequency: float = parameter(20.0, 'most /tf messages per second (joint_states faster than this '
+        'are thinned out)', min=0.1, max=1000.0)
+
+
 PARAMS = [
-    Param('robot_description', '', 'the URDF (XML text); empty: the installed '
-          'share/tigerbug_driver/urdf/tigerbug.urdf', read_only=True),
+    *params_of(StatePublisherParams),
     FRAME_PREFIX,
-    Param('publish_frequency', 20.0, 'most /tf messages per second (joint_states faster than this '
-          'are thinned out)', min=0.1, max=1000.0),
 ]
 
 

@@ -44,6 +44,7 @@ import math
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -53,13 +54,14 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from tigerbug_msgs.msg import FootContacts
 
+from tigerbug.config import parameter
 from tigerbug.body import rotation_rpy, rpy_from_rotation
 from tigerbug.model import JOINT_NAMES
 from tigerbug.ros.convert import set_quaternion
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
-from tigerbug.ros.params import Param, ParameterSet
+from tigerbug.ros.params import ParameterSet, params_of
 from tigerbug.sim import PHYSICS, Terrain, TerrainError, load_terrain, make_body
 from tigerbug.sim.imu import ImuModel
 from tigerbug.sim.mujoco_body import MujocoParams, PhysicsError
@@ -86,78 +88,83 @@ _PHYSICS_PARAMS = {       # ROS parameter -> MujocoParams field (physics mujoco 
 
 _M = MujocoParams().__dict__
 
+
+@dataclass(frozen=True)
+class VirtualTigerBugParams:
+    """virtual_tigerbug's parameters (ROS parameters of the same names)."""
+
+    port_link: str = parameter('/tmp/tigerbug_ssc32', 'path of the symlink to the emulator pseudo-terminal '
+        '(give it to ssc32_driver as `port`)', read_only=True)
+    baud: int = parameter(115200, 'baud rate the emulated SSC-32 is set to', min=300, max=4_000_000, read_only=True)
+    calibration: str = parameter('', 'calibration YAML, same format as ssc32_driver (empty: the shipped '
+        'share/tigerbug_driver/config/calibration.yaml)', read_only=True)
+    physics: str = parameter('mujoco', 'body backend: mujoco (rigid-body dynamics, servos, friction, '
+        'terrain, foot forces) or kinematic (the ideal robot, planar ground only)', choices=PHYSICS, read_only=True)
+    terrain: str = parameter('flat', 'terrain: a preset (flat, slope, steps, rubble, gap, ramp; sized by the '
+        'terrain_* parameters) or the path of a terrain YAML file (which gives its own sizes)', read_only=True)
+    terrain_start: float = parameter(
+        _T.start, 'm ahead (+x) of the start where steps, gap or ramp begin', min=-10.0, max=100.0, read_only=True)
+    terrain_height: float = parameter(
+        _T.height, 'm: rise of each step; height of the ramp\'s plateau', min=0.0, max=0.3, read_only=True)
+    terrain_run: float = parameter(
+        _T.run, 'm: tread of each step; length of the ramp\'s plateau', min=0.01, max=100.0, read_only=True)
+    terrain_count: int = parameter(_T.count, 'steps up (then as many down)', min=1, max=100, read_only=True)
+    terrain_width: float = parameter(
+        _T.width, 'm: width of the gap along the path', min=0.0, max=10.0, read_only=True)
+    terrain_depth: float = parameter(_T.depth, 'm: depth of the gap', min=0.0, max=0.5, read_only=True)
+    terrain_angle: float = parameter(_T.angle, 'rad: inclination of the ramp', min=0.001, max=0.8, read_only=True)
+    terrain_rms: float = parameter(_T.rms, 'm: RMS height of the rubble', min=0.0, max=0.1, read_only=True)
+    terrain_feature: float = parameter(
+        _T.feature, 'm: feature size (correlation length) of the rubble', min=0.005, max=1.0, read_only=True)
+    terrain_seed: int = parameter(0, 'random seed of the rubble', min=0, read_only=True)
+    slope_roll: float = parameter(0.0, 'tilt of the whole terrain about x, rad (a change re-seats the body); '
+        'with terrain slope and both 0: the preset\'s 10 deg pitch', min=-0.6, max=0.6)
+    slope_pitch: float = parameter(
+        0.0, 'tilt of the whole terrain about y, rad (a change re-seats the body)', min=-0.6, max=0.6)
+    friction: float = parameter(_M['friction'], 'mujoco: Coulomb friction foot-ground (default: rubber on carpet, '
+        'an estimate)', min=0.0, max=5.0, read_only=True)
+    body_mass: float = parameter(_M['body_mass'], 'mujoco: kg of the body without servos (plates, SSC-32, '
+        'batteries; an estimate)', min=0.05, max=20.0, read_only=True)
+    com_x: float = parameter(
+        _M['com'][0], 'mujoco: m, the body\'s centre of mass in base_link', min=-0.1, max=0.1, read_only=True)
+    com_y: float = parameter(
+        _M['com'][1], 'mujoco: m, the body\'s centre of mass in base_link', min=-0.1, max=0.1, read_only=True)
+    com_z: float = parameter(
+        _M['com'][2], 'mujoco: m, the body\'s centre of mass in base_link', min=-0.1, max=0.1, read_only=True)
+    backlash: float = parameter(
+        _M['backlash'], 'mujoco: rad of gear play per servo (0: none)', min=0.0, max=0.2, read_only=True)
+    servo_kp: float = parameter(_M['servo_kp'], 'mujoco: servo stiffness, N m/rad (stall torque 3.43 N m caps '
+        'it)', min=0.1, max=10000.0, read_only=True)
+    servo_kv: float = parameter(_M['servo_kv'], 'mujoco: servo damping, N m s/rad (on top of the motor\'s '
+        'back-EMF)', min=0.0, max=100.0, read_only=True)
+    ankle_stiffness: float = parameter(_M['ankle_stiffness'], 'mujoco: N m/rad, the foot link\'s deflection at '
+        'the ankle (thesis 6.3.1; 0: rigid)', min=0.0, max=1e5, read_only=True)
+    contact_threshold: float = parameter(_M['contact_threshold'], 'mujoco: N of normal force above which a '
+        'foot counts as touching', min=0.0, max=100.0, read_only=True)
+    physics_timestep: float = parameter(
+        _M['timestep'], 'mujoco: s per physics step', min=1e-4, max=0.01, read_only=True)
+    rate_hz: float = parameter(50.0, 'simulation steps per second', min=1.0, max=1000.0, read_only=True)
+    imu_rate_hz: float = parameter(
+        50.0, 'inclinometer (imu) messages per second', min=0.1, max=1000.0, read_only=True)
+    imu_noise_stddev: float = parameter(
+        0.002, 'inclinometer noise on roll and pitch, rad (1 sigma)', min=0.0, max=0.5)
+    imu_gyro_stddev: float = parameter(0.01, 'gyro noise, rad/s (1 sigma)', min=0.0, max=10.0)
+    imu_accel_stddev: float = parameter(0.1, 'accelerometer noise, m/s^2 (1 sigma)', min=0.0, max=10.0)
+    seed: int = parameter(0, 'random seed of the IMU noise (0: from the clock)', min=0)
+    contact_tolerance: float = parameter(0.001, 'kinematic: m a foot may be above the ground and still touch '
+        'it; lift, slip and fall tolerances scale with it (the SSC-32 1 us steps move a foot '
+        '~0.8 mm)', min=1e-5, max=0.02, read_only=True)
+    belly_height: float = parameter(
+        0.03, 'm from base_link down to the body plate the robot lies on', min=0.0, max=0.2, read_only=True)
+    odom_frame: str = parameter('odom', 'frame id of odom', read_only=True)
+    base_frame: str = parameter('base_link', 'child frame id of odom, frame id of imu', read_only=True)
+    diagnostics_period: float = parameter(
+        1.0, 'seconds between diagnostics messages', min=0.05, max=60.0, read_only=True)
+
+
 PARAMS = [
-    Param('port_link', '/tmp/tigerbug_ssc32', 'path of the symlink to the emulator pseudo-terminal '
-          '(give it to ssc32_driver as `port`)', read_only=True),
-    Param('baud', 115200, 'baud rate the emulated SSC-32 is set to', min=300, max=4_000_000,
-          read_only=True),
-    Param('calibration', '', 'calibration YAML, same format as ssc32_driver (empty: the shipped '
-          'share/tigerbug_driver/config/calibration.yaml)', read_only=True),
-    Param('physics', 'mujoco', 'body backend: mujoco (rigid-body dynamics, servos, friction, '
-          'terrain, foot forces) or kinematic (the ideal robot, planar ground only)',
-          choices=PHYSICS, read_only=True),
-    Param('terrain', 'flat', 'terrain: a preset (flat, slope, steps, rubble, gap, ramp; sized by the '
-          'terrain_* parameters) or the path of a terrain YAML file (which gives its own sizes)',
-          read_only=True),
-    Param('terrain_start', _T.start, 'm ahead (+x) of the start where steps, gap or ramp begin',
-          min=-10.0, max=100.0, read_only=True),
-    Param('terrain_height', _T.height, 'm: rise of each step; height of the ramp\'s plateau',
-          min=0.0, max=0.3, read_only=True),
-    Param('terrain_run', _T.run, 'm: tread of each step; length of the ramp\'s plateau', min=0.01,
-          max=100.0, read_only=True),
-    Param('terrain_count', _T.count, 'steps up (then as many down)', min=1, max=100, read_only=True),
-    Param('terrain_width', _T.width, 'm: width of the gap along the path', min=0.0, max=10.0,
-          read_only=True),
-    Param('terrain_depth', _T.depth, 'm: depth of the gap', min=0.0, max=0.5, read_only=True),
-    Param('terrain_angle', _T.angle, 'rad: inclination of the ramp', min=0.001, max=0.8, read_only=True),
-    Param('terrain_rms', _T.rms, 'm: RMS height of the rubble', min=0.0, max=0.1, read_only=True),
-    Param('terrain_feature', _T.feature, 'm: feature size (correlation length) of the rubble',
-          min=0.005, max=1.0, read_only=True),
-    Param('terrain_seed', 0, 'random seed of the rubble', min=0, read_only=True),
-    Param('slope_roll', 0.0, 'tilt of the whole terrain about x, rad (a change re-seats the body); '
-          'with terrain slope and both 0: the preset\'s 10 deg pitch', min=-0.6, max=0.6),
-    Param('slope_pitch', 0.0, 'tilt of the whole terrain about y, rad (a change re-seats the body)',
-          min=-0.6, max=0.6),
-    Param('friction', _M['friction'], 'mujoco: Coulomb friction foot-ground (default: rubber on carpet, '
-          'an estimate)', min=0.0, max=5.0, read_only=True),
-    Param('body_mass', _M['body_mass'], 'mujoco: kg of the body without servos (plates, SSC-32, '
-          'batteries; an estimate)', min=0.05, max=20.0, read_only=True),
-    Param('com_x', _M['com'][0], 'mujoco: m, the body\'s centre of mass in base_link', min=-0.1,
-          max=0.1, read_only=True),
-    Param('com_y', _M['com'][1], 'mujoco: m, the body\'s centre of mass in base_link', min=-0.1,
-          max=0.1, read_only=True),
-    Param('com_z', _M['com'][2], 'mujoco: m, the body\'s centre of mass in base_link', min=-0.1,
-          max=0.1, read_only=True),
-    Param('backlash', _M['backlash'], 'mujoco: rad of gear play per servo (0: none)', min=0.0,
-          max=0.2, read_only=True),
-    Param('servo_kp', _M['servo_kp'], 'mujoco: servo stiffness, N m/rad (stall torque 3.43 N m caps '
-          'it)', min=0.1, max=10000.0, read_only=True),
-    Param('servo_kv', _M['servo_kv'], 'mujoco: servo damping, N m s/rad (on top of the motor\'s '
-          'back-EMF)', min=0.0, max=100.0, read_only=True),
-    Param('ankle_stiffness', _M['ankle_stiffness'], 'mujoco: N m/rad, the foot link\'s deflection at '
-          'the ankle (thesis 6.3.1; 0: rigid)', min=0.0, max=1e5, read_only=True),
-    Param('contact_threshold', _M['contact_threshold'], 'mujoco: N of normal force above which a '
-          'foot counts as touching', min=0.0, max=100.0, read_only=True),
-    Param('physics_timestep', _M['timestep'], 'mujoco: s per physics step', min=1e-4, max=0.01,
-          read_only=True),
-    Param('rate_hz', 50.0, 'simulation steps per second', min=1.0, max=1000.0, read_only=True),
-    Param('imu_rate_hz', 50.0, 'inclinometer (imu) messages per second', min=0.1, max=1000.0,
-          read_only=True),
-    Param('imu_noise_stddev', 0.002, 'inclinometer noise on roll and pitch, rad (1 sigma)', min=0.0,
-          max=0.5),
-    Param('imu_gyro_stddev', 0.01, 'gyro noise, rad/s (1 sigma)', min=0.0, max=10.0),
-    Param('imu_accel_stddev', 0.1, 'accelerometer noise, m/s^2 (1 sigma)', min=0.0, max=10.0),
-    Param('seed', 0, 'random seed of the IMU noise (0: from the clock)', min=0),
-    Param('contact_tolerance', 0.001, 'kinematic: m a foot may be above the ground and still touch '
-          'it; lift, slip and fall tolerances scale with it (the SSC-32 1 us steps move a foot '
-          '~0.8 mm)', min=1e-5, max=0.02, read_only=True),
-    Param('belly_height', 0.03, 'm from base_link down to the body plate the robot lies on',
-          min=0.0, max=0.2, read_only=True),
-    Param('odom_frame', 'odom', 'frame id of odom', read_only=True),
-    Param('base_frame', 'base_link', 'child frame id of odom, frame id of imu', read_only=True),
+    *params_of(VirtualTigerBugParams),
     FRAME_PREFIX,
-    Param('diagnostics_period', 1.0, 'seconds between diagnostics messages', min=0.05, max=60.0,
-          read_only=True),
 ]
 
 #: The longest simulated time one step takes up (a starved timer): the simulation falls behind

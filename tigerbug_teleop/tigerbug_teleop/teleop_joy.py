@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from rclpy.node import Node
@@ -24,11 +25,12 @@ from sensor_msgs.msg import Joy
 from std_srvs.srv import Trigger
 from tigerbug_msgs.srv import SetGait
 
+from tigerbug.config import parameter
 from tigerbug.body import BodyPose
 from tigerbug.ros.ament import ExecutableNotFound, share_directory
 from tigerbug.ros.frames import FRAME_PREFIX, frame
 from tigerbug.ros.main import run_node
-from tigerbug.ros.params import Param, ParameterSet
+from tigerbug.ros.params import ParameterSet, params_of
 
 from .joymap import JoyConfig, JoyMapping, JoyTeleop, mapping_names
 from .keymap import Velocity
@@ -36,23 +38,31 @@ from .output import TeleopOutput
 
 PACKAGE = 'tigerbug_teleop'
 
+
+@dataclass(frozen=True)
+class TeleopJoyParams:
+    """teleop_joy's parameters (ROS parameters of the same names)."""
+
+    mapping: str = parameter(
+        'xbox', f'joystick layout: {", ".join(mapping_names())} (shipped) or a YAML path', read_only=True)
+    cmd_vel_stamped: bool = parameter(False, 'publish geometry_msgs/TwistStamped on cmd_vel instead of Twist '
+        '(the name gait_controller uses)', read_only=True)
+    frame_id: str = parameter('base_link', 'header.frame_id of TwistStamped (under frame_prefix)', read_only=True)
+    max_linear_speed: float = parameter(0.1, 'm/s at full stick', min=0.0, max=1.0)
+    max_angular_speed: float = parameter(0.6, 'rad/s at full stick', min=0.0, max=5.0)
+    turbo_factor: float = parameter(1.5, 'speed factor while the turbo button is held', min=1.0, max=5.0)
+    deadzone: float = parameter(0.05, 'stick values within this of 0 read as 0', min=0.0, max=0.9)
+    repeat_rate: float = parameter(10.0, 'Hz: the command again while the deadman is held', min=1.0, max=100.0)
+    joy_timeout: float = parameter(0.5, 's without a Joy message (unplugged) before one stop', min=0.05, max=10.0)
+    max_body_x: float = parameter(0.03, 'm: body x at full stick in posture mode', min=0.0, max=0.2)
+    max_body_y: float = parameter(0.03, 'm: body y at full stick in posture mode', min=0.0, max=0.2)
+    max_body_roll: float = parameter(0.2, 'rad: body roll at full stick in posture mode', min=0.0, max=1.0)
+    max_body_pitch: float = parameter(0.2, 'rad: body pitch at full stick in posture mode', min=0.0, max=1.0)
+
+
 PARAMS = [
-    Param('mapping', 'xbox', f'joystick layout: {", ".join(mapping_names())} (shipped) or a YAML path',
-          read_only=True),
-    Param('cmd_vel_stamped', False, 'publish geometry_msgs/TwistStamped on cmd_vel instead of Twist '
-          '(the name gait_controller uses)', read_only=True),
-    Param('frame_id', 'base_link', 'header.frame_id of TwistStamped (under frame_prefix)', read_only=True),
+    *params_of(TeleopJoyParams),
     FRAME_PREFIX,
-    Param('max_linear_speed', 0.1, 'm/s at full stick', min=0.0, max=1.0),
-    Param('max_angular_speed', 0.6, 'rad/s at full stick', min=0.0, max=5.0),
-    Param('turbo_factor', 1.5, 'speed factor while the turbo button is held', min=1.0, max=5.0),
-    Param('deadzone', 0.05, 'stick values within this of 0 read as 0', min=0.0, max=0.9),
-    Param('repeat_rate', 10.0, 'Hz: the command again while the deadman is held', min=1.0, max=100.0),
-    Param('joy_timeout', 0.5, 's without a Joy message (unplugged) before one stop', min=0.05, max=10.0),
-    Param('max_body_x', 0.03, 'm: body x at full stick in posture mode', min=0.0, max=0.2),
-    Param('max_body_y', 0.03, 'm: body y at full stick in posture mode', min=0.0, max=0.2),
-    Param('max_body_roll', 0.2, 'rad: body roll at full stick in posture mode', min=0.0, max=1.0),
-    Param('max_body_pitch', 0.2, 'rad: body pitch at full stick in posture mode', min=0.0, max=1.0),
 ]
 
 

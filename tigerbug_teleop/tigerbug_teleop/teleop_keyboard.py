@@ -18,6 +18,7 @@ import sys
 import threading
 import time
 import traceback
+from dataclasses import dataclass
 
 import rclpy
 from rclpy.duration import Duration
@@ -29,9 +30,10 @@ from std_srvs.srv import Trigger
 from tigerbug_msgs.msg import GaitState
 from tigerbug_msgs.srv import SetGait
 
+from tigerbug.config import parameter
 from tigerbug.body import BodyPose
 from tigerbug.ros.frames import FRAME_PREFIX, frame
-from tigerbug.ros.params import Param, ParameterSet
+from tigerbug.ros.params import ParameterSet, params_of
 
 from .keymap import HELP, STOP, Reaction, Teleop, TeleopConfig, Velocity
 from .output import TeleopOutput
@@ -43,32 +45,40 @@ NOT_A_TERMINAL = (
     'it in an interactive terminal of its own (not from a launch file, a pipe or /dev/null).')
 WIDTH = 79                      # status lines fit an 80-column terminal without wrapping
 
+
+@dataclass(frozen=True)
+class TeleopKeyboardParams:
+    """teleop_keyboard's parameters (ROS parameters of the same names)."""
+
+    cmd_vel_stamped: bool = parameter(False, 'publish geometry_msgs/TwistStamped on cmd_vel instead of Twist (the '
+        'name gait_controller takes it under)', read_only=True)
+    stamped: bool = parameter(
+        False, 'old name of cmd_vel_stamped (still works; either one true = stamped)', read_only=True)
+    frame_id: str = parameter('base_link', 'header.frame_id of TwistStamped (under frame_prefix)', read_only=True)
+    linear_speed: float = parameter(0.05, 'initial walking speed (m/s)', min=0.0, max=1.0)
+    angular_speed: float = parameter(0.3, 'initial turning speed (rad/s)', min=0.0, max=5.0)
+    max_linear_speed: float = parameter(0.1, 'the speed keys stop here (m/s)', min=0.001, max=1.0)
+    max_angular_speed: float = parameter(1.0, 'the speed keys stop here (rad/s)', min=0.001, max=5.0)
+    speed_step: float = parameter(0.1, 'fraction a speed key changes a speed by', min=0.01, max=0.5)
+    repeat_rate: float = parameter(
+        10.0, 're-publish the walking command at this rate while a key is held (Hz)', min=1.0, max=100.0)
+    key_timeout: float = parameter(0.8, 'stop when no walking key arrived for this long (s); longer than the '
+        "terminal's initial key-repeat delay", min=0.05, max=10.0)
+    posture_step_linear: float = parameter(0.005, 'body translation per posture key (m)', min=0.0001, max=0.05)
+    posture_step_angular: float = parameter(0.02, 'body rotation per posture key (rad)', min=0.001, max=0.5)
+    max_body_x: float = parameter(0.03, 'body translation limit along x (m)', min=0.0, max=0.2)
+    max_body_y: float = parameter(0.03, 'body translation limit along y (m)', min=0.0, max=0.2)
+    max_body_z: float = parameter(0.03, 'body translation limit along z (m)', min=0.0, max=0.2)
+    max_body_roll: float = parameter(0.2, 'body rotation limit about x (rad)', min=0.0, max=1.0)
+    max_body_pitch: float = parameter(0.2, 'body rotation limit about y (rad)', min=0.0, max=1.0)
+    max_body_yaw: float = parameter(0.2, 'body rotation limit about z (rad)', min=0.0, max=1.0)
+    service_timeout: float = parameter(5.0, 'how long a gait service call may take to find the service and '
+        'answer (s)', min=0.1, max=60.0)
+
+
 PARAMS = [
-    Param('cmd_vel_stamped', False, 'publish geometry_msgs/TwistStamped on cmd_vel instead of Twist (the '
-          'name gait_controller takes it under)', read_only=True),
-    Param('stamped', False, 'old name of cmd_vel_stamped (still works; either one true = stamped)',
-          read_only=True),
-    Param('frame_id', 'base_link', 'header.frame_id of TwistStamped (under frame_prefix)', read_only=True),
+    *params_of(TeleopKeyboardParams),
     FRAME_PREFIX,
-    Param('linear_speed', 0.05, 'initial walking speed (m/s)', min=0.0, max=1.0),
-    Param('angular_speed', 0.3, 'initial turning speed (rad/s)', min=0.0, max=5.0),
-    Param('max_linear_speed', 0.1, 'the speed keys stop here (m/s)', min=0.001, max=1.0),
-    Param('max_angular_speed', 1.0, 'the speed keys stop here (rad/s)', min=0.001, max=5.0),
-    Param('speed_step', 0.1, 'fraction a speed key changes a speed by', min=0.01, max=0.5),
-    Param('repeat_rate', 10.0, 're-publish the walking command at this rate while a key is held (Hz)',
-          min=1.0, max=100.0),
-    Param('key_timeout', 0.8, 'stop when no walking key arrived for this long (s); longer than the '
-          "terminal's initial key-repeat delay", min=0.05, max=10.0),
-    Param('posture_step_linear', 0.005, 'body translation per posture key (m)', min=0.0001, max=0.05),
-    Param('posture_step_angular', 0.02, 'body rotation per posture key (rad)', min=0.001, max=0.5),
-    Param('max_body_x', 0.03, 'body translation limit along x (m)', min=0.0, max=0.2),
-    Param('max_body_y', 0.03, 'body translation limit along y (m)', min=0.0, max=0.2),
-    Param('max_body_z', 0.03, 'body translation limit along z (m)', min=0.0, max=0.2),
-    Param('max_body_roll', 0.2, 'body rotation limit about x (rad)', min=0.0, max=1.0),
-    Param('max_body_pitch', 0.2, 'body rotation limit about y (rad)', min=0.0, max=1.0),
-    Param('max_body_yaw', 0.2, 'body rotation limit about z (rad)', min=0.0, max=1.0),
-    Param('service_timeout', 5.0, 'how long a gait service call may take to find the service and '
-          'answer (s)', min=0.1, max=60.0),
 ]
 
 

@@ -95,7 +95,6 @@ class Param:
         return d
 
 
-
 def params_of(cls: type, instance: Any = None) -> list[Param]:
     """One Param per ``tigerbug.config.parameter`` field of the dataclass ``cls`` (name, default,
     description, range from the field; the default from ``instance`` when given)."""
@@ -103,8 +102,9 @@ def params_of(cls: type, instance: Any = None) -> list[Param]:
     for f in parameter_fields(cls):
         name, default, spec = parameter_spec(f, instance)
         out.append(Param(name, default, spec['description'], min=spec['min'], max=spec['max'],
-                         choices=spec['choices'], read_only=spec['read_only']))
+                         choices=spec['choices'], read_only=spec['read_only'], validator=spec['validator']))
     return out
+
 
 def _one_line(exc: Exception) -> str:
     return ' '.join(str(exc).split())

@@ -39,6 +39,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from . import protocol as p
+from ..config import parameter
 from .calibration import Calibration
 from .link import LinkError, Ssc32Link
 
@@ -47,21 +48,34 @@ EXIT_ACTIONS = ('hold', 'relax')
 
 @dataclass(frozen=True)
 class DriverConfig:
-    port: str = '/dev/ttyUSB0'
-    baud: int = 115200
-    move_time_ms: int = 20            # T of each group; 0 = no T (jump at the next frame)
-    readback_hz: float = 2.0          # QP read-back rate; 0 = off
-    max_rate_hz: float = 0.0          # cap on group moves per second; 0 = as fast as the line allows
-    require_version: bool = True      # refuse a port whose VER reply does not start with SSC32
-    write_timeout_s: float = 0.5
+    """The driver's settings; those declared with ``parameter`` are ssc32_driver parameters."""
+    port: str = parameter('/dev/ttyUSB0', 'serial device of the SSC-32', read_only=True)
+    baud: int = parameter(115200, 'baud rate the SSC-32 is set to (8N1)', min=300, max=4_000_000,
+                          read_only=True)
+    move_time_ms: int = parameter(20, 'T of each group move in ms (the controller period); 0 = no T',
+                                  min=0, max=65535)
+    readback_hz: float = parameter(2.0, 'QP read-back rate (joint_states_readback, reset detection); '
+                                   '0 = off', min=0.0, max=50.0)
+    max_rate_hz: float = parameter(0.0, 'cap on group moves per second; 0 = as fast as the line '
+                                   'carries them', min=0.0, max=1000.0)
+    require_version: bool = parameter(True, "refuse a port whose VER reply does not start with 'SSC32'",
+                                      read_only=True)
+    write_timeout_s: float = parameter(0.5, 'serial write timeout in s', min=0.01, max=10.0, read_only=True,
+                                       name='write_timeout')
     reconnect_min_s: float = 0.25
-    reconnect_max_s: float = 2.0
+    reconnect_max_s: float = parameter(2.0, 'longest back-off between reconnect attempts in s', min=0.1,
+                                       max=60.0, read_only=True, name='reconnect_max')
     error_hold_s: float = 5.0         # an error keeps the status at ERROR this long
     write_lead_s: float = 0.002       # write the next group this long before the line is free
     readback_chunk: int = 6           # channels per QP query (a cycle of 18 = 3 short queries)
-    max_joint_speed: float = math.radians(545.5)   # rad/s: no servo is moved faster (RS-1270, 7.4 V)
-    powered_on_start: bool = True     # False: relaxed until enable() (nothing is sent before)
-    sit_time_s: float = 1.5           # relax / on_exit relax: how long sitting down takes
+    # RS-1270 at 7.4 V: 545.5 deg/s
+    max_joint_speed: float = parameter(round(math.radians(545.5), 4), 'rad/s: no servo is moved faster, '
+                                       'whatever joint_targets asks (the group move T is lengthened)',
+                                       min=0.1, max=50.0)
+    powered_on_start: bool = parameter(True, 'power the servos with the first target; false: relaxed '
+                                       'until ~/enable', read_only=True)
+    sit_time_s: float = parameter(1.5, 's: relax and on_exit relax lower the body this long before '
+                                  'powering off', min=0.0, max=10.0, name='sit_time')
     resting_height: float = 0.04      # m: the feet below base_link after sitting down
 
 
