@@ -35,6 +35,7 @@ STANDIN = textwrap.dedent('''\
         print(name, 'shutting down', flush=True)
         sys.exit(0)
     signal.signal(signal.SIGINT, bye)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {{signal.SIGINT}})   # as a TigerBug node does: `up` blocks it
     print(name, 'up', flush=True)
     while True:
         time.sleep(0.05)

@@ -329,6 +329,7 @@ def main(args=None) -> int:
 
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, on_signal)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})    # blocked by `tigerbug up`
     node = executor = spinner = None
     status, reason = 0, ''
     try:

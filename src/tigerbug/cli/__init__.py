@@ -9,6 +9,22 @@
 Layering: the tools may import the core library (``tigerbug``) and the ROS glue (``tigerbug.ros``);
 neither of those imports the tools. rclpy is imported inside the functions that run a node.
 """
-from .main import main
+import signal as _signal
+import sys as _sys
+
+#: signals that arrived while `tigerbug up` was still importing (its first second under load):
+#: remembered here, before the imports, and honoured by main() (a clean exit, no traceback)
+EARLY_SIGNALS: list[int] = []
+
+
+def _remember(signum, _frame) -> None:
+    EARLY_SIGNALS.append(signum)
+
+
+if _sys.argv[1:2] == ['up']:
+    for _sig in (_signal.SIGINT, _signal.SIGTERM, _signal.SIGHUP):
+        _signal.signal(_sig, _remember)
+
+from .main import main  # noqa: E402 - after the handlers above
 
 __all__ = ['main']

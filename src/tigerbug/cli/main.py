@@ -198,6 +198,9 @@ def main(argv: list[str] | None = None) -> int:
         import signal
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             signal.signal(sig, _early_stop)
+        from . import EARLY_SIGNALS         # any that came while this module was imported
+        if EARLY_SIGNALS:
+            _EARLY['signal'] = signal.Signals(EARLY_SIGNALS[0]).name
     # `tigerbug run` passes everything after EXE through untouched (--ros-args included).
     if argv[:1] == ['run'] and len(argv) >= 3:
         return cmd_run(argv[1], argv[2], argv[3:])

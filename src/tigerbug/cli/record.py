@@ -283,6 +283,7 @@ def main(bag: str, topics: Sequence[str] = (), storage: str = 'mcap', namespace:
         stop['why'] = signal.Signals(signum).name
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, on_signal)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})    # blocked by `tigerbug up`
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions

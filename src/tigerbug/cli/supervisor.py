@@ -49,9 +49,10 @@ class NodeSpec:
     restart: bool = True                    # restart when it exits on its own
     wait_for_path: str | None = None        # start later nodes only once this path exists
     env: Mapping[str, str] | None = None    # extra environment for this node
-    # A Python ROS node: it starts with SIGINT ignored (a Ctrl-C while Python is still starting
-    # would be a KeyboardInterrupt traceback; the node's own handler takes over once it runs), and
-    # the stop's SIGINT is repeated every RESEND_S until it exits or the grace ends.
+    # A TigerBug Python node: it starts with SIGINT ignored and blocked (a Ctrl-C while Python is
+    # still starting would be a KeyboardInterrupt traceback; the node's own handler takes over and
+    # unblocks it once it runs), and the stop's SIGINT is repeated every RESEND_S until it exits or
+    # the grace ends. Not for other programs (a C++ node would never see its SIGINT).
     python_node: bool = False
 
 
@@ -274,6 +275,10 @@ class Supervisor:
         def preexec() -> None:      # pragma: no cover - in the child between fork and exec
             _die_with_parent()
             signal.signal(signal.SIGINT, signal.SIG_IGN)   # Python keeps SIG_IGN until it sets its own
+            # ... and blocked: seen under load, a node's interpreter took a SIGINT as a
+            # KeyboardInterrupt while importing `site` (a traceback). The node unblocks it once its
+            # own handler is in place (tigerbug.ros.main, the recorder, the keyboard teleop).
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         return preexec
 
     def _wait_for_path(self, child: _Child) -> bool:
@@ -565,7 +570,7 @@ def state_publisher_spec(node, ament_prefix_path: str | None, workdir: Path, pre
     params.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
         'robot_description': urdf.read_text(), 'frame_prefix': prefix}}}))
     return node('robot_state_publisher', 'robot_state_publisher', {}, stage=1,
-                ros_args=['--params-file', str(params)])
+                ros_args=['--params-file', str(params)], python_node=False)   # C++: its own SIGINT
 
 
 def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | None = None,

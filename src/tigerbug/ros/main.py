@@ -20,9 +20,9 @@ ORPHAN_GRACE_S = 5.0
 
 
 class _Stop:
-    """SIGINT/SIGTERM: a KeyboardInterrupt until the node spins, then a flag the spin loop checks
-    (so a signal never interrupts a callback half way, e.g. a serial write, nor the shutdown
-    hook). The handler only sets flags: no lock is taken in it, so signals arriving together
+    """SIGINT/SIGTERM: a flag the spin loop checks (so a signal never interrupts rclpy's start-up,
+    a callback half way, e.g. a serial write, nor the shutdown hook), and a KeyboardInterrupt only
+    while the node is being made (``interruptible``: its constructor may block, e.g. on a port). The handler only sets flags: no lock is taken in it, so signals arriving together
     (the supervisor's SIGINT, its death's SIGTERM) cannot deadlock it.
 
     Under a supervisor (PARENT_ENV set), a watcher thread also stops the node when the supervisor
@@ -30,11 +30,12 @@ class _Stop:
     hard if the shutdown does not finish within ORPHAN_GRACE_S."""
 
     def __init__(self):
-        self.spinning = False
+        self.interruptible = False
         self.event = threading.Event()
         self.finished = threading.Event()
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, self._on_signal)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})   # blocked by `tigerbug up`
         parent = os.environ.get(PARENT_ENV, '')
         if parent.isdigit():
             threading.Thread(target=self._watch_parent, args=(int(parent),), name='parent-watch',
@@ -42,7 +43,7 @@ class _Stop:
 
     def _on_signal(self, *_):
         self.event.set()
-        if not self.spinning:
+        if self.interruptible:
             raise KeyboardInterrupt
 
     def _watch_parent(self, parent: int) -> None:
@@ -67,7 +68,6 @@ class _Stop:
 
 def _spin_until_stopped(executor, node, stop: _Stop) -> None:
     executor.add_node(node)
-    stop.spinning = True
     while not stop.event.is_set() and node.context.ok():
         executor.spin_once(timeout_sec=0.1)
 
@@ -93,11 +93,17 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
     # rclpy's wait-set SingleThreadedExecutor). Signals are always handled by _Stop's flag.
     events = (not multithreaded and not message_info
               and os.environ.get('TIGERBUG_EXECUTOR', 'events') != 'single')
-    stop = _Stop()
+    stop = _Stop()      # from here a signal sets a flag: rclpy.init is never interrupted half way
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        node = make_node()
+        if stop.event.is_set():         # stopped while starting: nothing to make
+            raise KeyboardInterrupt
+        stop.interruptible = True
+        try:
+            node = make_node()
+        finally:
+            stop.interruptible = False
         if events:
             _spin_events(node, stop)
         else:
