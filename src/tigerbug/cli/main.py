@@ -9,6 +9,7 @@
     tigerbug report BAG [-o DIR]
     tigerbug demo [--short] [-o DIR]
     tigerbug experiment table3|table4|walks|priority|all [-o DIR] [--physics kinematic,mujoco]
+    tigerbug course [-o DIR] [--workers N] [--seeds 10] [--distance 2.0] [--terrains LIST] [--gaits LIST] [--quick]
     tigerbug tune [-o DIR | --resume DIR] [--gait free|fixed] [--optimizer pso] [--scheduler tcp://HOST:8786] ...
 
 Thin: argument parsing only; the work is in tigerbug.cli.supervisor, .record, .report and .demo.
@@ -106,6 +107,22 @@ def _parser() -> argparse.ArgumentParser:
     exp.add_argument('--quick', action='store_true', help='a small version of each experiment (seconds)')
     exp.add_argument('--quiet', action='store_true', help='no progress lines')
 
+    crs = sub.add_parser('course', help='the terrain course: every gait over flat, slope, steps, rubble, gap '
+                                        '(MuJoCo; a report)',
+                         description='Walks the fixed tripod, the fixed wave and the free gait over the '
+                                     'terrain course of issue 12 on the MuJoCo TigerBug (random terrains '
+                                     'with several seeds) and writes report.md, results.json and the free '
+                                     'gait\'s gait diagram per terrain (PNG).')
+    crs.add_argument('-o', '--output', metavar='DIR', help='report directory (default: ./tigerbug-course-<time>)')
+    crs.add_argument('--workers', type=int, default=None, metavar='N', help='walks in N processes (default: every core)')
+    crs.add_argument('--seeds', type=int, default=10, metavar='N', help='seeds of each random terrain (default 10)')
+    crs.add_argument('--distance', type=float, default=2.0, metavar='M', help='m to cross (default 2.0)')
+    crs.add_argument('--terrains', metavar='LIST', help='comma-separated: flat, slope10, step20, step40, rubble10, '
+                                                        'rubble20, gap60 (default: all)')
+    crs.add_argument('--gaits', metavar='LIST', help='comma-separated: tripod, wave, free, free+contact (default: all)')
+    crs.add_argument('--quick', action='store_true', help='flat and step20, tripod and free, one seed, 0.8 m (seconds)')
+    crs.add_argument('--quiet', action='store_true', help='no progress lines')
+
     cal = sub.add_parser('calibrate', help='calibrate the servos on the real SSC-32, one at a time (interactive)',
                          description='Interactive servo calibration on the board: nudge one servo\'s pulse, '
                                      'set its centre, min and max with the leg in known poses, check its '
@@ -157,6 +174,9 @@ It warns of topics nobody publishes and exits 1 when it wrote no message.''',
     'experiment': '''examples:
   tigerbug experiment table3 --quick -o /tmp/t3      Table 3, a short run
   tigerbug experiment all --physics kinematic,mujoco --workers 2''',
+    'course': '''examples:
+  tigerbug course -o course                          the whole course on every core (about 2 minutes)
+  tigerbug course --terrains rubble10,gap60 --gaits free --seeds 3 -o /tmp/c''',
     'tune': '''examples:
   tigerbug tune -o tune_out --physics kinematic --swarm 30 --iterations 30
   tigerbug tune --resume tune_out                    continue a stopped study''',
@@ -226,6 +246,10 @@ def main(argv: list[str] | None = None) -> int:
         from .experiment import main as experiment_main
         return experiment_main(args.what, args.output, args.physics, args.quick, args.workers,
                                progress=not args.quiet)
+    if args.command == 'course':
+        from .course import main as course_main
+        return course_main(args.output, args.workers, args.seeds, args.distance, args.terrains, args.gaits,
+                           args.quick, progress=not args.quiet)
     if args.command == 'demo':
         from .demo import main as demo_main
         return demo_main(output=args.output, short=args.short, gait=args.gait, progress=not args.quiet)

@@ -94,7 +94,8 @@ class WalkResult:
     traces: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     #: per-cycle traces (when ``traces=True``): modes (n, 6), restrictedness (n, 6), pose (n, 6:
     #: x, y, z, roll, pitch, yaw in the start frame), margin (n,), moved (n, 3: the BodyStep made),
-    #: contacts (n, 6), slip (n,), angles (n, 6, 3)
+    #: contacts (n, 6), slip (n,), angles (n, 6, 3), body_margin (n,: the body's static stability
+    #: margin over the feet really in contact, m; NaN on no body)
 
     def efficiency(self, step_length: float) -> float:
         """distance / (cycles x step_length): the share of the nominal travel made (5.3.2)."""
@@ -147,7 +148,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
              gait_options: dict | None = None, posture: BodyPose | None = None,
              rate_hz: float = DEFAULT_RATE_HZ, stand_time: float = 1.0, hold_time: float = 2.0,
              ik: str = 'closed', rehome_every: int = 0, repeats: int = 4,
-             body_options: dict | None = None, traces: bool = True) -> WalkResult:
+             body_options: dict | None = None, traces: bool = True,
+             stop_distance: float | None = None, stop_on_fall: bool = False) -> WalkResult:
     """One walk (see the module docstring).
 
     gait            a registered gait (``tigerbug.gait.gait_names``)
@@ -165,6 +167,9 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
                     cycles, the thesis' 3.3 remedy)
     repeats         repetitions that make a pattern recognised (5.4.1: 4)
     traces          keep the per-cycle traces (``WalkResult.traces``)
+    stop_distance   end the walk (before ``cycles``) the cycle the body is this far (m) ahead of
+                    where it stood, along the start frame's +x (a course's finish line)
+    stop_on_fall    end the walk at its first fall (``falls`` is then 0 or 1)
     """
     t_wall = time.perf_counter()
     if physics not in PHYSICS:
@@ -175,6 +180,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         raise ValueError(f'cycles must be an integer >= 0, got {cycles!r}')
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ValueError(f'rate_hz must be > 0, got {rate_hz!r}')
+    if stop_distance is not None and not (math.isfinite(stop_distance) and stop_distance > 0):
+        raise ValueError(f'stop_distance must be > 0 m, got {stop_distance!r}')
     params = params if params is not None else GaitParams()
     steps = _steps(command, rate_hz)
     pose = posture if posture is not None else BodyPose()
@@ -221,6 +228,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     moved_t = np.empty((n, 3))
     contacts_t = np.empty((n, LEG_COUNT), dtype=bool)
     slip_t = np.empty(n)
+    body_margin_t = np.empty(n)
     angles_t = np.empty((n, LEG_COUNT, 3)) if traces else None
     fed = 0.0
     dragged = 0
@@ -257,8 +265,17 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         moved_t[i] = (moved.dx, moved.dy, moved.dyaw)
         contacts_t[i] = state.contacts
         slip_t[i] = float(np.sum(state.slip_total)) - slip0
+        body_margin_t[i] = state.margin
         if angles_t is not None:
             angles_t[i] = q
+        if (stop_on_fall and int(state.falls) > falls0) or \
+                (stop_distance is not None and rel[0] >= stop_distance):
+            n = i + 1                           # the walk ends here: keep the cycles walked
+            modes_t, r_t, pose_t, margin_t = modes_t[:n], r_t[:n], pose_t[:n], margin_t[:n]
+            moved_t, contacts_t, slip_t = moved_t[:n], contacts_t[:n], slip_t[:n]
+            body_margin_t = body_margin_t[:n]
+            angles_t = angles_t[:n] if angles_t is not None else None
+            break
 
     # 3. measure
     if n:
@@ -284,7 +301,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     if traces:
         assert angles_t is not None                  # allocated when traces are kept
         result.traces = dict(modes=modes_t, restrictedness=r_t, pose=pose_t, margin=margin_t,
-                             moved=moved_t, contacts=contacts_t, slip=slip_t, angles=angles_t)
+                             moved=moved_t, contacts=contacts_t, slip=slip_t, angles=angles_t,
+                             body_margin=body_margin_t)
     return result
 
 
