@@ -104,7 +104,7 @@ underlay() {
         python3 -c "import serial, numpy, yaml, rosbags, matplotlib" 2>/dev/null ||
             die "a Python dependency is missing (pyserial, numpy, PyYAML, rosbags, matplotlib)." \
                 "Fix: sudo apt-get install python3-serial python3-numpy python3-yaml python3-matplotlib" \
-                "     and pip install rosbags (not packaged by Debian/ROS)"
+                "     and pip install rosbags (rosdep key python3-rosbags-pip; not packaged by Debian)"
         TIGERBUG_UNDERLAY=system
     else
         setup_venv

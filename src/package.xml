@@ -26,18 +26,21 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
-  <!-- tigerbug.tune: `tigerbug tune`, gait-parameter optimisation (nevergrad; Dask for clusters) -->
-  <exec_depend>python3-nevergrad-pip</exec_depend>
-  <exec_depend>python3-dask-pip</exec_depend>
-  <exec_depend>python3-distributed-pip</exec_depend>
+  <!-- tigerbug.tune: `tigerbug tune`, gait-parameter optimisation (nevergrad; Dask for clusters).
+       nevergrad, dask and distributed have no rosdep key (ros/rosdistro rosdep/python.yaml), and a
+       key that does not exist makes `rosdep install` fail for every package of the workspace: they
+       are not declared here. Pinned in requirements.txt; README "With a full ROS 2 Jazzy install"
+       installs them with pip. -->
 
   <!-- test support (src/test_support/tigerbug_testing, not installed) and the code checks -->
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <test_depend>python3-ruff</test_depend>
+  <test_depend>python3-ruff-pip</test_depend>
   <test_depend>python3-mypy</test_depend>
-  <test_depend>python3-import-linter-pip</test_depend>
+  <!-- import-linter (the layer contracts) has no rosdep key: pinned in requirements.txt, installed
+       with pip as the README says. -->
 
   <export>
     <build_type>ament_python</build_type>
