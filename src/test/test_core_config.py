@@ -17,9 +17,11 @@ def test_parameter_fields_describe_themselves_and_round_trip():
         specs = [parameter_spec(f) for f in parameter_fields(cls)]
         assert specs, cls
         for name, default, spec in specs:
-            assert spec['description'] and isinstance(default, float), name
+            assert spec['description'] and isinstance(default, (float, bool)), name
+            if isinstance(default, bool):           # a switch: no range
+                continue
             assert spec['min'] is not None and spec['max'] is not None and spec['min'] <= default <= spec['max'], name
-        values = {name: default * 1.01 for name, default, _ in specs}
+        values = {name: (not default) if isinstance(default, bool) else default * 1.01 for name, default, _ in specs}
         built = from_values(cls, values)
         assert all(getattr(built, n) == v for n, v in values.items())
         others = {f.name for f in fields(cls)} - set(values)

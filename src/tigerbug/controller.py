@@ -20,6 +20,11 @@ States (``GaitState.state``):
   gait can swing. The gait (``tigerbug.gait.make_gait``) moves the feet in the neutral body frame;
   the posture (``tigerbug.body.BodyPose`` from `body_pose`, rate limited) goes on top (5.2.1:
   walking with the body rotated about any axis), then the closed-form IK.
+* The body follows the ground (``follow_ground``, issue 12): its height and attitude track the
+  plane of the supporting feet (the commanded stance feet; ``tigerbug.posture.GroundFollower``) at
+  the posture speeds, the posture from `body_pose` (the posture controller's levelling) on top. A
+  blind gait's stance feet are all at the nominal ground, so there (and on flat ground) it changes
+  nothing.
 * If a foot would leave its reachable workspace, the cycle's step and posture change are scaled
   down (bisection) until every foot is reachable; if nothing works the previous pose is held. So
   the angles are always inside the limits and always exactly what the feet need.
@@ -57,7 +62,7 @@ from .control.homing import off_home
 from .gait import gait_names, make_gait
 from .gait.base import SWING, BodyStep, Gait, GaitParams, stability_margin
 from .kinematics import foot_positions, inverse_kinematics
-from .posture import Reach
+from .posture import GroundFollower, Reach
 from .model import LEG_COUNT, TIGERBUG, RobotModel
 from .restrictedness import LegReadings, Restrictedness
 from .gait.envelope import check_gait_envelope
@@ -91,6 +96,9 @@ class ControllerConfig:
     max_swing_time: float = parameter(0.8, 's: slowest swing of a fixed gait', min=0.05, max=10.0)
     posture_linear_speed: float = parameter(0.05, 'm/s: how fast the body follows body_pose', min=0.001, max=1.0)
     posture_angular_speed: float = parameter(0.5, 'rad/s: how fast the body follows body_pose', min=0.01, max=10.0)
+    follow_ground: bool = parameter(True, 'the body follows the plane of the supporting feet (height and '
+                                          'attitude, within reach; body_pose on top); a no-op while the '
+                                          'stance feet are at the nominal ground (flat ground, blind gaits)')
     # RS-1270 at 7.4 V (2.2.2); never exceeded
     max_joint_speed: float = parameter(math.radians(545.5), 'rad/s: no joint target moves faster (RS-1270: 9.52)',
                                        min=0.5, max=50.0)
@@ -169,6 +177,8 @@ class Controller:
         self._posture_target = NEUTRAL
         self._posture = NEUTRAL                     # rate limited, applied when standing
         self._applied_pose = NEUTRAL                # what the last output used (weighted)
+        # the body follows the plane of the supporting feet (issue 12), at the posture speeds
+        self._follow = GroundFollower(self.config.posture_linear_speed, self.config.posture_angular_speed)
         self._gait: Gait | None = None
         self._homing: HomingPlan | None = None
         self._rest_feet = resting_feet(self.config.resting_height, model)
@@ -196,6 +206,7 @@ class Controller:
         old = self.config
         self.config = config
         self._joints = JointSpeedLimit(config.max_joint_speed, config.rate_hz)
+        self._follow.linear_speed, self._follow.angular_speed = config.posture_linear_speed, config.posture_angular_speed
         self._restrictedness.smoothing = config.gait_params.smoothing
         self._rest_feet = resting_feet(config.resting_height, self.model)
         if self._gait is not None:
@@ -420,7 +431,10 @@ class Controller:
         goal = cfg.standing_height + gait.ground_z
         dz = cfg.posture_linear_speed * dt
         height = h0 + min(max(goal - h0, -dz), dz)
-        applied, posture = self._applied_pose, self._posture
+        # the walking posture: body_pose on top of the plane of the supporting feet (the
+        # commanded stance feet)
+        self._follow.update(gait.feet, gait.modes != SWING, gait.ground_z, dt, cfg.follow_ground)
+        applied, posture = self._applied_pose, self._follow.posture(self._posture)
         model = self.model
 
         # The gait's transition gets each attempt's pose: the same pose the IK below uses, so a
@@ -507,6 +521,7 @@ class Controller:
             cycles = 0.5 * (cfg.min_swing_time + cfg.max_swing_time) * cfg.rate_hz
             self._homing = HomingPlan.plan(feet, home, cycles)
             states.state = 'homing'
+            self._follow.reset()        # homing blends from the pose applied to one without it
             return
         if states.wants('sit'):
             states.drop('sit')
@@ -520,6 +535,7 @@ class Controller:
         self._lift = 1.0
         self._height_offset = 0.0
         self._gait = None
+        self._follow.reset()            # the sit blends from the pose applied to one without it
 
     # ---- helpers ----
     def _acceptable(self, ik) -> bool:

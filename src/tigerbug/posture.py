@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .body import BodyPose
+from .control.limits import follow_pose
 from .config import parameter
 from .kinematics import foot_positions, inverse_kinematics
 from .model import STANDING_ANGLES, TIGERBUG, RobotModel
@@ -188,3 +189,83 @@ class PostureController:
         self.output = out
         self.limited = limited
         return PostureOutput(out, limited, (float(c[0]), float(c[1])), wanted, self.attitude, fresh)
+
+
+# ---- the body follows the ground (issue 12) ----
+#: m: support feet within this of the gait's ground height are on it (the plane is the nominal
+#: ground, the follow pose neutral: on flat ground, and for a blind gait anywhere, a no-op)
+FOLLOW_DEADBAND = 1e-4
+#: rad / m: bounds of the follow pose (the reachable-step search scales it further if the legs
+#: cannot hold it)
+FOLLOW_MAX_TILT = 0.35
+FOLLOW_MAX_HEIGHT = 0.06
+
+
+def support_plane(feet: np.ndarray, support: np.ndarray) -> tuple[float, float, float] | None:
+    """The least-squares plane z = c + a x + b y through the supporting feet (neutral frame);
+    (c, a, b), or None with fewer than three feet or feet on one line."""
+    pts = np.asarray(feet, dtype=float)[np.asarray(support, dtype=bool)]
+    if len(pts) < 3:
+        return None
+    A = np.column_stack([np.ones(len(pts)), pts[:, 0], pts[:, 1]])
+    sol, _, rank, _ = np.linalg.lstsq(A, pts[:, 2], rcond=None)
+    if rank < 3:
+        return None
+    return float(sol[0]), float(sol[1]), float(sol[2])
+
+
+def follow_target(feet: np.ndarray, support: np.ndarray, ground_z: float) -> BodyPose:
+    """The body posture that keeps the body at its standing height above, and parallel to, the
+    plane of the supporting feet (issue 12: the body follows the ground): z = the plane's height
+    under the body centre above ``ground_z`` (the gait's nominal ground), roll and pitch the
+    plane's (its normal becomes the body's z axis). NEUTRAL when every supporting foot is within
+    ``FOLLOW_DEADBAND`` of ``ground_z`` -- flat ground, or a blind gait, whose stance feet are all
+    at the nominal ground -- or when the feet give no plane."""
+    feet = np.asarray(feet, dtype=float)
+    support = np.asarray(support, dtype=bool)
+    if not support.any() or float(np.max(np.abs(feet[support, 2] - ground_z))) <= FOLLOW_DEADBAND:
+        return BodyPose()
+    plane = support_plane(feet, support)
+    if plane is None:
+        return BodyPose()
+    c, a, b = plane
+    norm = math.sqrt(1.0 + a * a + b * b)
+    # body z axis = the plane's normal (-a, -b, 1)/norm: R = Ry(pitch) Rx(roll) has z axis
+    # (cos r sin p, -sin r, cos r cos p)
+    roll = float(np.clip(math.asin(b / norm), -FOLLOW_MAX_TILT, FOLLOW_MAX_TILT))
+    pitch = float(np.clip(-math.atan(a), -FOLLOW_MAX_TILT, FOLLOW_MAX_TILT))
+    z = float(np.clip(c - ground_z, -FOLLOW_MAX_HEIGHT, FOLLOW_MAX_HEIGHT))
+    return BodyPose(0.0, 0.0, z, roll, pitch, 0.0)
+
+
+class GroundFollower:
+    """The follow pose, rate limited (``update`` once per cycle), and the walking posture: the
+    operator's (or the posture controller's levelling) posture applied in the frame of the
+    followed ground, ``follow.compose(posture)``; on flat ground exactly ``posture``. Used by the
+    gait controller's core (``Controller``) and the walk runner (``run_walk(follow_ground=True)``).
+
+    The posture controller's levelling acts on the body's measured attitude, so with both on the
+    body ends level (the levelling integrates away the plane's tilt; its height still follows the
+    plane); without levelling the body is parallel to the supporting feet."""
+
+    def __init__(self, linear_speed: float = 0.05, angular_speed: float = 0.5):
+        self.linear_speed = linear_speed          # m/s
+        self.angular_speed = angular_speed        # rad/s
+        self.pose = BodyPose()                    # the follow pose now
+        self.target = BodyPose()
+
+    def update(self, feet: np.ndarray, support: np.ndarray, ground_z: float, dt: float,
+               enabled: bool = True) -> BodyPose:
+        """One cycle: move the follow pose towards the plane of ``feet[support]`` (towards
+        neutral when not ``enabled``)."""
+        self.target = follow_target(feet, support, ground_z) if enabled else BodyPose()
+        if self.pose != self.target:
+            self.pose = follow_pose(self.pose, self.target, self.linear_speed * dt, self.angular_speed * dt)
+        return self.pose
+
+    def posture(self, posture: BodyPose) -> BodyPose:
+        """``posture`` applied on top of the follow pose (itself when that is neutral)."""
+        return posture if self.pose == BodyPose() else self.pose.compose(posture)
+
+    def reset(self) -> None:
+        self.pose = self.target = BodyPose()

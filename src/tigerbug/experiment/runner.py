@@ -39,6 +39,7 @@ from ..gait import make_gait
 from ..gait.base import STANCE, SWING, BodyStep, GaitParams, stability_margin
 from ..kinematics import KinematicsError, differential_ik, inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG
+from ..posture import GroundFollower
 from ..workspace import STANDING_HEIGHT, home_feet, resting_feet
 
 #: bodies a walk runs on; 'none': the gait alone (no body, no IK: fast convergence sweeps; the
@@ -149,7 +150,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
              rate_hz: float = DEFAULT_RATE_HZ, stand_time: float = 1.0, hold_time: float = 2.0,
              ik: str = 'closed', rehome_every: int = 0, repeats: int = 4,
              body_options: dict | None = None, traces: bool = True,
-             stop_distance: float | None = None, stop_on_fall: bool = False) -> WalkResult:
+             stop_distance: float | None = None, stop_on_fall: bool = False,
+             follow_ground: bool = False) -> WalkResult:
     """One walk (see the module docstring).
 
     gait            a registered gait (``tigerbug.gait.gait_names``)
@@ -170,6 +172,9 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     stop_distance   end the walk (before ``cycles``) the cycle the body is this far (m) ahead of
                     where it stood, along the start frame's +x (a course's finish line)
     stop_on_fall    end the walk at its first fall (``falls`` is then 0 or 1)
+    follow_ground   the body follows the plane of the stance feet (``posture`` on top), as the gait
+                    controller's ``follow_ground`` (``tigerbug.posture.GroundFollower``, at its
+                    default posture speeds); a no-op while the stance feet are at the nominal ground
     """
     t_wall = time.perf_counter()
     if physics not in PHYSICS:
@@ -234,9 +239,15 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     dragged = 0
     body_feet_prev = pose.feet_in_body(start_feet)
     q = angles
+    follower = GroundFollower() if follow_ground else None
+    walk_pose = pose
     for i in range(n):
+        if follower is not None:
+            follower.update(g.feet, g.modes != SWING, g.ground_z, dt)
+            walk_pose = follower.posture(pose)
+            g.posture = None if walk_pose == BodyPose() else walk_pose
         out = g.step(steps[min(i, len(steps) - 1)])
-        fb = pose.feet_in_body(out.feet)
+        fb = walk_pose.feet_in_body(out.feet)
         if physics == 'none' and ik == 'closed':
             pass                                # no body: the angles are not needed
         elif ik == 'closed' or (rehome_every and (i + 1) % rehome_every == 0):
@@ -261,7 +272,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         roll, pitch, _ = state.rpy
         pose_t[i] = (rel[0], rel[1], float(state.position[2]), roll, pitch,
                      _wrap(_planar(np.asarray(state.rotation)) - yaw0))
-        margin_t[i] = stability_margin(out.feet, out.modes, (pose.x, pose.y))
+        margin_t[i] = stability_margin(out.feet, out.modes, (walk_pose.x, walk_pose.y))
         moved_t[i] = (moved.dx, moved.dy, moved.dyaw)
         contacts_t[i] = state.contacts
         slip_t[i] = float(np.sum(state.slip_total)) - slip0
