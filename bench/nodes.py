@@ -45,6 +45,20 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
+def thread_seconds(pid: int) -> dict[str, float]:
+    """utime + stime per thread of a process, s, keyed by 'name/tid'."""
+    out = {}
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        try:
+            stat = (task / 'stat').read_text()
+        except OSError:
+            continue
+        name = stat[stat.index('(') + 1:stat.rindex(')')]
+        fields = stat.rsplit(')', 1)[1].split()
+        out[f'{name}/{task.name}'] = (int(fields[11]) + int(fields[12])) / TICK
+    return out
+
+
 def children(pid: int) -> list[int]:
     out = []
     for task in Path(f'/proc/{pid}/task').iterdir():
@@ -102,24 +116,20 @@ def measure(args, lease, probe, env, states: list) -> dict[str, float]:
         missing = [n for n in ROBOT_SIDE if n not in pids]
         if missing:
             raise SystemExit(f'node processes not found: {missing}')
-        spies = []
-        if args.profile:
-            os.makedirs(args.profile, exist_ok=True)
-            for n in ROBOT_SIDE:
-                spies.append(subprocess.Popen(
-                    ['py-spy', 'record', '--nonblocking', '--format', 'raw', '-r', '200',
-                     '-d', str(int(args.seconds)), '-p', str(pids[n]),
-                     '-o', os.path.join(args.profile, f'{n}.txt')],
-                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         n0 = len(states)
         c0 = {n: cpu_seconds(p) for n, p in pids.items()}
+        th0 = {n: thread_seconds(p) for n, p in pids.items()}
         t0 = time.monotonic()
         load0 = os.getloadavg()
         drive(args.seconds)
         wall = time.monotonic() - t0
         share = {n: (cpu_seconds(p) - c0[n]) / wall for n, p in pids.items()}
-        for spy in spies:
-            spy.wait(30)
+        threads = {}
+        for n, p in pids.items():
+            th1 = thread_seconds(p)
+            threads[n] = sorted(((k, (v - th0[n].get(k, 0.0)) / wall) for k, v in th1.items()),
+                                key=lambda kv: -kv[1])
+        share['_threads'] = threads
         walking = sum(s.state == 'walking' for s in states[n0:])
         share['_gait_state_hz'] = (len(states) - n0) / wall
         share['_walking'] = walking / max(1, len(states) - n0)
@@ -140,11 +150,15 @@ def main() -> int:
     ap.add_argument('--gait', default='tripod')
     ap.add_argument('--rate', type=float, default=50.0, help="gait_controller's rate_hz")
     ap.add_argument('--physics', default='kinematic')
-    ap.add_argument('--profile', metavar='DIR', help='also sample each robot-side node with py-spy '
-                    '(collapsed stacks in DIR/<node>.txt; the figures then include its pauses)')
+    ap.add_argument('--profile', metavar='DIR', help='profile each node\'s spin thread with cProfile '
+                    '(TIGERBUG_PROFILE: DIR/<node>.<pid>.prof at its shutdown, start-up included; '
+                    'the figures then include the profiler\'s cost)')
+    ap.add_argument('--threads', action='store_true', help='also print each node\'s busiest threads')
     args = ap.parse_args()
     lease = DomainLease.acquire()
     env = lease.env()
+    if args.profile:
+        env = {**env, 'TIGERBUG_PROFILE': os.path.abspath(args.profile)}
     probe = RosProbe(lease.id, name='bench_nodes')
     print(f'robot-side graph walking ({args.gait}, cmd_vel 0.1 m/s + 0.2 rad/s, gait_controller '
           f'{args.rate:g} Hz, virtual_tigerbug physics {args.physics}), CPU from /proc over '
@@ -162,6 +176,10 @@ def main() -> int:
             print(f'run {i + 1}: {parts}  = {100 * total:5.1f} % of one core (target <= 15 %);  '
                   f'[{other}]  gait_state {s["_gait_state_hz"]:.1f}/s, walking {100 * s["_walking"]:.0f} % '
                   f'of cycles, load average {s["_load"]:.2f}')
+            if args.threads:
+                for n in ROBOT_SIDE:
+                    busy = ', '.join(f'{k} {100 * v:.1f} %' for k, v in s['_threads'][n][:5] if v > 0)
+                    print(f'    {n} threads: {busy}')
     finally:
         probe.close()
         lease.release()

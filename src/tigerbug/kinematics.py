@@ -85,7 +85,8 @@ class IKResult:
 
 def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
                        strict: bool = False, tol: float = 1e-6) -> IKResult:
-    """Closed-form IK for all six legs.
+    """Closed-form IK for all six legs: ``feet`` (6, 3), or (..., 6, 3) for several stances at once
+    (the result's arrays then have the same leading shape).
 
     For a foot at horizontal distance rho from the hip axis and height z below the hip plane,
     with r = rho - L1: cos(theta3) = (r^2 + z^2 - L2^2 - L3^2) / (2 L2 L3); theta3 lies in
@@ -98,24 +99,25 @@ def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
     if not np.isfinite(feet).all():
         raise KinematicsError('foot target is not finite (NaN or inf)')
     rel = feet - model.hip_positions
-    heading = np.arctan2(rel[:, 1], rel[:, 0])
+    heading = np.arctan2(rel[..., 1], rel[..., 0])
     t1 = (heading - model.leg_angles + math.pi) % (2 * math.pi) - math.pi
-    rho = np.hypot(rel[:, 0], rel[:, 1])
+    rho = np.hypot(rel[..., 0], rel[..., 1])
     r = rho - model.coxa
-    z = rel[:, 2]
+    z = rel[..., 2]
     l2, l3 = model.femur, model.tibia
     c3 = (r * r + z * z - l2 * l2 - l3 * l3) / (2 * l2 * l3)
     t3 = np.arccos(np.minimum(np.maximum(c3, -1.0), 1.0))
     t2 = np.arctan2(z, r) + np.arctan2(l3 * np.sin(t3), l2 + l3 * np.cos(t3))
-    raw = np.empty((len(feet), 3))
-    raw[:, 0], raw[:, 1], raw[:, 2] = t1, t2, t3
+    raw = np.empty(feet.shape)
+    raw[..., 0], raw[..., 1], raw[..., 2] = t1, t2, t3
     raw -= model.offsets
     angles = model.clamp_joints(raw)
     d = foot_positions(angles, model) - feet
-    error = np.sqrt(np.einsum('ij,ij->i', d, d))
+    error = np.sqrt(np.einsum('...j,...j->...', d, d))
     reachable = error <= tol
     if strict and not np.all(reachable):
-        bad = [f'leg {k + 1} ({error[k] * 1000:.1f} mm off)' for k in np.flatnonzero(~reachable)]
+        legs = np.flatnonzero(~reachable) % LEG_COUNT
+        bad = [f'leg {k + 1} ({e * 1000:.1f} mm off)' for k, e in zip(legs, error[~reachable])]
         raise KinematicsError('unreachable foot target: ' + ', '.join(bad))
     return IKResult(angles, reachable, error)
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .body import NEUTRAL, BodyPose, rotation_rpy, rpy_from_rotation
+from .body import NEUTRAL, BodyPose, quaternion_from_rpy, rotation_rpy, rpy_from_rotation
 from .config import parameter
 from .gait.base import STANCE
 
@@ -69,7 +69,6 @@ class OdometryEstimate:
 
     @property
     def quaternion(self) -> tuple[float, float, float, float]:
-        from .body import quaternion_from_rpy
         return quaternion_from_rpy(self.roll, self.pitch, self.yaw)
 
 
@@ -185,8 +184,8 @@ class LegOdometry:
         return OdometryEstimate(
             x=float(t[0]), y=float(t[1]), z=float(t[2]), roll=roll, pitch=pitch, yaw=yaw,
             vx=float(v[0]), vy=float(v[1]), wz=dyaw * self.rate_hz,
-            pose_covariance=tuple(float(v) for v in cov.ravel()),
-            twist_covariance=tuple(float(v) for v in tw.ravel()),
+            pose_covariance=tuple(cov.ravel().tolist()),
+            twist_covariance=tuple(tw.ravel().tolist()),
             distance=self.distance, turned=self.turned, stance_feet=n, residual=res,
             unobserved_cycles=self.unobserved_cycles)
 

@@ -89,16 +89,34 @@ class Reach:
         shifts = [(0.0, 0.0)] + ([(margin, 0.0), (-margin, 0.0), (0.0, margin), (0.0, -margin)]
                                  if margin > 0 else [])
         self.stances = [home + np.array([dx, dy, 0.0]) for dx, dy in shifts]
+        self._last: tuple | None = None        # (start, target, result) of the last farthest()
+
+    @property
+    def stances(self) -> list[np.ndarray]:
+        """The stance variants (each (6, 3), feet in the neutral frame) a posture must reach."""
+        return self._stances
+
+    @stances.setter
+    def stances(self, value: list[np.ndarray]) -> None:
+        self._stances = value
+        self._stacked = np.stack(value)          # (k, 6, 3): one IK call checks them all
+        self._last = None
 
     def ok(self, pose: BodyPose) -> bool:
-        for feet in self.stances:
-            if not inverse_kinematics(pose.feet_in_body(feet), self.model).reachable.all():
-                return False
-        return True
+        return bool(inverse_kinematics(pose.feet_in_body(self._stacked), self.model).reachable.all())
 
     def farthest(self, start: BodyPose, target: BodyPose, iterations: int = 10) -> tuple[BodyPose, bool]:
         """The pose nearest ``target`` on the straight line from ``start`` that the legs reach;
-        (pose, limited). ``start`` is assumed reachable (if it is not, it is returned)."""
+        (pose, limited). ``start`` is assumed reachable (if it is not, it is returned). The same
+        question asked again (a posture held, message after message) is answered from memory."""
+        last = self._last
+        if last is not None and last[0] == start and last[1] == target:
+            return last[2]
+        result = self._farthest(start, target, iterations)
+        self._last = (start, target, result)
+        return result
+
+    def _farthest(self, start: BodyPose, target: BodyPose, iterations: int) -> tuple[BodyPose, bool]:
         if self.ok(target):
             return target, False
         a, b = start.as_array(), target.as_array()

@@ -162,6 +162,12 @@ class GaitController(Node):
         self.pub_state = self.create_publisher(GaitState, 'gait_state', 10)
         self.pub_odom = self.create_publisher(Odometry, 'odom', 10)
         self.pub_tf = self.create_publisher(TFMessage, '/tf', 100) if self.params.publish_tf else None
+        self._odom = Odometry()
+        self._odom.header.frame_id = self._odom_frame
+        self._odom.child_frame_id = self._base_frame
+        tf = TransformStamped()
+        tf.header.frame_id, tf.child_frame_id = self._odom_frame, self._base_frame
+        self._tf = TFMessage(transforms=[tf])
         self.create_subscription(PoseStamped, 'body_pose', self._on_body_pose, 10)
         # the driver's state: servo power (relaxed -> rest, no rise without the board) and the last
         # commanded pose (a restarted controller starts from it, no jump to the resting pose)
@@ -434,6 +440,9 @@ class GaitController(Node):
         self._check_rival_late(now)
         if not self._start_decided(now):
             return
+        if self._resume_sub is not None:             # decided: the driver's pose is not needed again
+            self.destroy_subscription(self._resume_sub)
+            self._resume_sub = None
         if self._auto_stand and self._ticks > 0:
             self._maybe_stand(now)
         try:
@@ -469,25 +478,24 @@ class GaitController(Node):
         self._last_out = out
 
     def _publish_odom(self, est, stamp) -> None:
-        msg = Odometry()
+        msg = self._odom                             # one message object each, refilled each cycle
         msg.header.stamp = stamp
-        msg.header.frame_id = self._odom_frame
-        msg.child_frame_id = self._base_frame
         p = msg.pose.pose
         p.position.x, p.position.y, p.position.z = est.x, est.y, est.z
         p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = est.quaternion
-        msg.pose.covariance = est.pose_covariance
+        msg.pose.covariance[:] = est.pose_covariance     # in place: no per-element checks
         t = msg.twist.twist
         t.linear.x, t.linear.y, t.angular.z = est.vx, est.vy, est.wz
-        msg.twist.covariance = est.twist_covariance
+        msg.twist.covariance[:] = est.twist_covariance
         self.pub_odom.publish(msg)
         if self.pub_tf is not None:
-            tf = TransformStamped()
-            tf.header = msg.header
-            tf.child_frame_id = msg.child_frame_id
-            tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z = p.position.x, p.position.y, p.position.z
-            tf.transform.rotation = p.orientation
-            self.pub_tf.publish(TFMessage(transforms=[tf]))
+            tf = self._tf.transforms[0]
+            tf.header.stamp = stamp
+            tr = tf.transform.translation
+            tr.x, tr.y, tr.z = est.x, est.y, est.z
+            q = tf.transform.rotation
+            q.x, q.y, q.z, q.w = p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w
+            self.pub_tf.publish(self._tf)
 
     def _maybe_stand(self, now: float) -> None:
         if self.pub_joints.get_subscription_count() == 0:

@@ -26,8 +26,10 @@ tigerbug.ssc32.driver, in one thread; this node only wires it to ROS.
 """
 from __future__ import annotations
 
+import array
 import math
 import sys
+import threading
 from dataclasses import dataclass
 
 import time
@@ -80,6 +82,7 @@ class Ssc32DriverNode(Node):
         self._states = self.create_publisher(JointState, 'joint_states', QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self._readback = self.create_publisher(JointState, 'joint_states_readback', 10)
+        self._command_msg, self._readback_msg = JointState(), JointState()
         config = from_values(DriverConfig, prm.as_dict())
         self.driver = Ssc32Driver(self.calibration, config, on_command=self._publish_command,
                                   on_readback=self._publish_readback, on_event=self._log_event)
@@ -96,7 +99,10 @@ class Ssc32DriverNode(Node):
         self.create_service(Trigger, '~/enable', self._on_enable)
         self._diag = Diagnostics(self, self._report, period=prm.diagnostics_period)
         self._alive = True
-        self.create_timer(0.1, self._publish_power)
+        # servo_power follows the serial thread's events (connect, link lost, relaxed) and the
+        # services at once; the timer is only a safety net
+        self._power_lock = threading.Lock()
+        self.create_timer(1.0, self._publish_power)
         self.driver.start()
         self._publish_power()
         self.get_logger().info(
@@ -157,27 +163,33 @@ class Ssc32DriverNode(Node):
         return response
 
     def _publish_power(self) -> None:
-        state = self.driver.power_state
-        if state != self._power_sent and self._alive:
-            self._power_pub.publish(String(data=state))
-            self._power_sent = state
-            self.get_logger().info(f'servo power: {state}')
+        """Publish servo_power if it changed (from the executor's and the serial thread)."""
+        with self._power_lock:
+            state = self.driver.power_state
+            if state != self._power_sent and self._alive:
+                self._power_pub.publish(String(data=state))
+                self._power_sent = state
+                self.get_logger().info(f'servo power: {state}')
 
     # ---- driver -> ROS (called from the serial thread; publish is thread-safe)
-    def _joint_state(self, names, angles) -> JointState:
-        msg = JointState()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.name = list(names)
-        msg.position = [float(a) for a in angles]
+    @staticmethod
+    def _fill(msg: JointState, stamp, names, angles) -> JointState:
+        """Refill one of the node's JointState objects (each is used by one thread only); the
+        names are set only when they change."""
+        msg.header.stamp = stamp
+        if len(msg.name) != len(names) or list(msg.name) != list(names):
+            msg.name = list(names)
+        msg.position = array.array('d', angles)
         return msg
 
     def _publish_command(self, names, angles) -> None:
         if self._alive:
-            self._states.publish(self._joint_state(names, angles))
+            self._states.publish(self._fill(self._command_msg, self.get_clock().now().to_msg(), names, angles))
 
     def _publish_readback(self, names, angles) -> None:
         if self._alive:
-            self._readback.publish(self._joint_state(names, angles))
+            self._readback.publish(self._fill(self._readback_msg, self.get_clock().now().to_msg(), names,
+                                              angles))
 
     def _log_event(self, level: str, message: str) -> None:
         # one call site per severity: rclpy refuses a call site that changes its severity
@@ -188,6 +200,7 @@ class Ssc32DriverNode(Node):
             log.warn(message)
         else:
             log.info(message)
+        self._publish_power()                        # a connect, a lost link, a relax: power changed
 
     def _report(self):
         s = self.driver.status()

@@ -17,6 +17,26 @@ from rclpy.signals import SignalHandlerOptions
 PARENT_ENV = 'TIGERBUG_PARENT_PID'
 #: s a node has to finish its shutdown once its supervisor died, before it exits hard
 ORPHAN_GRACE_S = 5.0
+#: A directory: each node profiles its spin thread with cProfile and writes
+#: ``<dir>/<node>.<pid>.prof`` when it stops (bench/nodes.py --profile; read with pstats).
+PROFILE_ENV = 'TIGERBUG_PROFILE'
+
+
+def _profiler():
+    """A running cProfile.Profile if PROFILE_ENV names a directory, else None."""
+    if not os.environ.get(PROFILE_ENV):
+        return None
+    import cProfile
+    prof = cProfile.Profile(time.thread_time)     # CPU time of the spin thread, not wall time
+    prof.enable()
+    return prof
+
+
+def _dump_profile(prof, name: str) -> None:
+    prof.disable()
+    directory = os.environ[PROFILE_ENV]
+    os.makedirs(directory, exist_ok=True)
+    prof.dump_stats(os.path.join(directory, f'{name}.{os.getpid()}.prof'))
 
 
 class _Stop:
@@ -96,6 +116,8 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
     stop = _Stop()      # from here a signal sets a flag: rclpy.init is never interrupted half way
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    name = 'node'
+    prof = _profiler()
     try:
         if stop.event.is_set():         # stopped while starting: nothing to make
             raise KeyboardInterrupt
@@ -104,6 +126,7 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
             node = make_node()
         finally:
             stop.interruptible = False
+        name = getattr(node, 'get_name', lambda: 'node')()
         if events:
             _spin_events(node, stop)
         else:
@@ -129,6 +152,8 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
                     print(f'{getattr(node, "get_name", lambda: "node")()}: shutdown hook failed: {exc}',
                           file=sys.stderr)
             node.destroy_node()
+        if prof is not None:
+            _dump_profile(prof, name)
         rclpy.try_shutdown()
         stop.finished.set()
         stop.exit_soon()
