@@ -9,6 +9,7 @@ from tigerbug.cli.experiment import main
 from tigerbug.experiment import chapter5 as c5
 from tigerbug.experiment import run_walk
 from tigerbug.gait.base import BodyStep, GaitParams
+from tigerbug.gait.free_rules import FreeRules
 
 
 def test_experiment_all_quick_writes_report_json_and_figures(tmp_path, capsys):
@@ -44,22 +45,30 @@ def test_spearman_trend_and_least_recognition():
     th = [dict(max_r=mr, step_mm=st, swing_mm=sw, distance_cm=c) for (mr, st, sw), c in c5.THESIS_TABLE3]
     assert c5.within_block_trend(th)['every_block']          # 5.3.2: "increased in every case"
     p = GaitParams(step_length=0.005)
-    # 60 mm stance stroke at 5 mm (12 cycles) + a swing at the stance pace (12): a 24-cycle period;
-    # legs in mid-air at the start first land (half a swing: 6 cycles); recognised the cycle the
-    # 4th period ends (onset + 4 x 24 - 1, as the detector counts: 33 -> 128 from all stance)
-    assert c5.least_recognition((1, 0, 1, 0, 1, 0), 'apex', p) == 95
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p) == 6 + 95
-    assert c5.least_recognition((1, 0, 1, 0, 0, 0), 'apex', p) == 6 + 95
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'ground', p) == 95
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, per='step') == 6 + 47
-    # with the fastest swing the bounds allow (8 cycles): a 20-cycle period
-    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, fastest=True) == 4 + 79
-    r0 = run_walk('free', p, BodyStep(0.0, 0.005, 0.0), 200, physics='none')
-    assert r0.recognised_cycle == r0.onset + 4 * 24 - 1
-    # no rule of ours beats the bound
-    r = run_walk('free', p, BodyStep(0.0, 0.005, 0.0), 200, physics='none', start=(1, 1, 0, 0, 0, 0),
-                 start_reading='apex')
-    assert r.recognised_cycle >= c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p)
+    # 60 mm stroke at 5 mm (12 cycles) + a swing at the stance pace (12): a 24-cycle period; a first
+    # unit opened by half swings: 6 + 12; legs in mid-air of both tripods land first (cycle 5)
+    assert c5.least_recognition((1, 0, 1, 0, 1, 0), 'apex', p) == 18 + 3 * 24
+    assert c5.least_recognition((1, 0, 1, 0, 1, 0), 'apex', p, first_swing='whole') == 18 + 3 * 24
+    assert c5.least_recognition((1, 0, 1, 0, 0, 0), 'apex', p) == 18 + 3 * 24
+    assert c5.least_recognition((1, 0, 1, 0, 0, 0), 'apex', p, first_swing='whole') == 4 * 24
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p) == 5 + 18 + 3 * 24
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, first_swing='whole') == 5 + 4 * 24 == 101
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'ground', p) == c5.least_recognition((0,) * 6, 'apex', p) == 90
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, per='step') == 5 + 18 + 24
+    # with the fastest swing the bounds allow (8 cycles): a 20-cycle period, a 16-cycle first unit
+    assert c5.least_recognition((1, 1, 0, 0, 0, 0), 'apex', p, fastest=True) == 3 + 16 + 3 * 20
+    with pytest.raises(ValueError):
+        c5.least_recognition((0,) * 6, 'apex', p, first_swing='none')
+    # the default rules (start_in_step) reach the bound; the restrictedness rules alone (whole
+    # swings) never beat theirs
+    alone = GaitParams(step_length=0.005, free_rules=FreeRules(start_in_step=False, follow_landing=False))
+    for start in ((0,) * 6, (1, 1, 0, 0, 0, 0), (1, 0, 1, 0, 0, 0)):
+        r = run_walk('free', p, BodyStep(0.0, 0.005, 0.0), 200, physics='none', start=start,
+                     start_reading='apex')
+        assert r.recognised_cycle == c5.least_recognition(start, 'apex', p)
+        r = run_walk('free', alone, BodyStep(0.0, 0.005, 0.0), 200, physics='none', start=start,
+                     start_reading='apex')
+        assert r.recognised_cycle >= c5.least_recognition(start, 'apex', alone, first_swing='whole')
 
 
 def test_turn_step_keeps_the_feet_within_the_cap_and_the_radius():

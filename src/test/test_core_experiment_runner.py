@@ -2,6 +2,7 @@
 what it claims (distance from the body, recognition under both readings of a repetition)."""
 import math
 import pickle
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -47,10 +48,18 @@ def test_free_gait_recognition_both_readings():
     assert r.pattern == 'tripod' and r.period_cycles == 24
     # the 4th whole period completes 2 periods after the 4th tripod step (the 2nd period)
     assert r.recognised_cycle - r.recognised_step_cycle == 2 * r.period_cycles
-    # (the onset is the first lift; the unit may open with the one all-stance cycle before it)
-    assert abs(r.onset + 4 * r.period_cycles - r.recognised_cycle) <= 1
+    # start_in_step: from the first lift (onset 0), a half step (6 cycles) and a whole swing, then
+    # three periods of 24
+    assert r.onset == 0 and r.recognised_cycle == 6 + 12 + 3 * 24
     # no body: the distance is exactly what the gait moved the body
     assert r.distance == pytest.approx(r.fed)
+    # the restrictedness rules alone: every period is a whole one (the onset is the first lift;
+    # the unit may open with the one all-stance cycle before it)
+    alone = replace(P, free_rules=replace(P.free_rules, start_in_step=False, follow_landing=False))
+    r = run_walk('free', alone, BodyStep(0.0, 0.005, 0.0), cycles=300, physics='none')
+    assert r.pattern == 'tripod' and r.period_cycles == 24 and r.onset > 0
+    assert r.recognised_cycle - r.recognised_step_cycle == 2 * r.period_cycles
+    assert abs(r.onset + 4 * r.period_cycles - r.recognised_cycle) <= 1
 
 
 def test_bad_arguments_are_refused():

@@ -1,6 +1,7 @@
 """The rules of the restrictedness free gait (thesis 4.4.3, 4.5.1-4.5.4, 5.3.1, Eq. 14), one by one,
 and the invariant behind them all: two neighbours are never in swing together."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,6 +20,13 @@ from tigerbug.workspace import home_feet
 HOME = home_feet()
 GROUND = HOME[0, 2]
 FWD = BodyStep(0.005, 0.0, 0.0)
+#: the restrictedness rules alone: a walk from standing not begun in step and no lift as a
+#: neighbour lands (those two rules: test_core_free_gait_switches)
+R_ONLY = FreeRules(start_in_step=False, follow_landing=False)
+
+
+def rules(**kw) -> FreeRules:
+    return replace(R_ONLY, **kw)
 
 
 def start(swing_legs=(), params=None, **kw):
@@ -30,6 +38,7 @@ def start(swing_legs=(), params=None, **kw):
         modes[k - 1] = SWING
         feet[k - 1, 2] += p.foot_height
     prog = [0.5 if m else 0.0 for m in modes]
+    kw.setdefault('rules', R_ONLY)
     return FreeGait(feet, modes, p, swing_progress=prog, **kw)
 
 
@@ -75,7 +84,7 @@ def test_a_leg_lifts_only_near_the_maximum_and_while_rising():
     ahead = HOME.copy()
     ahead[3, 0] += 0.045                           # the same leg 45 mm ahead
     for feet, walk, lifts in ((behind, FWD, True), (ahead, FWD, False)):
-        g = FreeGait(feet, np.zeros(6, dtype=np.uint8), p, rules=FreeRules(near_band=0.15))
+        g = FreeGait(feet, np.zeros(6, dtype=np.uint8), p, rules=rules(near_band=0.15))
         r0 = g.restrictedness_values[3]
         assert r0 >= p.max_restrictedness - 0.15
         g.step(walk)                               # first move: sets the trend
@@ -96,7 +105,7 @@ def test_over_the_maximum_a_stance_leg_does_not_move():
     feet[0, 0] -= 0.07                             # leg 1 far back: R 0.82
     modes = np.array([0, 1, 0, 0, 0, 1], dtype=np.uint8)   # its neighbours in the air
     feet[[1, 5], 2] += p.foot_height
-    g = FreeGait(feet, modes, p, swing_progress=[0, 0.5, 0, 0, 0, 0.5])
+    g = FreeGait(feet, modes, p, swing_progress=[0, 0.5, 0, 0, 0, 0.5], rules=R_ONLY)
     assert g.restrictedness_values[0] > p.max_restrictedness
     held = feet[0].copy()
     lifted_at = None
@@ -118,7 +127,7 @@ def test_hold_body_waits_instead_of_dragging():
     feet[0, 0] -= 0.07
     modes = np.array([0, 1, 0, 0, 0, 1], dtype=np.uint8)
     feet[[1, 5], 2] += p.foot_height
-    g = FreeGait(feet, modes, p, swing_progress=[0, 0.5, 0, 0, 0, 0.5], hold='body')
+    g = FreeGait(feet, modes, p, swing_progress=[0, 0.5, 0, 0, 0, 0.5], hold='body', rules=R_ONLY)
     out = g.step(FWD)
     np.testing.assert_allclose(out.feet[[0, 2, 3, 4]], feet[[0, 2, 3, 4]])   # no stance foot moved
     assert g.body_moved.is_zero() and not g.dragged.any()
@@ -175,7 +184,7 @@ def test_least_recently_used_leg_is_checked_first():
     """4.5.4: of two neighbours equally ready, the one that swung longer ago goes; a leg that
     switches goes to the back of the FIFO."""
     for order, first in (([0, 1, 2, 3, 4, 5], 0), ([1, 0, 2, 3, 4, 5], 1)):
-        g = start(lru_order=order, rules=FreeRules(yield_to_restricted=False, stagger=False))
+        g = start(lru_order=order, rules=rules(yield_to_restricted=False, stagger=False))
         while not g.modes.any():
             g.step(BodyStep(0.0, 0.0, 0.02))       # turning in place: all six legs alike
         swung = np.flatnonzero(g.modes).tolist()
@@ -190,7 +199,7 @@ def test_a_more_restricted_neighbour_goes_first():
     feet = HOME.copy()
     feet[3, 0] -= 0.04                     # leg 4 behind: R 0.72
     feet[4, 0] -= 0.04                     # leg 5 (checked later) behind as well
-    g = FreeGait(feet, np.zeros(6, dtype=np.uint8), p, rules=FreeRules(stagger=False))
+    g = FreeGait(feet, np.zeros(6, dtype=np.uint8), p, rules=rules(stagger=False))
     r = g.restrictedness_values
     g.step(FWD)
     out = g.step(FWD)

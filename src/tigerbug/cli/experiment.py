@@ -198,18 +198,20 @@ def _table4_md(t: dict) -> list[str]:
           '(both tripods swing; 24 cycles here) is the primary reading, as one tripod step (12) the '
           'other. Each cell: min / median / max over the starts of the row (a start that did not reach '
           "the tripod counts as never: '-'). 'least possible': the least recognition any rule deciding "
-          'when legs lift could reach from each start with the gait\'s swing timing (in brackets: with '
-          'the fastest swing the swing-time bounds allow), median of the row '
-          '(tigerbug.experiment.chapter5.least_recognition).', '']
+          'when legs lift could reach from each start, median of the row, in the model of '
+          'tigerbug.experiment.chapter5.least_recognition (no two neighbours in the air, swings at the '
+          "gait's pace, the feet within the steady stroke): with a half first step from mid-stroke "
+          "(what start_in_step does), in brackets with whole swings only (the thesis' swing) and with the "
+          'fastest swing the swing-time bounds allow.', '']
     for v in t['runs'].values():
         md += [f"### rules {v['rules']}, legs starting in swing: {v['start_reading']}", '',
                '| swing legs | starts | thesis | tripod | recognised, whole period | median < thesis? | '
-               'least possible | recognised, one step | least possible | tripod begins |',
+               'least possible (whole swings; fastest) | recognised, one step | least possible | tripod begins |',
                '|---|---|---|---|---|---|---|---|---|---|']
         for r in v['rows']:
             md.append(f"| {r['swing']} | {r['starts']} | {r['thesis_cycles']} | {r['tripod']}/{r['starts']} | "
                       f"{_mmm(r['period'])} | {'yes' if r['faster'] else 'NO'} | {_f(r['bound_period']['median'], 'g')} "
-                      f"({_f(r['bound_fastest']['median'], 'g')}) | "
+                      f"({_f(r['bound_whole']['median'], 'g')}; {_f(r['bound_fastest']['median'], 'g')}) | "
                       f"{_mmm(r['step'])} | {_f(r['bound_step']['median'], 'g')} | {_mmm(r['onset'])} |")
         md.append('')
     if t.get('body_check'):

@@ -50,8 +50,10 @@ THESIS_TABLE4 = {0: (138.5, 367), 1: (78.0, 213), 2: (46.0, 115), 3: (64.0, 177)
 #: strides of 15 mm": pi/15 rad of yaw per 15 mm stride, i.e. radii of 71.6 and 57.3 mm.
 THESIS_TURNS = {'Figure 19': 0.015 / (math.pi / 15), 'Figure 20': 0.015 / (math.pi / 12)}
 RULE_SETS = {'default': FreeRules(), 'thesis': FreeRules.thesis()}
-#: Table 4 also runs these variants of the default rules (switches off by default, measured).
-TABLE4_VARIANTS = {'default+follow_landing': replace(FreeRules(), follow_landing=True)}
+#: Table 4 also runs the default rules without the rules that make the start fast (each one's share).
+TABLE4_VARIANTS = {'default-start_in_step': replace(FreeRules(), start_in_step=False),
+                   'default-start_in_step-follow_landing': replace(FreeRules(), start_in_step=False,
+                                                                   follow_landing=False)}
 TABLE4_STEP = 0.005             # m: 5 mm differential leg motion, 60 mm swing (the defaults)
 CYCLES3 = 250
 CYCLES4 = 400
@@ -162,6 +164,8 @@ def table4(rules: dict[str, FreeRules] | None = None, start_readings: Sequence[s
                                 step=w.recognised_step_cycle if tri else None,
                                 period_cycles=w.period_cycles,
                                 bound_period=least_recognition(b, reading, p, repeats, 'period'),
+                                bound_whole=least_recognition(b, reading, p, repeats, 'period',
+                                                              first_swing='whole'),
                                 bound_step=least_recognition(b, reading, p, repeats, 'step'),
                                 bound_fastest=least_recognition(b, reading, p, repeats, 'period', True)))
             out['runs'][f'{rname}/{reading}'] = dict(rules=rname, start_reading=reading, starts=per,
@@ -195,34 +199,48 @@ def _rows(per: list[dict], cycles: int) -> list[dict]:
                          onset=_stat([x['onset'] for x in sel], cycles), period=period,
                          step=_stat([x['step'] for x in sel], cycles),
                          bound_period=_stat([x['bound_period'] for x in sel], cycles),
+                         bound_whole=_stat([x['bound_whole'] for x in sel], cycles),
                          bound_step=_stat([x['bound_step'] for x in sel], cycles),
                          bound_fastest=_stat([x['bound_fastest'] for x in sel], cycles),
                          faster=period['median'] is not None and period['median'] < c))
     return rows
 
 
-def least_recognition(start: Sequence[int], reading: str, params: GaitParams, repeats: int = 4,
-                      per: str = 'period', fastest: bool = False) -> int:
-    """The least cycle at which ANY rule deciding when legs lift could have the tripod recognised
-    from ``start``, under the free gait's constraints (4.2.2, 4.5.3): no two neighbours in the air
-    once the start's pairs are down, a swing covers ``swing_distance`` in ``swing`` cycles (the
-    gait's own timing: swing_distance / (swing_pace x step_length) within the swing-time bounds;
-    ``fastest``: min_swing_cycles, any swing speed the bounds allow), and a steady tripod's stance
-    stroke is as long as its swing (the feet stay in their workspace), swing_distance / step_length
-    cycles.
+FIRST_SWINGS = ('half', 'whole')
 
-    * onset: 0 if no leg starts in the air, or the legs that do are exactly one tripod (in step,
-      they are the pattern's first state), or they are on the ground (``reading='ground'``: a leg
-      in swing mode still on the ground may be set down and a tripod lifted at once). Else
-      (``apex``) the legs in the air land after half a swing, and no leg of either tripod can lift
-      before: each leg's neighbours are all of the other tripod, and a leg lifts only with both
-      neighbours down (4.4.3) -- the tripod begins the cycle after they land.
-    * period: one stance stroke plus one swing (the other tripod swings within the stance); one
-      tripod step is half of it, rounded up.
-    * recognised: the cycle the ``repeats``-th period (``per='period'``) or step (``'step'``)
-      ends, as ``ConvergenceDetector`` counts it: onset + repeats units - 1.
+
+def least_recognition(start: Sequence[int], reading: str, params: GaitParams, repeats: int = 4,
+                      per: str = 'period', fastest: bool = False, first_swing: str = 'half') -> int:
+    """The least cycle at which any rule deciding when legs lift could have the tripod recognised
+    from ``start`` (``ConvergenceDetector``'s count), in this model of the free gait (4.2.2, 4.5.3):
+
+    * no two neighbours are ever in the air (the start's pairs excepted until they land);
+    * a swing moves the foot at the gait's swing pace: ``swing`` cycles for swing_distance (the
+      stance pace times ``swing_pace``, within the swing-time bounds; ``fastest``:
+      min_swing_cycles, the fastest the bounds allow); the body walks step_length every cycle;
+    * a foot stays within half a swing of home along the walk (the steady tripod's stroke is as
+      long as its swing: ``stroke`` = swing_distance / step_length cycles), so every swing after a
+      leg's first is a whole one, from the back of the stroke to the front;
+    * a leg's first swing (from home, mid-stroke) is half a swing (``first_swing='half'``, what
+      ``start_in_step`` does) or a whole one (``'whole'``: rules that only choose when legs lift,
+      every swing swing_distance as the thesis swings); a leg in the air at the apex
+      (``reading='apex'``) is half-way through its swing, above home.
+
+    So the tripod's period is ``P = stroke + swing`` and its first one ``U1 = h + stroke`` when it
+    opens with half swings (h = half a swing's cycles), ``P`` otherwise. The first unit opens
+    (``t0``) at cycle 0 when no leg starts in the air or those that do are all of one tripod
+    (that tripod's legs on the ground join them with half swings; with whole swings only when they
+    are the whole tripod); when they span both tripods no state before their landing (cycle h - 1:
+    they land together) is part of a tripod, so the unit opens then, with all legs down.
+    ``reading='ground'``: a leg in swing mode still on the ground may be set down at once (as no
+    leg in the air). Recognised: ``t0 + U1 + (n - 1) P``, n = ``repeats`` whole periods
+    (``per='period'``) or repeats / 2 (``'step'``: the repeats-th tripod step).
     """
+    if first_swing not in FIRST_SWINGS:
+        raise ValueError(f'first_swing must be one of {FIRST_SWINGS}, got {first_swing!r}')
     air = frozenset(k for k, b in enumerate(start) if b)
+    if reading == 'ground':
+        air = frozenset()
     tripods = (frozenset({0, 2, 4}), frozenset({1, 3, 5}))
     stroke = int(math.ceil(params.swing_distance / params.step_length - 1e-9))
     pace = params.free_rules.swing_pace
@@ -230,10 +248,20 @@ def least_recognition(start: Sequence[int], reading: str, params: GaitParams, re
         min(max(params.swing_distance / (pace * params.step_length), params.min_swing_cycles),
             params.max_swing_cycles)
     swing_cycles = int(math.ceil(swing - 1e-9))
-    onset = 0 if (not air or reading == 'ground' or air in tripods) else int(math.ceil(0.5 * swing - 1e-9))
+    half = int(math.ceil(0.5 * swing - 1e-9))
     period = stroke + swing_cycles
-    unit = period if per == 'period' else (period + 1) // 2
-    return onset + repeats * unit - 1
+    short = half + stroke                              # a first unit opened by half swings
+    if not air or any(air <= t for t in tripods):
+        t0 = 0
+        if first_swing == 'half' or air in tripods:
+            first = short
+        else:
+            first = period
+    else:
+        t0 = half - 1
+        first = short if first_swing == 'half' else period
+    n = repeats if per == 'period' else repeats // 2
+    return t0 + first + (n - 1) * period
 
 
 def body_check(rules: FreeRules, physics: Sequence[str], reading: str = 'apex',
@@ -348,5 +376,5 @@ def priority(priorities: Sequence[str] = ('lru', 'fixed', 'adaptive'), physics: 
 
 
 __all__ = ['CYCLES3', 'CYCLES4', 'POSTURES', 'RULE_SETS', 'TABLE4_VARIANTS', 'THESIS_TABLE3', 'THESIS_TABLE4', 'THESIS_TURNS',
-           'TURN_RADII', 'body_check', 'walked_radius', 'least_recognition', 'loss_sensitivity', 'priority',
+           'TURN_RADII', 'FIRST_SWINGS', 'body_check', 'walked_radius', 'least_recognition', 'loss_sensitivity', 'priority',
            'spearman', 'starts_with', 'table3', 'table4', 'turn_step', 'walks', 'within_block_trend']

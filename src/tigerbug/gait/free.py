@@ -42,8 +42,22 @@ One ``FreeGait.step`` is one algorithm cycle:
 Rules beyond the thesis are switches of ``FreeRules`` (``GaitParams.free_rules``, or ``rules=``
 for one gait): ``near_band``, ``priority`` (lru | fixed | adaptive), ``yield_to_restricted``,
 ``stagger``, ``move_while_relieved`` (keep moving while R falls), ``landing_clamp`` (the landing
-point within ``reach``) and ``wait_unsupported`` (the body waits while two neighbours are in the
-air); ``FreeRules.thesis()`` turns them all to the thesis' literal reading (tigerbug.gait.free_rules).
+point within ``reach``), ``wait_unsupported`` (the body waits while two neighbours are in the
+air), ``follow_landing`` (a leg also lifts the cycle after a neighbour landed: each leg in
+anti-phase with its neighbours, which is the tripod) and ``start_in_step`` (below);
+``FreeRules.thesis()`` turns them all to the thesis' literal reading (tigerbug.gait.free_rules).
+
+Start in step (``start_in_step``). From standing every foot is at home, the middle of its stroke,
+and the restrictedness rules alone need tens of cycles to bring the legs into the tripod's phase
+(Table 4). With the rule, a walk from standing begins as a tripod that is already in step: a
+swing not yet begun (its foot on the ground) is set down; the legs in the air, if they span both
+tripods, land first (nothing lifts meanwhile, and the body waits while neighbours are in the
+air); then one tripod -- the one the start's swings belong to, else the more restricted --
+takes a half step (half swing_distance, half as high, at the same pace: from mid-stroke to the
+front of its stroke) while the legs of it already in the air finish theirs, and the other tripod
+lifts, for a whole swing, the cycle after it has landed. From then on the other rules decide
+(with ``follow_landing`` the tripod goes on in step). It never lifts a leg next to one in the
+air.
 
 Omnidirectional: the stance motion is the ``BodyStep`` (x, y, yaw and any mix), restrictedness
 sees joint angles and foot distances whatever the direction, and the swing aims along each foot's
@@ -53,12 +67,12 @@ own direction of travel. Convergence (5.4.1): a ``ConvergenceDetector`` watches 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
 import numpy as np
 
-from ..convergence import ConvergenceDetector
+from ..convergence import TRIPOD_GROUPS, ConvergenceDetector
 from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness
@@ -93,6 +107,11 @@ class FreeState(LegsState):
     lru: tuple[int, ...]        # legs, least recently swung first (4.5.4)
     dragged: np.ndarray         # (6,) stance feet left behind while the body moved
     result: object              # RestrictednessResult of ``feet``
+    # ``start_in_step``: 0 standing (a walk not begun), 1 the front tripod completes its half
+    # swing, 2 the rear tripod lifts, 3 begun (the rules alone decide)
+    start_stage: int = 0
+    start_front: int = 0        # index into TRIPOD_GROUPS of the front tripod
+    span: np.ndarray = field(default_factory=lambda: np.ones(LEG_COUNT))  # (6,) swing length / swing_distance
 
 
 class FreeGait(GaitBase[FreeState]):
@@ -254,17 +273,20 @@ class FreeGait(GaitBase[FreeState]):
         if moving.any():
             s.direction[moving, :2] = -aim[moving, :2] / speed[moving, None]
             s.share = speed / fastest_foot
+        starting = self.rules.start_in_step and self._start_in_step(s, old_r)
         if s.lift_unknown.any():            # a swing taken over began ``progress`` behind the foot
             k = s.lift_unknown
-            back = s.progress[k] * p.swing_distance * s.share[k]
+            back = s.progress[k] * p.swing_distance * s.share[k] * s.span[k]
             s.lift[k, :2] = feet[k, :2] - s.direction[k, :2] * back[:, None]
             s.lift_unknown = k & ~moving
 
-        # 1. stance -> swing, in the order of ``rules.priority`` (4.4.3, 4.5.1, 4.5.4, 6.3.4).
         rules = self.rules
+        # 1. stance -> swing, in the order of ``rules.priority`` (4.4.3, 4.5.1, 4.5.4, 6.3.4).
         stance = modes == STANCE
         wants = stance & (old_r >= p.max_restrictedness - rules.near_band) & (s.rising | s.blocked)
-        if rules.follow_landing:
+        if starting:
+            wants[:] = False
+        if rules.follow_landing and not starting:
             # a leg lifts as its neighbours come down: one of them has just landed, it has not
             landed_next = s.just_landed[ANTERIOR] | s.just_landed[POSTERIOR]
             wants = wants | (stance & landed_next & ~s.just_landed & (old_r >= rules.follow_floor))
@@ -323,7 +345,7 @@ class FreeGait(GaitBase[FreeState]):
             du = min(max(rules.swing_pace * fastest_foot, slowest), fastest) / d
             prog = s.progress
             left = 1.0 - prog
-            advance = np.minimum(du, left)
+            advance = np.minimum(du / s.span, left)     # a shorter swing (span < 1) at the same pace
             frac = np.clip(advance / np.maximum(left, _TINY), 0.0, 1.0)
             target = self._landing(s, posture, rules.landing_clamp)
             step_xy = (target[:, :2] - feet[:, :2]) * frac[:, None]
@@ -336,13 +358,15 @@ class FreeGait(GaitBase[FreeState]):
                 step_xy[over] *= (cap / n[over])[:, None]
             xy = feet[:, :2] + step_xy
             prog_new = prog + advance
-            height = swing_height(prog_new * d, d, p.foot_height)                   # Eq. 14
+            # Eq. 14 over the swing's own length; a shorter swing lifts proportionally less high
+            height = swing_height(prog_new * d, d, p.foot_height * s.span)
             sw3 = swinging[:, None]
             motion[:, :2] = np.where(sw3, xy - feet[:, :2], motion[:, :2])
             new[:, :2] = np.where(sw3, xy, new[:, :2])
             new[:, 2] = np.where(swinging, self.ground_z + height, self.ground_z)
             landed = swinging & (prog_new >= 1.0 - 1e-12)
             s.progress = np.where(swinging & ~landed, prog_new, 0.0)
+            s.span[landed] = 1.0
             if landed.any():                              # back on the ground: stance (4.4.3)
                 new[landed, 2] = self.ground_z
                 modes[landed] = STANCE
@@ -371,6 +395,60 @@ class FreeGait(GaitBase[FreeState]):
         s.result = result
         return s
 
+    def _start_in_step(self, s: FreeState, r: np.ndarray) -> bool:
+        """``start_in_step`` (in place): a walk from standing begins in the tripod's phase. Returns
+        whether the start still decides the lifts (the other lift rules wait)."""
+        modes = s.modes
+        air = modes == SWING
+        if not s.walking:
+            if not air.any():
+                s.start_stage = 0
+            return False
+        if s.start_stage == 0:
+            # a swing not begun (its foot still on the ground) is set down: the leg is in stance
+            unbegun = air & (s.progress <= 0.0) & (s.feet[:, 2] <= self.ground_z + _TINY)
+            if unbegun.any():
+                modes[unbegun] = STANCE
+                air = modes == SWING
+            inside = [t for t in TRIPOD_GROUPS if all(k in t for k in np.flatnonzero(air))]
+            if not air.any():
+                s.start_stage = 2
+                s.start_front = int(np.argmax([sum(r[k] for k in t) for t in TRIPOD_GROUPS]))
+                self._lift(s, sorted(TRIPOD_GROUPS[s.start_front]), 0.5)
+            elif inside:
+                s.start_stage = 2
+                s.start_front = TRIPOD_GROUPS.index(inside[0])
+                self._lift(s, [k for k in sorted(inside[0]) if not air[k]], 0.5)
+            else:
+                s.start_stage = 1
+            return True
+        if s.start_stage == 1:                  # the start's swings land first
+            if not air.any():
+                s.start_stage = 2
+                s.start_front = int(np.argmax([sum(r[k] for k in t) for t in TRIPOD_GROUPS]))
+                self._lift(s, sorted(TRIPOD_GROUPS[s.start_front]), 0.5)
+            return True
+        if s.start_stage == 2:                  # the front tripod's half swing; then the rear lifts
+            if not air.any():
+                self._lift(s, sorted(TRIPOD_GROUPS[1 - s.start_front]), 1.0)
+                s.start_stage = 3
+            return True
+        return False
+
+    def _lift(self, s: FreeState, legs, span: float) -> None:
+        """Legs lift (in place): a swing of ``span`` x swing_distance from where they stand."""
+        legs = list(legs)
+        s.modes[legs] = SWING
+        s.progress[legs] = 0.0
+        s.span[legs] = span
+        s.lift[legs, :2] = s.feet[legs, :2]
+        s.lift[legs, 2] = self.ground_z
+        s.lift_unknown[legs] = False
+        s.rising[legs] = False
+        s.falling[legs] = False
+        s.just_landed[legs] = False
+        s.lru = tuple(k for k in s.lru if k not in legs) + tuple(legs)
+
     @staticmethod
     def _check_order(s: FreeState, r: list, priority: str) -> Sequence[int]:
         """Legs in the order they are checked for a swing: least recently swung first (4.5.4),
@@ -386,7 +464,7 @@ class FreeGait(GaitBase[FreeState]):
         """Touch-down point of each leg's swing: ``swing_distance`` (times the foot's share of the
         fastest foot's speed) from its lift point along its direction of travel (4.5.3), pulled
         back to within ``reach`` of home (``clamp``, the landing clamp rule)."""
-        target = s.lift + s.direction * (self.params.swing_distance * s.share)[:, None]
+        target = s.lift + s.direction * (self.params.swing_distance * s.share * s.span)[:, None]
         if not clamp:
             target[:, 2] = self.ground_z
             return target

@@ -14,8 +14,8 @@ Where the thesis is ambiguous, the preset takes this reading (docs/free_gait.md 
   checked leg appended to the bottom, switched or not) would give the same order after every
   pass of six, i.e. a fixed priority, which is what 5.3.1 says the LRU replaced ("certain legs
   always being checked first"); so the preset keeps the name's and the stated aim's reading;
-* yielding, stagger, moving while R falls, the landing clamp, waiting while unsupported: not in
-  the thesis, off.
+* yielding, stagger, moving while R falls, the landing clamp, waiting while unsupported, lifting
+  as a neighbour lands, the start in step: not in the thesis, off.
 """
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ class FreeRules:
         1.0, 'a swing foot travels this many times as fast as the stance feet (within the swing-time '
         'bounds); thesis: 1 (the swing advances by the stance motion, 4.5.3)', 1.0, min=1.0, max=4.0)
     follow_landing: bool = _rule(
-        False, 'a stance leg also wants to swing in the cycle after a neighbour landed (its R at '
+        True, 'a stance leg also wants to swing in the cycle after a neighbour landed (its R at '
         'least follow_floor), so legs lift as their neighbours come down', False)
     follow_floor: float = _rule(
         0.0, 'least R at which follow_landing lifts a leg', 0.0, min=0.0, max=5.0)
@@ -63,6 +63,11 @@ class FreeRules:
     wait_unsupported: bool = _rule(
         True, 'the body does not move while two neighbours are in the air (only a starting state '
         'can be like that)', False)
+    start_in_step: bool = _rule(
+        True, 'a walk from standing begins in the tripod\'s phase: once the start\'s swings are down '
+        '(those of one tripod carry on), one tripod takes a half step (half swing_distance, from mid-stroke '
+        'to the front of its stroke) and the other lifts as it lands; then the other rules decide',
+        False)
 
     def __post_init__(self):
         if self.priority not in PRIORITIES:
