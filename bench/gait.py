@@ -94,6 +94,65 @@ def core(n: int) -> None:
           f'inverse_kinematics (18 joints) median {np.median(it) * 1e6:.0f} us')
 
 
+#: The same cycles as core(), run in a child process on the tigerbug of a given source tree:
+#: prints one line per case, the per-cycle times in us separated by spaces.
+_CASES_CODE = """
+import sys, time
+from tigerbug.body import BodyPose
+from tigerbug.controller import Controller, ControllerConfig
+n = int(sys.argv[1])
+for gait, cmd, pose in [('tripod', (0.1, 0.0, 0.2), None), ('ripple', (0.06, 0.02, 0.1), None),
+                        ('wave', (0.03, 0.0, 0.1), None),
+                        ('tripod', (0.1, 0.0, 0.2), BodyPose(0.01, 0.0, 0.01, 0.08, -0.05, 0.1))]:
+    c = Controller(ControllerConfig(gait=gait, stand_time=0.2))
+    t = 0.0
+    c.request_stand()
+    if pose is not None:
+        c.set_body_pose(pose)
+    for _ in range(200):
+        c.set_cmd_vel(*cmd, t)
+        c.tick(t)
+        t += 0.02
+    out = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        c.set_cmd_vel(*cmd, t)
+        c.tick(t)
+        out.append(time.perf_counter() - t0)
+        t += 0.02
+    print(' '.join(f'{x * 1e6:.1f}' for x in out))
+"""
+
+
+def against(rev: str, rounds: int, n: int) -> None:
+    """The controller cycle of revision ``rev`` and of this tree timed alternately (``rounds``
+    child processes each, ``n`` cycles per case each), so that both see the same load: the
+    medians, their ratio, and the ratio applied to the quiet-machine figures before issue 16."""
+    import subprocess
+    import tempfile
+    root = Path(__file__).resolve().parents[1]
+    old = tempfile.mkdtemp(prefix='tb-bench-gait-')
+    archive = subprocess.run(['git', '-C', str(root), 'archive', rev, 'src/tigerbug'], capture_output=True,
+                             check=True).stdout
+    subprocess.run(['tar', '-x', '-C', old], input=archive, check=True)
+    cases = list(BEFORE_US)
+    times: dict[str, list[list[float]]] = {'old': [[] for _ in cases], 'new': [[] for _ in cases]}
+    for _ in range(rounds):
+        for which, tree in (('old', Path(old) / 'src'), ('new', root / 'src')):
+            env = {**os.environ, 'PYTHONPATH': str(tree)}
+            res = subprocess.run([sys.executable, '-c', _CASES_CODE, str(n)], env=env, capture_output=True,
+                                 text=True, check=True)
+            for k, line in enumerate(res.stdout.split('\n')[:len(cases)]):
+                times[which][k] += [float(v) for v in line.split()]
+    print(f'Controller cycle, {rev} against this tree, timed alternately ({rounds} x {n} cycles per case '
+          f'each; load average {os.getloadavg()[0]:.2f}):')
+    for k, case in enumerate(cases):
+        mo, mn = float(np.median(times['old'][k])), float(np.median(times['new'][k]))
+        print(f'  {case:18s} {rev}: median {mo:6.0f} us   now: {mn:6.0f} us   ratio {mn / mo:.2f}  '
+              f'-> on the quiet machine about {BEFORE_US[case] * mn / mo:.0f} us (before issue 16: '
+              f'{BEFORE_US[case]} us quiet; target 200 us)')
+
+
 def baseline(seconds: float, priority: int = 0) -> None:
     """The machine's own timing noise: a bare Python loop sleeping to 50 Hz deadlines."""
     import subprocess
@@ -195,8 +254,14 @@ def main() -> None:
     ap.add_argument('--core-only', action='store_true')
     ap.add_argument('--priority', type=int, default=50,
                     help='also measure the node with realtime_priority:=N (0: skip)')
+    ap.add_argument('--against', metavar='REV', help='time the controller cycle of git revision REV '
+                    'and of this tree alternately (e.g. 8488ea7^, the code before issue 16) and exit')
+    ap.add_argument('--rounds', type=int, default=4, help='--against: child processes per tree')
     args = ap.parse_args()
     print(f'load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} on {os.cpu_count()} CPUs')
+    if args.against:
+        against(args.against, args.rounds, max(200, args.cycles // args.rounds))
+        return
     core(args.cycles)
     if not args.core_only:
         node(args.seconds)
