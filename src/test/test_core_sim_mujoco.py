@@ -103,6 +103,26 @@ def test_same_inputs_give_the_same_trajectory_bit_for_bit():
     assert np.array_equal(a, again)                      # reset restarts the same run
 
 
+
+def test_a_restored_snapshot_continues_bit_for_bit_and_belongs_to_its_body():
+    rng = np.random.default_rng(4)
+    seq = [STAND + rng.normal(0, 0.05, 18) for _ in range(40)]
+    seq[5] = np.where(np.arange(18) < 3, math.nan, seq[5])     # a relaxed leg before the snapshot
+
+    def trace(body, qs, dt=DT):
+        return np.array([np.concatenate([s.position, s.rotation.reshape(-1), s.forces, s.joint_angles,
+                                         s.slip_total, [s.margin, s.falls]])
+                         for s in (body.step(q, dt) for q in qs)])
+    body = make_body('mujoco', terrain='rubble', seed=5)
+    trace(body, [STAND] * 10 + seq[:10])
+    snap = body.snapshot()
+    after = trace(body, seq[10:], dt=0.05)          # 25 physics steps per cycle, in watched chunks
+    trace(body, seq[::-1])                          # somewhere else entirely
+    body.restore(snap)
+    assert np.array_equal(trace(body, seq[10:], dt=0.05), after)
+    with pytest.raises(PhysicsError, match='not taken of this body'):
+        make_body('mujoco', terrain='rubble', seed=5).restore(snap)
+
 def test_bad_parameters_and_instability_are_clear_errors():
     for bad, word in ((dict(friction=-1.0), 'friction'), (dict(timestep=0.05), 'timestep'),
                       (dict(servo_kp=float('nan')), 'servo_kp'), (dict(com=(0, 0)), 'com'),
