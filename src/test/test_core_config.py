@@ -17,11 +17,21 @@ def test_parameter_fields_describe_themselves_and_round_trip():
         specs = [parameter_spec(f) for f in parameter_fields(cls)]
         assert specs, cls
         for name, default, spec in specs:
-            assert spec['description'] and isinstance(default, (float, bool)), name
+            assert spec['description'] and isinstance(default, (float, bool, int, str)), name
             if isinstance(default, bool):           # a switch: no range
                 continue
+            if isinstance(default, str):            # a choice
+                assert spec['choices'] and default in spec['choices'], name
+                continue
             assert spec['min'] is not None and spec['max'] is not None and spec['min'] <= default <= spec['max'], name
-        values = {name: (not default) if isinstance(default, bool) else default * 1.01 for name, default, _ in specs}
+
+        def other(default, spec):
+            if isinstance(default, bool):
+                return not default
+            if isinstance(default, str):
+                return next(c for c in spec['choices'] if c != default)
+            return default + 1 if isinstance(default, int) else default * 1.01
+        values = {name: other(default, spec) for name, default, spec in specs}
         built = from_values(cls, values)
         assert all(getattr(built, n) == v for n, v in values.items())
         others = {f.name for f in fields(cls)} - set(values)

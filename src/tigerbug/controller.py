@@ -61,7 +61,7 @@ from .control import (STATES, Attempt, HomingPlan, JointSpeedLimit, StateMachine
 from .control.homing import off_home
 from .gait import gait_names, make_gait
 from .gait.base import SWING, BodyStep, Gait, GaitParams, stability_margin
-from .kinematics import foot_positions, inverse_kinematics
+from .kinematics import IK_METHODS, foot_positions, inverse_kinematics, walk_ik
 from .posture import GroundFollower, Reach
 from .model import LEG_COUNT, TIGERBUG, RobotModel
 from .restrictedness import LegReadings, Restrictedness
@@ -102,6 +102,14 @@ class ControllerConfig:
     # RS-1270 at 7.4 V (2.2.2); never exceeded
     max_joint_speed: float = parameter(math.radians(545.5), 'rad/s: no joint target moves faster (RS-1270: 9.52)',
                                        min=0.5, max=50.0)
+    # the walk's IK (tigerbug.kinematics.walk_ik, the walk runner's too); rising, sitting and
+    # homing always use the closed form
+    ik: str = parameter('closed', "walking IK: closed (closed form, exact) | differential (the thesis' "
+                        'Eq. 8 from the angles last commanded, 3.2.4; its error accumulates, 3.3)',
+                        choices=IK_METHODS)
+    rehome_every: int = parameter(0, 'ik differential: the angles are re-homed from the closed form every '
+                                  'this many gait cycles (3.3; 0: never, a singular Jacobian still does)',
+                                  min=0, max=1000000)
     gait_params: GaitParams = field(default_factory=GaitParams)
 
     def effective_gait_params(self) -> GaitParams:
@@ -116,6 +124,10 @@ def validate_config(cfg: ControllerConfig, model: RobotModel = TIGERBUG) -> str 
     p = cfg.gait_params
     if cfg.gait not in gait_names():
         return f"unknown gait {cfg.gait!r}; known: {', '.join(gait_names())}"
+    if cfg.ik not in IK_METHODS:
+        return f"unknown ik {cfg.ik!r}; known: {', '.join(IK_METHODS)}"
+    if isinstance(cfg.rehome_every, bool) or not isinstance(cfg.rehome_every, int) or cfg.rehome_every < 0:
+        return f'rehome_every must be an integer >= 0, got {cfg.rehome_every!r}'
     if cfg.min_swing_time >= cfg.max_swing_time:
         return (f'min_swing_time {cfg.min_swing_time} s must be below max_swing_time '
                 f'{cfg.max_swing_time} s')
@@ -436,6 +448,8 @@ class Controller:
         self._follow.update(gait.feet, gait.modes != SWING, gait.ground_z, dt, cfg.follow_ground)
         applied, posture = self._applied_pose, self._follow.posture(self._posture)
         model = self.model
+        last_angles = self._angles
+        last_feet = self._last_out.feet_body if self._last_out is not None else None
 
         # The gait's transition gets each attempt's pose: the same pose the IK below uses, so a
         # gait's restrictedness (the free gait's) is that of the angles commanded.
@@ -445,7 +459,8 @@ class Controller:
             trial = gait.transition(bs, commanded, None if pose == NEUTRAL else pose)  # None: cheaper
             out = trial.output
             feet_body = pose.feet_in_body(out.feet)
-            return Attempt(out.feet, out.modes, pose, feet_body, inverse_kinematics(feet_body, model),
+            ik = walk_ik(feet_body, cfg.ik, last_angles, last_feet, gait.cycle, cfg.rehome_every, model)
+            return Attempt(out.feet, out.modes, pose, feet_body, ik,
                            a_step=a_step, a_pose=a_pose, step=bs, transition=trial, slow=slow)
 
         # Everything this cycle asks for; else the walk first (posture held), then the posture;

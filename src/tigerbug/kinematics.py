@@ -6,7 +6,10 @@ Table 2 are ``q + model.offsets``. Arrays of all six legs have shape (6, 3); leg
 Three ways to get joint angles for foot positions:
   * ``inverse_kinematics``: exact closed form for this leg, vectorised over the six legs;
   * ``differential_ik_step``: the thesis' method (3.2.4), Eq. 8 dq = J^-1 dp from the current
-    angles, which accumulates error over repeated motions (3.3) unless the legs are re-homed.
+    angles, which accumulates error over repeated motions (3.3) unless the legs are re-homed;
+  * ``walk_ik``: the IK of one walk cycle, either of the two (``IK_METHODS``), the differential
+    one re-homed from the closed form every ``rehome_every`` cycles -- the one routine the walk
+    runner and the gait controller use.
 """
 from __future__ import annotations
 
@@ -139,3 +142,37 @@ def differential_ik_step(leg: int, q, dp, model: RobotModel = TIGERBUG,
 def differential_ik(q: np.ndarray, dp: np.ndarray, model: RobotModel = TIGERBUG) -> np.ndarray:
     """Eq. 8 for all six legs: move each foot by dp (6, 3) from the angles q (6, 3)."""
     return np.stack([differential_ik_step(k + 1, q[k], dp[k], model) for k in range(LEG_COUNT)])
+
+
+#: The IK a walk can use: the closed form, or the thesis' differential IK (Eq. 8).
+IK_METHODS = ('closed', 'differential')
+
+
+def walk_ik(feet: np.ndarray, method: str = 'closed', last_angles: np.ndarray | None = None,
+            last_feet: np.ndarray | None = None, cycle: int = 0, rehome_every: int = 0,
+            model: RobotModel = TIGERBUG) -> IKResult:
+    """The joint angles of one walk cycle for the feet ``feet`` (6, 3), base_link.
+
+    ``method='closed'``: ``inverse_kinematics``. ``'differential'``: the thesis' 3.2.4, Eq. 8
+    from ``last_angles`` by the feet's move since ``last_feet`` (what the last cycle commanded),
+    so its error accumulates (3.3); re-homed -- the closed form -- in every cycle with
+    (cycle + 1) % rehome_every == 0 (``rehome_every`` > 0, 3.3's remedy), in a cycle with no
+    last angles, and when the Jacobian is singular. Either way ``reachable`` is the closed form's
+    (the target inside the workspace and limits; the angles are always within the limits) and
+    ``error`` the distance from each target to the foot at the angles returned (the drift).
+    """
+    if method not in IK_METHODS:
+        raise ValueError(f'ik must be one of {IK_METHODS}, got {method!r}')
+    if not (isinstance(rehome_every, int) and not isinstance(rehome_every, bool) and rehome_every >= 0):
+        raise ValueError(f'rehome_every must be an integer >= 0, got {rehome_every!r}')
+    closed = inverse_kinematics(feet, model)
+    rehome = rehome_every > 0 and (cycle + 1) % rehome_every == 0
+    if method == 'closed' or rehome or last_angles is None or last_feet is None:
+        return closed
+    try:
+        q = differential_ik(np.asarray(last_angles, dtype=float),
+                            np.asarray(feet, dtype=float) - np.asarray(last_feet, dtype=float), model)
+    except KinematicsError:                     # a singular Jacobian (3.3): re-home this cycle
+        return closed
+    error = np.linalg.norm(foot_positions(q, model) - np.asarray(feet, dtype=float), axis=1)
+    return IKResult(q, closed.reachable, error)

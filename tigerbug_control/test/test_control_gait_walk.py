@@ -115,3 +115,45 @@ def test_walks_with_the_body_posed(gait_controller, gait_checks):
     # the body really is posed: in base_link the feet are not on a level plane 0.106 m below
     z = samples[-1].feet[:, 2]
     assert np.ptp(z[samples[-1].modes == 0]) > 0.01
+
+
+def test_walks_with_the_thesis_differential_ik(gait_controller, gait_checks):
+    """ik:=differential (Eq. 8 from the angles last commanded, re-homed every rehome_every
+    cycles): the node walks the tripod with it; its stance feet (forward kinematics of the
+    published angles) drift off the rigid motion of the closed form by microns a cycle, and a
+    re-homing puts back what accumulated (a couple of millimetres), and the parameters are validated (a bad value is refused, the old one kept)."""
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    from rclpy.parameter import parameter_value_to_python
+    node = gait_controller('ik:=differential', 'rehome_every:=25')
+    node.drive(0.1, 0.0, 0.3, seconds=3.0)
+    node.drive(seconds=0.1)
+    walking = [s for s in node.samples() if s.state == 'walking']
+    assert len(walking) > 100, f'{len(walking)} walking cycles'
+    assert any(s.pattern == 'tripod' for s in walking)
+    residuals = []
+    for a, b in gait_checks.consecutive(walking, PERIOD):
+        assert np.abs(b.q - a.q).max() <= gait_checks.SERVO_SPEED * PERIOD + 1e-9, 'a joint jumps'
+        sw = b.modes == 1
+        assert not np.any(sw & np.roll(sw, -1)) and np.count_nonzero(~sw) >= 3
+        both = (a.modes == 0) & (b.modes == 0)
+        if np.count_nonzero(both) >= 3:
+            residuals.append(gait_checks.rigid_fit(a.feet[both], b.feet[both])[2])
+    assert residuals and max(residuals) > 1e-7          # Eq. 8's error: not the closed form
+    assert np.median(residuals) < 1e-4 and max(residuals) < 5e-3
+    assert max(abs(s.feet[s.modes == 0, 2] - gait_checks.GROUND).max() for s in walking) < 5e-3
+
+    def set_param(name, value):
+        v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value) if isinstance(value, str) \
+            else ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+        req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=v)])
+        return node.probe.call(SetParameters, 'gait_controller/set_parameters', req, timeout=20.0).results[0]
+
+    bad = set_param('ik', 'jacobian')
+    assert not bad.successful and 'ik' in bad.reason
+    assert not set_param('rehome_every', -1).successful
+    res = node.probe.call(GetParameters, 'gait_controller/get_parameters',
+                          GetParameters.Request(names=['ik', 'rehome_every']), timeout=20.0)
+    assert [parameter_value_to_python(v) for v in res.values] == ['differential', 25]
+    assert set_param('ik', 'closed').successful

@@ -37,7 +37,7 @@ from ..body import BodyPose
 from ..convergence import TRIPOD_GROUPS, settled_pattern, support_sequence
 from ..gait import make_gait
 from ..gait.base import STANCE, SWING, BodyStep, GaitParams, stability_margin
-from ..kinematics import KinematicsError, differential_ik, inverse_kinematics
+from ..kinematics import IK_METHODS, inverse_kinematics, walk_ik
 from ..model import LEG_COUNT, TIGERBUG
 from ..posture import GroundFollower
 from ..workspace import STANDING_HEIGHT, home_feet, resting_feet
@@ -45,7 +45,6 @@ from ..workspace import STANDING_HEIGHT, home_feet, resting_feet
 #: bodies a walk runs on; 'none': the gait alone (no body, no IK: fast convergence sweeps; the
 #: distance is then what the gait fed, ``fed``)
 PHYSICS = ('kinematic', 'mujoco', 'none')
-IK_METHODS = ('closed', 'differential')
 #: Where a leg that "starts in swing" (Table 4) is when the walk begins:
 #:   ground  on the ground at home, in swing mode, its swing not yet begun (the thesis' robot
 #:           stood on all six feet while it was held at its starting position: the only reading
@@ -248,15 +247,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
             g.posture = None if walk_pose == BodyPose() else walk_pose
         out = g.step(steps[min(i, len(steps) - 1)])
         fb = walk_pose.feet_in_body(out.feet)
-        if physics == 'none' and ik == 'closed':
-            pass                                # no body: the angles are not needed
-        elif ik == 'closed' or (rehome_every and (i + 1) % rehome_every == 0):
-            q = inverse_kinematics(fb).angles
-        else:
-            try:
-                q = differential_ik(q, fb - body_feet_prev)
-            except KinematicsError:             # a singular Jacobian (3.3): re-home this cycle
-                q = inverse_kinematics(fb).angles
+        if not (physics == 'none' and ik == 'closed'):     # no body: the angles are not needed
+            q = walk_ik(fb, ik, q, body_feet_prev, i, rehome_every).angles
         body_feet_prev = fb
         moved = g.body_moved
         if isinstance(body, _NoBody):
