@@ -174,3 +174,17 @@ def test_the_mujoco_ground_is_the_terrain_described(kind, params):
         expect = float(t.elevation(x, y))
         tol = 0.004 if kind in ('rubble', 'ramp') else 1e-6      # a height field is piecewise linear
         assert z == pytest.approx(expect, abs=tol), (kind, x, y)
+
+
+def test_a_tight_turn_on_its_feet_is_no_fall():
+    """The free gait circling 57 mm (Figure 20) yaws the body ~0.025 rad a cycle while a sliding
+    foot flickers out of contact (the support margin briefly < 0): the body never tilts, so no
+    fall -- a fall is a tilt off the last supported attitude, not a turn about the vertical (the
+    whole rotation counted 32 falls here)."""
+    from tigerbug.experiment import chapter5, run_walk
+    from tigerbug.gait.base import GaitParams
+    r = run_walk('free', GaitParams(step_length=0.005), chapter5.turn_step(chapter5.THESIS_TURNS['Figure 20']),
+                 200, physics='mujoco')
+    tilt = np.abs(r.traces['pose'][:, 3:5]).max()
+    assert r.falls == 0 and tilt < 0.02 and abs(np.unwrap(r.traces['pose'][:, 5])[-1]) > 3.0
+    assert r.traces['contacts'].sum(axis=1).min() < 3          # the support did flicker

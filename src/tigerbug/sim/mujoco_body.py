@@ -30,8 +30,10 @@ frame tilted by the terrain's roll/pitch, with a catch floor below the extent.
 
 Falls: the body has fallen when, having stood on its feet (three or more in contact, the centre
 of mass over them, the belly off the ground, for STOOD_S) and with a servo powered, the centre of mass is
-outside the support polygon of the feet in contact (margin < 0) and the body has rotated more than
-``fall_angle`` away from its attitude the last time it stood (it tipped over), or it is tilted
+outside the support polygon of the feet in contact (margin < 0) and the body has tilted more than
+``fall_angle`` away from its attitude the last time it stood (it tipped over: the angle between the
+two up axes, so a turn about the vertical -- a body yawing while a slipping foot flickers out of
+contact in a tight turn -- is no fall), or it is tilted
 more than 60 deg (it lies on its side or back). Rising from the belly is not a fall. A body whose servos are all relaxed
 sinks onto its belly: that is ``powered_down``, never a fall.
 
@@ -123,7 +125,7 @@ class MujocoParams:
     contact_threshold: float = 0.5      # N, normal force above which a foot counts as touching (assumption)
     # -- simulation --
     timestep: float = 0.002             # s, physics step (assumption; 2 ms is stable for these gains)
-    fall_angle: float = 0.05            # rad, rotation off the last supported attitude that is a fall (assumption)
+    fall_angle: float = 0.05            # rad, tilt off the last supported attitude that is a fall (assumption)
     cone: str = 'pyramidal'             # MuJoCo's friction cone: pyramidal (on a height field 1.6x the speed of elliptic, same walks within 2 %) or elliptic; assumption
     impratio: float = 10.0              # MuJoCo's friction-to-normal impedance ratio: the soft contacts' creep under shear (standing on 10 deg for 5 s: 25 mm at 1; at 10: 3 mm pyramidal, 1 mm elliptic); assumption
     noslip_iterations: int = 0          # MuJoCo's no-slip post-solver passes (3 stop the creep entirely, at +45 % CPU); assumption
@@ -595,7 +597,7 @@ class MujocoBody:
         elif not self._stood:
             self._support_since = math.inf
         else:
-            tipped = _angle(self._stable_R.T @ rot) > p.fall_angle
+            tipped = _tilt(self._stable_R, rot) > p.fall_angle
             upset = rot[2, 2] < 0.5                  # tilted more than 60 deg
             fell = (tipped and margin < 0.0) or upset
         if fell and not self._falling:
@@ -686,6 +688,8 @@ def support_margin(points_xy: np.ndarray, p) -> float:
     return float(stability_margin(support_polygon(points_xy), p))
 
 
-def _angle(r: np.ndarray) -> float:
-    return math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
+def _tilt(r0: np.ndarray, r1: np.ndarray) -> float:
+    """Angle (rad) between the up axes (body z) of the attitudes ``r0`` and ``r1``: a tilt; a
+    rotation about the vertical is none."""
+    return math.acos(max(-1.0, min(1.0, float(r0[:, 2] @ r1[:, 2]))))
 
