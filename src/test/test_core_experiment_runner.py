@@ -23,6 +23,27 @@ def test_same_arguments_same_walk():
         np.testing.assert_array_equal(a.traces[k], b.traces[k])
 
 
+@pytest.mark.parametrize('physics', ['mujoco', 'kinematic'])
+def test_a_reused_body_and_rise_give_the_walk_of_a_fresh_body_bit_for_bit(physics):
+    from tigerbug.experiment.runner import forget_bodies
+    kw = dict(gait='free', command=BodyStep(0.004, 0.0, 0.0), cycles=40, physics=physics, seed=2,
+              terrain='slope', body_options={'pitch': 0.05}, stand_time=0.3, hold_time=0.3)
+
+    def walk(**more):
+        r = run_walk(**{**kw, **more})
+        return r.as_dict() | {'wall_time': 0.0}, r.traces
+    forget_bodies()
+    fresh, fresh_traces = walk()                        # a new body, its rise simulated
+    other, _ = walk(params=GaitParams(step_length=0.002))   # the same body, another gait
+    forget_bodies()
+    other_fresh, _ = walk(params=GaitParams(step_length=0.002))
+    again, again_traces = walk()                        # the kept body, the kept rise restored
+    assert other == other_fresh and again == fresh
+    for k in fresh_traces:
+        np.testing.assert_array_equal(again_traces[k], fresh_traces[k])
+    assert walk(body_options={'pitch': 0.1})[0] != fresh    # another body is not mixed up
+
+
 def test_result_pickles_and_walks_run_in_worker_processes():
     walks = [dict(gait='free', params=P, command=BodyStep(0.005, 0.0, 0.0), cycles=60, physics='none',
                   start=s, traces=False) for s in ((0,) * 6, (1, 0, 1, 0, 1, 0))]

@@ -26,7 +26,9 @@ noise); all arguments and the result pickle, so walks run in worker processes (`
 """
 from __future__ import annotations
 
+import hashlib
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
@@ -196,8 +198,6 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         kw.setdefault('swing_progress', progress0)
     g = make_gait(gait, feet0, modes0, params, TIGERBUG, ground_z=ground_z, **kw)
     g.posture = posture                 # tigerbug.gait.base.Gait: step() reads the angles under it
-    body = make_body(physics, terrain, seed, **(body_options or {})) if physics != 'none' \
-        else _NoBody(rate_hz)
     dt = 1.0 / rate_hz
 
     # 1. rise (all feet down at home) and lift the legs that start in the air, then hold
@@ -205,17 +205,23 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     stand = home_feet(TIGERBUG, ground_z)
     start_feet = np.array(g.feet)
     n_rise = max(1, int(round(stand_time * rate_hz)))
+    rise = []
     for i in range(n_rise):
         w = _cosine((i + 1) / n_rise)
         feet = rest + (stand - rest) * w
-        body.step(inverse_kinematics(pose.scaled(w).feet_in_body(feet)).angles, dt)
+        rise.append(inverse_kinematics(pose.scaled(w).feet_in_body(feet)).angles)
     n_lift = max(1, int(round(0.25 * rate_hz)))
     for i in range(n_lift):
         feet = stand + (start_feet - stand) * _cosine((i + 1) / n_lift)
-        body.step(inverse_kinematics(pose.feet_in_body(feet)).angles, dt)
+        rise.append(inverse_kinematics(pose.feet_in_body(feet)).angles)
     angles = inverse_kinematics(pose.feet_in_body(start_feet)).angles
-    for _ in range(max(0, int(round(hold_time * rate_hz)))):
-        state = body.step(angles, dt)
+    n_hold = max(0, int(round(hold_time * rate_hz)))
+    if physics == 'none':
+        body: Any = _NoBody(rate_hz)
+        for a in rise + [angles] * n_hold:
+            body.step(a, dt)
+    else:
+        body = _risen_body(physics, terrain, seed, body_options or {}, rise, angles, n_hold, dt)
     state = body.state
     p0 = np.array(state.position, dtype=float)
     r0 = np.array(state.rotation, dtype=float)
@@ -307,6 +313,80 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
                              moved=moved_t, contacts=contacts_t, slip=slip_t, angles=angles_t,
                              body_margin=body_margin_t)
     return result
+
+
+class _Bodies(threading.local):
+    """This thread's bodies, by how they were made, each with its snapshot as made and the
+    snapshots after the rises it has simulated (a study's walks share their rise and hold: one
+    terrain, seed and starting pose, only the gait's parameters differ)."""
+
+    def __init__(self):
+        self.bodies: dict[Any, tuple[Any, Any]] = {}
+        self.risen: dict[Any, Any] = {}
+
+
+_BODIES = _Bodies()
+_KEEP_BODIES = 4
+_KEEP_RISEN = 16
+
+
+def forget_bodies() -> None:
+    """Drop the bodies and rises this thread keeps for later walks (``_risen_body``)."""
+    _BODIES.bodies.clear()
+    _BODIES.risen.clear()
+
+
+def _risen_body(physics: str, terrain: Any, seed: int, options: dict, rise: list[np.ndarray],
+                hold: np.ndarray, n_hold: int, dt: float):
+    """The body after the walk's rise (``rise``, then ``hold`` for ``n_hold`` cycles of ``dt``).
+
+    A performance measure, not a change of what is simulated: a body made as before (same
+    ``make_body`` arguments) is reused, restored to its state as made (``Body.snapshot`` /
+    ``restore``: bit-identical), and a rise it has simulated before (the same angles, cycle by
+    cycle) is not simulated again: the body is restored to the state that rise ended in. The walk
+    that follows is the same bit for bit as on a fresh body (tested)."""
+    try:
+        key: Any = _frozen((physics, terrain, seed, options))
+        hash(key)
+    except TypeError:                           # arguments that cannot be keys: a fresh body
+        key = None
+    if key is None:
+        body = make_body(physics, terrain, seed, **options)
+        for a in rise + [hold] * n_hold:
+            body.step(a, dt)
+        return body
+    kept = _BODIES.bodies.get(key)
+    if kept is None:
+        body = make_body(physics, terrain, seed, **options)
+        if len(_BODIES.bodies) >= _KEEP_BODIES:
+            forget_bodies()
+        _BODIES.bodies[key] = kept = (body, body.snapshot())
+    body, made = kept
+    digest = hashlib.sha1(np.ascontiguousarray(np.array(rise + [hold], dtype=float)).tobytes())
+    digest.update(repr((n_hold, dt)).encode())
+    rkey = (key, digest.digest())
+    risen = _BODIES.risen.get(rkey)
+    if risen is not None:
+        body.restore(risen)
+        return body
+    body.restore(made)
+    for a in rise + [hold] * n_hold:
+        body.step(a, dt)
+    if len(_BODIES.risen) >= _KEEP_RISEN:
+        _BODIES.risen.clear()
+    _BODIES.risen[rkey] = body.snapshot()
+    return body
+
+
+def _frozen(v: Any) -> Any:
+    """``v`` as a hashable key (dicts as sorted items, lists as tuples, arrays as bytes)."""
+    if isinstance(v, dict):
+        return ('dict',) + tuple(sorted((str(k), _frozen(x)) for k, x in v.items()))
+    if isinstance(v, (list, tuple)):
+        return (type(v).__name__,) + tuple(_frozen(x) for x in v)
+    if isinstance(v, np.ndarray):
+        return ('array', v.dtype.str, v.shape, v.tobytes())
+    return v
 
 
 def run_walks(walks: Sequence[dict], workers: int = 1) -> list[WalkResult]:

@@ -19,7 +19,7 @@ options (``MujocoBody``/``VirtualBody`` keyword arguments). An unknown name is a
 from __future__ import annotations
 
 from dataclasses import fields
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -49,6 +49,11 @@ class Body(Protocol):
 
     ``state``: the last ``SimState`` (after ``reset``: the lying body).
     ``physics``: 'kinematic' or 'mujoco'. ``terrain``: the ``Terrain`` it stands on.
+
+    ``snapshot()``: an opaque copy of the body's whole state; ``restore(snapshot)`` returns this
+    body to it, after which the same angles give the same trajectory bit for bit (the walk runner
+    reuses a body and the state after a rise it has simulated before). A snapshot of another body
+    is refused.
     """
     physics: str
 
@@ -61,6 +66,10 @@ class Body(Protocol):
     def step(self, angles, dt: float) -> SimState: ...
 
     def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> None: ...
+
+    def snapshot(self) -> object: ...
+
+    def restore(self, snapshot: Any) -> None: ...
 
 
 def make_body(physics: str = 'mujoco', terrain: str | Terrain | dict = 'flat', seed: int = 0,

@@ -26,6 +26,7 @@ on the body reads.
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 
@@ -171,6 +172,13 @@ class SimState:
         return self.commanded - self.joint_angles
 
 
+@dataclass(frozen=True, eq=False)
+class KinematicSnapshot:
+    """``VirtualBody.snapshot()``: a deep copy of the body's state (opaque)."""
+    owner: VirtualBody
+    attributes: dict
+
+
 class VirtualBody:
     """The kinematic body (``physics='kinematic'``, a ``tigerbug.sim.Body``): takes the 18 joint
     angles each step and returns where the body is (``SimState``).
@@ -234,6 +242,16 @@ class VirtualBody:
         self.state = self._make_state(np.zeros(3), np.zeros(3), math.nan, np.zeros(LEG_COUNT), False,
                                       np.zeros(LEG_COUNT, dtype=bool),
                                       self._belly[:0], nan18)
+
+    def snapshot(self) -> KinematicSnapshot:
+        """The body's whole state, for ``restore`` (the same angles then give the same steps)."""
+        return KinematicSnapshot(self, copy.deepcopy(self.__dict__, {id(self.model): self.model}))
+
+    def restore(self, snapshot: KinematicSnapshot) -> None:
+        """Back to a ``snapshot`` of this body (a ValueError for another body's)."""
+        if not isinstance(snapshot, KinematicSnapshot) or snapshot.owner is not self:
+            raise ValueError('restore: the snapshot was not taken of this body')
+        self.__dict__.update(copy.deepcopy(snapshot.attributes, {id(self.model): self.model}))
 
     def _make_state(self, v, w, margin, slip, fell, powered, feet, q) -> SimState:
         contact = self._contact
