@@ -3,6 +3,7 @@ files and the thesis' numbers beside ours; the chapter 5 helpers compute what th
 import json
 import math
 
+import numpy as np
 import pytest
 
 from tigerbug.cli.experiment import main
@@ -10,6 +11,7 @@ from tigerbug.experiment import chapter5 as c5
 from tigerbug.experiment import run_walk
 from tigerbug.gait.base import BodyStep, GaitParams
 from tigerbug.gait.free_rules import FreeRules
+from tigerbug.workspace import home_feet
 
 
 def test_experiment_all_quick_writes_report_json_and_figures(tmp_path, capsys):
@@ -77,3 +79,14 @@ def test_turn_step_keeps_the_feet_within_the_cap_and_the_radius():
     r = run_walk('tripod', GaitParams(step_length=0.005), s, 120, physics='none')
     assert c5.walked_radius(r.traces['pose']) == pytest.approx(0.3, rel=0.02)
     assert c5.turn_step(math.inf).dyaw == 0.0
+    # every home foot travels the cap, no more (the thesis' tight circles too: scaling a 1 m step
+    # down was not linear in its rotation and turned the body ~4x too fast on a 57 mm circle)
+    home = home_feet()
+    for radius in (0.0, c5.THESIS_TURNS['Figure 20'], 0.3):
+        s = c5.turn_step(radius)
+        moved = s.ground_motion(home) - home
+        assert 0.00499 <= np.hypot(moved[:, 0], moved[:, 1]).max() <= 0.005 + 1e-12, radius
+    # the free gait walks the thesis' tightest circle on the kinematic robot
+    r = run_walk('free', GaitParams(step_length=0.005), c5.turn_step(c5.THESIS_TURNS['Figure 20']), 200)
+    assert c5.walked_radius(r.traces['pose']) == pytest.approx(c5.THESIS_TURNS['Figure 20'], rel=0.02)
+    assert r.falls == 0 and r.dragged < 10

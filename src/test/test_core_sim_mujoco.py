@@ -176,15 +176,15 @@ def test_the_mujoco_ground_is_the_terrain_described(kind, params):
         assert z == pytest.approx(expect, abs=tol), (kind, x, y)
 
 
-def test_a_tight_turn_on_its_feet_is_no_fall():
-    """The free gait circling 57 mm (Figure 20) yaws the body ~0.025 rad a cycle while a sliding
-    foot flickers out of contact (the support margin briefly < 0): the body never tilts, so no
-    fall -- a fall is a tilt off the last supported attitude, not a turn about the vertical (the
-    whole rotation counted 32 falls here)."""
-    from tigerbug.experiment import chapter5, run_walk
-    from tigerbug.gait.base import GaitParams
-    r = run_walk('free', GaitParams(step_length=0.005), chapter5.turn_step(chapter5.THESIS_TURNS['Figure 20']),
-                 200, physics='mujoco')
+def test_a_fast_tight_turn_on_its_feet_is_no_fall():
+    """The free gait circling 57 mm at 3.8 deg a cycle (its outer feet pushed 13-20 mm a cycle,
+    beyond what the swings keep up with) slides its feet, and one flickers out of contact now and
+    then (the support margin briefly < 0): the body never tilts, so no fall -- a fall is a tilt
+    off the last supported attitude, not a turn about the vertical (counting the whole rotation
+    made that 32 falls)."""
+    from tigerbug.experiment import run_walk
+    from tigerbug.gait.base import BodyStep, GaitParams
+    r = run_walk('free', GaitParams(step_length=0.005), BodyStep(0.00383, 0.0, 0.0669), 200, physics='mujoco')
     tilt = np.abs(r.traces['pose'][:, 3:5]).max()
     assert r.falls == 0 and tilt < 0.02 and abs(np.unwrap(r.traces['pose'][:, 5])[-1]) > 3.0
     assert r.traces['contacts'].sum(axis=1).min() < 3          # the support did flicker

@@ -33,6 +33,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..body import BodyPose
+from ..control.limits import cap_step
 from ..gait.base import BodyStep, GaitParams
 from ..gait.free_rules import FreeRules
 from ..workspace import home_feet
@@ -301,17 +302,17 @@ TURN_RADII = (THESIS_TURNS['Figure 20'], THESIS_TURNS['Figure 19'], 0.15, 0.3, 0
 def turn_step(radius: float, travel: float = 0.005) -> BodyStep:
     """A cycle's BodyStep walking +x on a circle of ``radius`` (m; inf: straight; 0: turning in
     place; left turn for radius > 0), scaled so that no home foot travels more than ``travel``
-    (the controller's cap)."""
+    (the controller's cap, ``tigerbug.control.limits.cap_step``)."""
+    small = 1e-4                                        # m: a step on which travel is linear
     if radius == 0.0:                                 # turning in place
-        s = BodyStep(0.0, 0.0, 1.0)
+        s = BodyStep(0.0, 0.0, small)
     else:
         k = 0.0 if math.isinf(radius) else 1.0 / radius
-        s = BodyStep(1.0, 0.0, k)
+        s = BodyStep(small, 0.0, small * k)
     home = home_feet()
     moved = s.ground_motion(home) - home
-    biggest = float(np.max(np.hypot(moved[:, 0], moved[:, 1])))
-    f = travel / biggest
-    return BodyStep(s.dx * f, 0.0, s.dyaw * f)
+    f = travel / float(np.max(np.hypot(moved[:, 0], moved[:, 1])))
+    return cap_step(BodyStep(s.dx * f, 0.0, s.dyaw * f), travel, home)
 
 
 def walked_radius(pose: np.ndarray) -> float:
