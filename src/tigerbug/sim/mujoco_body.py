@@ -61,7 +61,7 @@ from ..model import (
     TIGERBUG,
     RobotModel,
 )
-from ..support import stability_margin, support_polygon
+from ..support import points_margin
 from ..urdf import BODY_MASS, SERVO_EFFORT, SERVO_MASS, SERVO_VELOCITY, joint_origins
 from .body_motion import LINK_MASS, SimState
 from .terrain import FLOOR_DEPTH, Terrain, load_terrain
@@ -667,25 +667,12 @@ def _copied(v):
 
 
 def support_margin(points_xy: np.ndarray, p) -> float:
-    """``stability_margin(support_polygon(points_xy), p)``, vectorised for the few feet in contact
-    when ``p`` is inside their hull (the common case; outside it, the general routine)."""
-    n = len(points_xy)
-    if n == 0:
+    """``stability_margin(support_polygon(points_xy), p)`` for the few feet in contact: the hull
+    and distances on Python floats (for 3-6 points a quarter of the time of numpy's broadcasting,
+    the same values)."""
+    if len(points_xy) == 0:
         return -math.inf
-    if n >= 3:
-        a = points_xy[:, None, :]                           # edge i -> j
-        e = points_xy[None, :, :] - a                       # (n, n, 2)
-        rel = points_xy[None, None, :, :] - a[:, :, None, :]    # (n, n, n, 2): point k from i
-        cross = e[:, :, None, 0] * rel[..., 1] - e[:, :, None, 1] * rel[..., 0]
-        length = np.hypot(e[..., 0], e[..., 1])
-        edge = (cross >= -1e-12 * (length[..., None] + 1e-12)).all(axis=2) & (length > 1e-9)
-        if edge.any():
-            c = p - points_xy                               # (n, 2): p from i
-            dist = (e[..., 0] * c[:, None, 1] - e[..., 1] * c[:, None, 0]) / np.where(length > 0, length, 1.0)
-            m = float(dist[edge].min())
-            if m >= 0.0:
-                return m
-    return float(stability_margin(support_polygon(points_xy), p))
+    return float(points_margin(points_xy.tolist(), (float(p[0]), float(p[1]))))
 
 
 def _tilt(r0: np.ndarray, r1: np.ndarray) -> float:
