@@ -485,13 +485,18 @@ class MujocoBody:
         fell = False
         slide = np.zeros(LEG_COUNT)
         done = 0
-        while done < steps:
+        while True:
             n = min(chunk, steps - done)
             self._advance(n)
             done += n
-            state = self._update(n * h)
-            fell |= state.fell
-            slide += state.slip
+            if done >= steps:
+                break
+            watched = self._watch()                 # a chunk's falls and slip; no SimState
+            fell |= watched[0]
+            slide += watched[1]
+        state = self._update(n * h)
+        fell |= state.fell
+        slide += state.slip
         self.state = replace(state, fell=fell, slip=slide)
         return self.state
 
@@ -569,6 +574,20 @@ class MujocoBody:
         return self.d.site_xpos[self._feet].copy()
 
     def _update(self, dt: float) -> SimState:
+        fell, slide, contact, belly, margin, forces, feet, rot = self._watch()
+        qpos, qvel, sensordata = self._qpos, self._qvel, self._sensordata
+        self.state = SimState(
+            self.time, qpos[0:3].copy(), rot, qvel[0:3].copy(), sensordata[self._gyro].copy(),
+            contact, belly, margin, slide, self.slip_total.copy(), fell,
+            self.falls, self._legs_powered.copy(), feet, forces=np.where(contact, forces, 0.0),
+            joint_angles=qpos[self._qadr], commanded=self._commanded,
+            joint_velocities=qvel[self._dadr], joint_torques=self._actuator_force.copy(),
+            specific_force=sensordata[self._acc].copy())
+        return self.state
+
+    def _watch(self) -> tuple:
+        """The slip and fall bookkeeping of the state the physics is in: (fell, slide, contact,
+        belly, margin, forces, feet, rotation)."""
         p = self.params
         forces = self._sensordata[self._touch]           # (fancy indexing: copies)
         contact = forces > p.contact_threshold
@@ -605,15 +624,7 @@ class MujocoBody:
         if not fell and self._falling and margin >= 0.0:
             self._stable_R = rot
         self._falling = fell
-        qpos, qvel, sensordata = self._qpos, self._qvel, self._sensordata
-        self.state = SimState(
-            self.time, qpos[0:3].copy(), rot, qvel[0:3].copy(), sensordata[self._gyro].copy(),
-            contact, belly, margin, slide, self.slip_total.copy(), fell,
-            self.falls, self._legs_powered.copy(), feet, forces=np.where(contact, forces, 0.0),
-            joint_angles=qpos[self._qadr], commanded=self._commanded,
-            joint_velocities=qvel[self._dadr], joint_torques=self._actuator_force.copy(),
-            specific_force=sensordata[self._acc].copy())
-        return self.state
+        return fell, slide, contact, belly, margin, forces, feet, rot
 
     def _make_state(self, slide, fell, margin) -> SimState:
         d = self.d
