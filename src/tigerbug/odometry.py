@@ -164,28 +164,32 @@ class LegOdometry:
     def estimate(self) -> OdometryEstimate:
         """base_link in odom: the neutral frame's planar pose at the stance height, then the posture."""
         p = self._posture
+        rp = p.rotation
         r_n = rotation_rpy(0.0, 0.0, self._yaw)
         t = np.array([self._x, self._y, self._height]) + r_n @ p.translation
-        roll, pitch, yaw = rpy_from_rotation(r_n @ p.rotation)
+        roll, pitch, yaw = rpy_from_rotation(r_n @ rp)
         dx, dy, dyaw, n, res = self._last
         # twist in base_link: the neutral frame's velocity seen from the posed body
-        v = p.rotation.T @ np.array([dx, dy, 0.0]) * self.rate_hz
+        v = rp.T @ np.array([dx, dy, 0.0]) * self.rate_hz
         u = self.noise.unobserved ** 2
-        cov = np.zeros((6, 6))
-        cov[np.ix_((0, 1, 5), (0, 1, 5))] = self._cov
-        cov[2, 2] = cov[3, 3] = cov[4, 4] = u
+        # pose: x, y, yaw from the filter; z, roll, pitch unobserved (row-major 6x6, built as a list)
+        c = self._cov.tolist()
+        cov = [0.0] * 36
+        for i, a in enumerate((0, 1, 5)):
+            for j, b in enumerate((0, 1, 5)):
+                cov[6 * a + b] = c[i][j]
+        cov[14] = cov[21] = cov[28] = u
         # twist: one cycle's increment of the random walk, as a rate
         ds, da = math.hypot(dx, dy), abs(dyaw)
         nz = self.noise
-        tw = np.zeros((6, 6))
-        tw[0, 0] = tw[1, 1] = nz.linear ** 2 * max(ds, 1e-6) * self.rate_hz ** 2
-        tw[2, 2] = tw[3, 3] = tw[4, 4] = u
-        tw[5, 5] = (nz.angular ** 2 * max(da, 1e-6) + nz.heading_per_metre ** 2 * ds) * self.rate_hz ** 2
+        tw = [0.0] * 36
+        tw[0] = tw[7] = nz.linear ** 2 * max(ds, 1e-6) * self.rate_hz ** 2
+        tw[14] = tw[21] = tw[28] = u
+        tw[35] = (nz.angular ** 2 * max(da, 1e-6) + nz.heading_per_metre ** 2 * ds) * self.rate_hz ** 2
         return OdometryEstimate(
             x=float(t[0]), y=float(t[1]), z=float(t[2]), roll=roll, pitch=pitch, yaw=yaw,
             vx=float(v[0]), vy=float(v[1]), wz=dyaw * self.rate_hz,
-            pose_covariance=tuple(cov.ravel().tolist()),
-            twist_covariance=tuple(tw.ravel().tolist()),
+            pose_covariance=tuple(cov), twist_covariance=tuple(tw),
             distance=self.distance, turned=self.turned, stance_feet=n, residual=res,
             unobserved_cycles=self.unobserved_cycles)
 

@@ -23,20 +23,33 @@ PROFILE_ENV = 'TIGERBUG_PROFILE'
 
 
 def _profiler():
-    """A running cProfile.Profile if PROFILE_ENV names a directory, else None."""
+    """A running cProfile.Profile if PROFILE_ENV names a directory, else None. Threads the node
+    starts (e.g. the driver's serial thread) are profiled too, each into
+    ``<dir>/thread.<pid>.<thread name>.prof`` when it ends."""
     if not os.environ.get(PROFILE_ENV):
         return None
     import cProfile
+    run = threading.Thread.run
+
+    def profiled_run(thread):
+        p = cProfile.Profile(time.thread_time)
+        p.enable()
+        try:
+            run(thread)
+        finally:
+            _dump_profile(p, f'thread.{os.getpid()}.{thread.name}', with_pid=False)
+
+    threading.Thread.run = profiled_run           # type: ignore[method-assign]
     prof = cProfile.Profile(time.thread_time)     # CPU time of the spin thread, not wall time
     prof.enable()
     return prof
 
 
-def _dump_profile(prof, name: str) -> None:
+def _dump_profile(prof, name: str, with_pid: bool = True) -> None:
     prof.disable()
     directory = os.environ[PROFILE_ENV]
     os.makedirs(directory, exist_ok=True)
-    prof.dump_stats(os.path.join(directory, f'{name}.{os.getpid()}.prof'))
+    prof.dump_stats(os.path.join(directory, f'{name}.{os.getpid()}.prof' if with_pid else f'{name}.prof'))
 
 
 class _Stop:

@@ -23,6 +23,7 @@ or the default resting pose (the first pose the gait controller sends).
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -69,6 +70,10 @@ class JointCalibration:
 
     def pulse_range(self) -> tuple[int, int]:
         """The whole-microsecond pulses whose angles are inside the limits and min_us..max_us."""
+        return self._pulse_range
+
+    @functools.cached_property
+    def _pulse_range(self) -> tuple[int, int]:      # computed once: to_pulse runs 900 times a second
         a, b = sorted((self._exact(self.lower_rad), self._exact(self.upper_rad)))
         lo = max(math.ceil(a - 1e-9), self.min_us)      # 1e-9 us: a limit exactly on a whole us
         hi = min(math.floor(b + 1e-9), self.max_us)
