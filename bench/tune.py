@@ -7,10 +7,14 @@ held-out seeds.
                          [--swarm 30] [--iterations 30] [--cycles 250] [--workers N]
                          [--skip-study] [--baseline] [-o DIR]
 
-1. Per core: ``--walks`` walks of ``--cycles`` cycles one after the other in this process (the
-   thesis' best set): evaluations per second from CPU time (what one free core does) and from
-   wall time (what it did now, on this machine as loaded as it is).
-2. On every core: the same walks x workers in the local process pool, wall time.
+1. Per core: ``--walks`` walks of ``--cycles`` cycles one after the other in this process, as a
+   study's worker runs them: points of the search space drawn at random (seeded), all on the
+   study's seed 0, so the worker simulates the rise and hold once and restores it for the others
+   (``tigerbug.experiment.runner``); and the thesis' best set on ``--walks`` fresh seeds (each walk
+   its own rise, the figure before that cache). Evaluations per second from CPU time (what one
+   free core does) and from wall time (what it did now, on this machine as loaded as it is).
+2. On every core: walks x workers random points (seed 0, as in a study) in the local process
+   pool, wall time.
 3. The study: a fresh ``swarm`` x ``iterations`` PSO study (``tigerbug tune``'s default settings
    otherwise; ``--baseline`` adds the random search beside it, as `tigerbug tune` does by
    default), timed from its start to the end of the last iteration, then the held-out comparison
@@ -34,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'src'))
 from tigerbug.tune.backend import LocalBackend, cpu_count  # noqa: E402
 from tigerbug.tune.evaluate import run  # noqa: E402
 from tigerbug.tune.report import write_outputs  # noqa: E402
-from tigerbug.tune.space import THESIS_BEST  # noqa: E402
+from tigerbug.tune.space import THESIS_BEST, space_named  # noqa: E402
 from tigerbug.tune.study import Progress, Study, StudyConfig  # noqa: E402
 
 
@@ -42,14 +46,22 @@ def load() -> str:
     return f'{os.getloadavg()[0]:.2f}'
 
 
-def per_core(physics: str, terrain: str, cycles: int, walks: int, rate_hz: float) -> tuple[float, float]:
+def per_core(physics: str, terrain: str, cycles: int, walks: int, rate_hz: float,
+             study_like: bool) -> tuple[float, float]:
+    """Mean CPU and wall s per walk: ``study_like``: random points of the space on seed 0 (one
+    rise, restored); else the thesis' best set on seeds 1..walks (a rise each)."""
     task = {'parameters': {**THESIS_BEST, 'rate_hz': rate_hz}, 'physics': physics, 'terrain': terrain,
             'seed': 0, 'cycles': cycles}
-    run({**task, 'cycles': 2})                      # imports, MuJoCo model compiled once
+    run({**task, 'cycles': 2, 'seed': 10_000})      # imports, MuJoCo model compiled once
+    space = space_named('free')
+    draw = space.parametrization(1)
     cpu, wall = [], []
     for i in range(walks):
-        r = run({**task, 'seed': i})
-        if r.get('error'):
+        if study_like:
+            r = run({**task, 'parameters': {**space.parameters(draw.sample().value), 'rate_hz': rate_hz}})
+        else:
+            r = run({**task, 'seed': i + 1})
+        if r.get('error') and not r['error'].startswith('ValueError: refused'):
             raise SystemExit(f'walk failed: {r["error"]}')
         cpu.append(r['cpu'])
         wall.append(r['wall'])
@@ -61,9 +73,14 @@ def pool(physics: str, terrain: str, cycles: int, walks: int, workers: int, rate
     try:
         task = {'parameters': {**THESIS_BEST, 'rate_hz': rate_hz}, 'physics': physics, 'terrain': terrain,
                 'seed': 0, 'cycles': cycles}
-        list(backend.as_completed([backend.submit(run, {**task, 'cycles': 2}) for _ in range(workers)]))
+        # imports and the model compiled in every worker (another seed: the walks' rise is not kept)
+        list(backend.as_completed([backend.submit(run, {**task, 'cycles': 2, 'seed': 10_000})
+                                   for _ in range(workers)]))
+        space = space_named('free')
+        draw = space.parametrization(2)
+        points = [{**space.parameters(draw.sample().value), 'rate_hz': rate_hz} for _ in range(walks * workers)]
         t0 = time.perf_counter()
-        hs = [backend.submit(run, {**task, 'seed': i}) for i in range(walks * workers)]
+        hs = [backend.submit(run, {**task, 'parameters': p}) for p in points]     # as in a study
         list(backend.as_completed(hs))
         return time.perf_counter() - t0
     finally:
@@ -90,10 +107,13 @@ def main() -> int:
           f'{os.cpu_count()} cores ({workers} workers), load average {load()}')
 
     l0 = load()
-    cpu, wall = per_core(args.physics, terrains[0], args.cycles, args.walks, rate)
-    print(f'1. per core: {1 / cpu:.2f} evaluations/s from CPU time ({cpu * 1000:.0f} ms CPU per walk), '
-          f'{1 / wall:.2f} evaluations/s from wall time now ({wall * 1000:.0f} ms); load average '
-          f'{l0} -> {load()}')
+    cpu1, wall1 = per_core(args.physics, terrains[0], args.cycles, args.walks, rate, study_like=False)
+    cpu, wall = per_core(args.physics, terrains[0], args.cycles, args.walks, rate, study_like=True)
+    print(f'1. per core, as in a study (random points, one seed): {1 / cpu:.2f} evaluations/s from CPU '
+          f'time ({cpu * 1000:.0f} ms CPU per walk), {1 / wall:.2f} from wall time now '
+          f'({wall * 1000:.0f} ms);\n   the thesis set on fresh seeds (a rise each): {1 / cpu1:.2f} '
+          f'evaluations/s from CPU time ({cpu1 * 1000:.0f} ms), {1 / wall1:.2f} from wall time '
+          f'({wall1 * 1000:.0f} ms); load average {l0} -> {load()}')
     l0 = load()
     t = pool(args.physics, terrains[0], args.cycles, args.walks, workers, rate)
     n = args.walks * workers

@@ -80,7 +80,9 @@ mujoco.set_mju_user_warning(_on_warning)
 #: the warnings that mean the simulation diverged (``MujocoBody._check``)
 _DIVERGED = (int(mujoco.mjtWarning.mjWARN_BADQACC), int(mujoco.mjtWarning.mjWARN_BADQPOS),
              int(mujoco.mjtWarning.mjWARN_BADQVEL))
-_DIVERGED_IDX = np.array(_DIVERGED)
+_DIVERGED_IDX: slice | np.ndarray = (slice(min(_DIVERGED), max(_DIVERGED) + 1)
+                                     if sorted(_DIVERGED) == list(range(min(_DIVERGED), max(_DIVERGED) + 1))
+                                     else np.array(_DIVERGED))
 #: MuJoCo's flag that skips the sensor computations ("sensor values remain constant", option/flag
 #: docs): sensors are outputs only, so the substeps before the last of a chunk skip them
 _NO_SENSOR = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
@@ -553,6 +555,7 @@ class MujocoBody:
         # (and 18 friction rows fewer in the constraint solver is 15 % of the step)
         m.dof_frictionloss[self._dadr] = np.where(powered, 0.0, p.gear_friction)
         self._legs_powered = np.asarray(self._powered.reshape(LEG_COUNT, 3).all(axis=1))
+        self._any_powered = bool(self._powered.any())
 
     def _check(self) -> None:
         if not self._warnings[_DIVERGED_IDX].any() and np.isfinite(self._qpos).all():
@@ -594,7 +597,8 @@ class MujocoBody:
         feet = self._site_xpos[self._feet]
         # slip: a foot in contact before and after the step that slid along the ground
         moved = feet - self._last_feet
-        moved -= np.outer(moved @ self._normal, self._normal)
+        normal = self._normal
+        moved -= (moved @ normal)[:, None] * normal[None, :]            # np.outer's arithmetic
         dist = np.sqrt(np.einsum('ij,ij->i', moved, moved))
         slide = np.where(contact & self._last_contact & (dist > p.slip_tolerance), dist, 0.0)
         self.slip_total += slide
@@ -605,10 +609,11 @@ class MujocoBody:
         rot = self._xmat[self._base].reshape(3, 3).copy()
         belly = self._plate_touches()
         fell = False
-        if not self._powered.any() or (belly and not contact.any()):
+        in_contact = int(np.count_nonzero(contact))
+        if not self._any_powered or (belly and not in_contact):
             self._stood = False                      # lying or powered down: nothing to fall from
             self._support_since = math.inf
-        elif margin >= 0.0 and contact.sum() >= 3 and not belly:
+        elif margin >= 0.0 and in_contact >= 3 and not belly:
             # standing on its feet: the attitude to keep; it has stood once that lasted STOOD_S
             self._support_since = min(self._support_since, self.time)
             self._stood |= self.time - self._support_since >= STOOD_S
