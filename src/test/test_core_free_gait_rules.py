@@ -240,18 +240,21 @@ def test_taking_over_a_swing_from_a_fixed_gait():
         assert adjacent_swings(first.modes) == 0
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(start_modes=st.lists(st.integers(0, 1), min_size=6, max_size=6),
        commands=st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)),
                          min_size=1, max_size=4),
        max_r=st.sampled_from([0.6, 0.75, 0.9, 0.95]),
-       hold=st.sampled_from(['leg', 'body']))
-def test_never_two_neighbours_swing_together(start_modes, commands, max_r, hold):
-    """Whatever the start, commands (changing direction at any time) and parameters: once no two
-    neighbours are in the air they never are again; legs only lift with both neighbours down;
-    every foot stays reachable; swing feet are above the ground and stance feet on it."""
+       hold=st.sampled_from(['leg', 'body']),
+       rules_=st.sampled_from(['restrictedness alone', 'default']))
+def test_never_two_neighbours_swing_together(start_modes, commands, max_r, hold, rules_):
+    """Whatever the start, commands (changing direction at any time), parameters and rules (the
+    default ones add the start in step and lifting as a neighbour lands): once no two neighbours
+    are in the air they never are again; legs only lift with both neighbours down; every foot
+    stays reachable; swing feet are above the ground and stance feet on it."""
     p = GaitParams(step_length=0.005, max_restrictedness=max_r)
-    g = start([k + 1 for k, m in enumerate(start_modes) if m], params=p, hold=hold)
+    g = start([k + 1 for k, m in enumerate(start_modes) if m], params=p, hold=hold,
+              rules=R_ONLY if rules_ == 'restrictedness alone' else FreeRules())
     pairs = adjacent_swings(g.modes)
     modes = g.modes
     for vx, vy, wz in commands:
