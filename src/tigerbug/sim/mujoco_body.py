@@ -621,7 +621,7 @@ class MujocoBody:
         elif not self._stood:
             self._support_since = math.inf
         else:
-            tipped = _tilt(self._stable_R, rot) > p.fall_angle
+            tipped = _tilt_between(self._stable_R, rot) > p.fall_angle
             upset = rot[2, 2] < 0.5                  # tilted more than 60 deg
             fell = (tipped and margin < 0.0) or upset
         if fell and not self._falling:
@@ -691,7 +691,7 @@ def support_margin(points_xy: np.ndarray, p) -> float:
     return float(points_margin(points_xy.tolist(), (float(p[0]), float(p[1]))))
 
 
-def _tilt(r0: np.ndarray, r1: np.ndarray) -> float:
+def _tilt_between(r0: np.ndarray, r1: np.ndarray) -> float:
     """Angle (rad) between the up axes (body z) of the attitudes ``r0`` and ``r1``: a tilt; a
     rotation about the vertical is none."""
     return math.acos(max(-1.0, min(1.0, float(r0[:, 2] @ r1[:, 2]))))
