@@ -478,6 +478,13 @@ class GaitController(Node):
         self._last_out = out
 
     def _publish_odom(self, est, stamp) -> None:
+        # odom and /tf are volatile: a message nobody is matched to reaches no one, so it is not
+        # built (in the walking graph nothing listens; a recorder or rviz that subscribes gets
+        # every cycle from its match on)
+        odom = self.pub_odom.get_subscription_count() > 0
+        tf = self.pub_tf is not None and self.pub_tf.get_subscription_count() > 0
+        if not (odom or tf):
+            return
         msg = self._odom                             # one message object each, refilled each cycle
         msg.header.stamp = stamp
         p = msg.pose.pose
@@ -487,13 +494,14 @@ class GaitController(Node):
         t = msg.twist.twist
         t.linear.x, t.linear.y, t.angular.z = est.vx, est.vy, est.wz
         msg.twist.covariance[:] = est.twist_covariance
-        self.pub_odom.publish(msg)
-        if self.pub_tf is not None:
-            tf = self._tf.transforms[0]
-            tf.header.stamp = stamp
-            tr = tf.transform.translation
+        if odom:
+            self.pub_odom.publish(msg)
+        if tf:
+            t = self._tf.transforms[0]
+            t.header.stamp = stamp
+            tr = t.transform.translation
             tr.x, tr.y, tr.z = est.x, est.y, est.z
-            q = tf.transform.rotation
+            q = t.transform.rotation
             q.x, q.y, q.z, q.w = p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w
             self.pub_tf.publish(self._tf)
 

@@ -242,15 +242,10 @@ class Ssc32DriverNode(Node):
 
 
 def main(args=None) -> int:
-    try:
-        return run_node(Ssc32DriverNode, args=args, on_shutdown=lambda node: node.shutdown(),
-                        message_info=True)     # joint_targets' sequence numbers: rival publishers
-    except CalibrationError as exc:
-        print(f'ssc32_driver: calibration refused: {exc}', file=sys.stderr, flush=True)
-        return 1
-    except ParameterError as exc:
-        print(f'ssc32_driver: parameter refused, nothing sent: {exc}', file=sys.stderr, flush=True)
-        return 1
+    return run_node(Ssc32DriverNode, args=args, on_shutdown=lambda node: node.shutdown(),
+                    message_info=True,     # joint_targets' sequence numbers: rival publishers
+                    refused=[(CalibrationError, 'calibration refused'),
+                             (ParameterError, 'parameter refused, nothing sent')], program='ssc32_driver')
 
 
 if __name__ == '__main__':

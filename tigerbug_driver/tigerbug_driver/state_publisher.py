@@ -137,11 +137,8 @@ class StatePublisher(Node):
 
 
 def main(args=None) -> int:
-    try:
-        return run_node(StatePublisher, args=args)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f'state_publisher: cannot load the robot description: {exc}', file=sys.stderr, flush=True)
-        return 1
+    return run_node(StatePublisher, args=args, program='state_publisher',
+                    refused=[((ValueError, FileNotFoundError), 'cannot load the robot description')])
 
 
 if __name__ == '__main__':

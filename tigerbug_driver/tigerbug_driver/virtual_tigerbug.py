@@ -422,20 +422,11 @@ class VirtualTigerBug(Node):
 
 
 def main(args=None) -> int:
-    try:
-        return run_node(VirtualTigerBug, args=args, on_shutdown=lambda node: node.shutdown())
-    except CalibrationError as exc:
-        print(f'virtual_tigerbug: calibration refused: {exc}', file=sys.stderr, flush=True)
-        return 1
-    except TerrainError as exc:
-        print(f'virtual_tigerbug: terrain refused: {exc}', file=sys.stderr, flush=True)
-        return 1
-    except PhysicsError as exc:
-        print(f'virtual_tigerbug: physics refused: {exc}', file=sys.stderr, flush=True)
-        return 1
-    except (FileExistsError, OSError) as exc:
-        print(f'virtual_tigerbug: cannot create the emulator port: {exc}', file=sys.stderr, flush=True)
-        return 1
+    return run_node(VirtualTigerBug, args=args, on_shutdown=lambda node: node.shutdown(),
+                    refused=[(CalibrationError, 'calibration refused'), (TerrainError, 'terrain refused'),
+                             (PhysicsError, 'physics refused'),
+                             ((FileExistsError, OSError), 'cannot create the emulator port')],
+                    program='virtual_tigerbug')
 
 
 if __name__ == '__main__':

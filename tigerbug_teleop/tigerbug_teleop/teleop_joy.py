@@ -156,11 +156,7 @@ class TeleopJoy(Node):
 
 
 def main(args=None) -> int:
-    try:
-        return run_node(TeleopJoy, args=args)
-    except (FileNotFoundError, ValueError) as exc:
-        print(f'teleop_joy: {exc}', file=sys.stderr, flush=True)
-        return 1
+    return run_node(TeleopJoy, args=args, refused=[((FileNotFoundError, ValueError), '')], program='teleop_joy')
 
 
 if __name__ == '__main__':
