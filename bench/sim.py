@@ -3,6 +3,8 @@
 
     python bench/sim.py            (inside the workspace environment, or with src/ on PYTHONPATH)
     python bench/sim.py --quick    (fewer repetitions)
+    python bench/sim.py --against REV [--rounds 4]   (MuJoCo: git revision REV and this tree timed
+                                                      alternately in child processes)
 
 Each backend (``tigerbug.sim.make_body``: ``kinematic`` and ``mujoco``) is fed the same
 precomputed 500-cycle tripod walk at 50 Hz (the joint angles are computed before the timing, so
@@ -14,6 +16,12 @@ rubble height field, and the table gives:
   500-cycle command made on each backend.
 Targets: kinematic >= 5,000 cycles/s; MuJoCo on a height field >= 2,500 cycles/s (>= 50x real time
 at 50 Hz with a 2 ms physics step, one core). The load average is printed with the figures.
+
+``--against REV``: on a shared machine absolute rates say little, so the MuJoCo cases of revision
+REV (``git archive``) and of this tree run alternately, ``--rounds`` child processes each, on the
+same precomputed command: both see the same load. Printed: the medians, the ratio, and the ratio
+applied to the last quiet-machine figures before the issue-11 speed-ups (``BEFORE``: load 1.9,
+``--quick``).
 """
 import argparse
 import math
@@ -33,6 +41,25 @@ from tigerbug.sim import make_body  # noqa: E402
 
 RATE = 50.0
 CYCLES = 500
+#: cycles/s CPU of the MuJoCo cases on the quiet machine (load average 1.9, --quick) before the
+#: issue-11 speed-ups (revision 50e40c4 and earlier)
+BEFORE = {'flat': 2328, 'slope': 2929, 'rubble': 2298}
+MUJOCO_CASES = [('flat', {}), ('slope', {'pitch': math.radians(10)}), ('rubble', {'rms': 0.01, 'feature': 0.05})]
+_CHILD = '''
+import math, sys, time
+import numpy as np
+from tigerbug.model import STANDING_ANGLES
+from tigerbug.sim import make_body
+angles = np.load(sys.argv[1])
+for terrain, params in eval(sys.argv[2]):
+    body = make_body('mujoco', terrain=terrain, seed=1, **params)
+    for _ in range(25):
+        body.step(STANDING_ANGLES, 0.02)
+    c0 = time.process_time()
+    for q in angles:
+        body.step(q, 0.02)
+    print(len(angles) / (time.process_time() - c0))
+'''
 
 
 def tripod_angles(vx=0.05, cycles=CYCLES, stride=0.04, height=0.03):
@@ -72,10 +99,45 @@ def run(physics, terrain, angles, **terrain_params):
     return len(angles) / wall, len(angles) / cpu, float(np.hypot(*moved)), s.falls
 
 
+def against(rev: str, rounds: int) -> None:
+    """The MuJoCo cases of revision ``rev`` and of this tree, alternately in child processes."""
+    import subprocess
+    import tempfile
+    root = Path(__file__).resolve().parents[1]
+    tmp = Path(tempfile.mkdtemp(prefix='tb-bench-sim-'))
+    archive = subprocess.run(['git', '-C', str(root), 'archive', rev, 'src/tigerbug'], capture_output=True,
+                             check=True).stdout
+    subprocess.run(['tar', '-x', '-C', str(tmp)], input=archive, check=True)
+    np.save(tmp / 'angles.npy', np.array(tripod_angles()))
+    rates: dict[str, list[list[float]]] = {'old': [[] for _ in MUJOCO_CASES], 'new': [[] for _ in MUJOCO_CASES]}
+    l0 = os.getloadavg()[0]
+    for _ in range(rounds):
+        for which, tree in (('old', tmp / 'src'), ('new', root / 'src')):
+            env = {**os.environ, 'PYTHONPATH': str(tree)}
+            res = subprocess.run([sys.executable, '-c', _CHILD, str(tmp / 'angles.npy'), repr(MUJOCO_CASES)],
+                                 env=env, capture_output=True, text=True, check=True)
+            for k, line in enumerate(res.stdout.split()):
+                rates[which][k].append(float(line))
+    print(f'MuJoCo body, {rev} against this tree, {CYCLES} tripod cycles at {RATE:g} Hz, alternately '
+          f'({rounds} child processes each; load average {l0:.2f} -> {os.getloadavg()[0]:.2f}), cycles/s CPU:')
+    for k, (terrain, _) in enumerate(MUJOCO_CASES):
+        mo, mn = statistics.median(rates['old'][k]), statistics.median(rates['new'][k])
+        quiet = BEFORE[terrain] * mn / mo
+        print(f'  {terrain:7s} {rev}: {mo:6.0f}   now: {mn:6.0f}   ratio {mn / mo:.2f}  -> on the quiet '
+              f'machine about {quiet:,.0f} cycles/s ({quiet / RATE:.0f}x real time; before: '
+              f'{BEFORE[terrain]:,} quiet; target 2,500 on the height field)')
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='3 repetitions instead of 7')
+    ap.add_argument('--against', metavar='REV', help='time the MuJoCo body of git revision REV and of this '
+                    'tree alternately (see above)')
+    ap.add_argument('--rounds', type=int, default=4, help='--against: child processes per tree')
     args = ap.parse_args(argv)
+    if args.against:
+        against(args.against, args.rounds)
+        return
     reps = 3 if args.quick else 7
     angles = tripod_angles()
     commanded = CYCLES / RATE * 0.05
