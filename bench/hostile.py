@@ -2,11 +2,17 @@
 (MuJoCo by default) with random cmd_vel, body_pose and set_gait for --seconds per seed.
 
     ./bootstrap.sh run python bench/hostile.py [--seeds 10] [--seconds 60] [--physics mujoco|kinematic]
+                                               [--contacts both|on|off]
 
 Every 0.5 s (on average) a new random command: velocity up to the maxima and beyond, a body pose
 from neutral to far out of reach (the controller clamps it), and every ~5 s a gait switch. Prints
 the falls per seed (SimState.falls: the support polygon's margin went negative with a leg lifted)
 and the load average, since the machine may be shared.
+
+--contacts on: the body's foot contacts (SimState.contacts, .forces) go to the controller every
+cycle (``Controller.set_foot_contacts``), as virtual_tigerbug's `foot_contacts` do; off: blind
+(the lift rule then bounds the servo lag from the commanded motion); both (default): each seed both
+ways.
 """
 from __future__ import annotations
 
@@ -25,9 +31,11 @@ from tigerbug.sim import make_body
 RATE = 50.0
 
 
-def run(seed: int, seconds: float, physics: str) -> tuple[int, float]:
+def run(seed: int, seconds: float, physics: str, contacts: bool = True,
+        config: ControllerConfig | None = None) -> tuple[int, float]:
+    """Falls after the rise (s > 3) of one seed's hostile stream, and the time simulated."""
     rng = np.random.default_rng(seed)
-    ctl = Controller(ControllerConfig(stand_time=1.0))
+    ctl = Controller(config or ControllerConfig(stand_time=1.0))
     body = make_body(physics, seed=seed)
     ctl.request_stand()
     gaits = [g for g in gait_names()]
@@ -48,6 +56,8 @@ def run(seed: int, seconds: float, physics: str) -> tuple[int, float]:
         ctl.set_cmd_vel(*cmd, t)
         out = ctl.tick(t)
         state = body.step(out.angles.reshape(18), dt)
+        if contacts:
+            ctl.set_foot_contacts(state.contacts, state.forces)
         if falls0 is None and t > 3.0:
             falls0 = state.falls
         t += dt
@@ -59,15 +69,19 @@ def main(argv=None) -> int:
     ap.add_argument('--seeds', type=int, default=10)
     ap.add_argument('--seconds', type=float, default=60.0)
     ap.add_argument('--physics', default='mujoco', choices=('mujoco', 'kinematic'))
+    ap.add_argument('--contacts', default='both', choices=('both', 'on', 'off'))
     args = ap.parse_args(argv)
-    total = 0
-    t0 = time.monotonic()
-    for seed in range(args.seeds):
-        falls, _ = run(seed, args.seconds, args.physics)
-        total += falls
-        print(f'seed {seed}: {falls} falls in {args.seconds:g} s ({args.physics})', flush=True)
-    print(f'total: {total} falls in {args.seeds} x {args.seconds:g} s; wall {time.monotonic() - t0:.0f} s; '
-          f'load average {os.getloadavg()[0]:.1f}')
+    modes = {'both': (True, False), 'on': (True,), 'off': (False,)}[args.contacts]
+    for contacts in modes:
+        total = 0
+        t0 = time.monotonic()
+        how = 'foot contacts' if contacts else 'blind'
+        for seed in range(args.seeds):
+            falls, _ = run(seed, args.seconds, args.physics, contacts)
+            total += falls
+            print(f'seed {seed}: {falls} falls in {args.seconds:g} s ({args.physics}, {how})', flush=True)
+        print(f'total ({how}): {total} falls in {args.seeds} x {args.seconds:g} s; '
+              f'wall {time.monotonic() - t0:.0f} s; load average {os.getloadavg()[0]:.1f}', flush=True)
     return 0
 
 

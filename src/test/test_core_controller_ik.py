@@ -65,7 +65,7 @@ def test_controller_walks_with_the_differential_ik(gait):
             np.testing.assert_allclose(b.angles, differential_ik(a.angles, b.feet_body - a.feet_body), atol=1e-12)
             differential += 1
         err = np.linalg.norm(foot_positions(b.angles) - b.feet_body, axis=1).max()
-        assert err < 0.002, (b.cycle, err)
+        assert err < 0.0025, (b.cycle, err)     # a swing shortened by a wait for a touchdown: 2.0 mm
     assert rehomed >= 10 and differential > 200
     drift_closed = max(np.linalg.norm(foot_positions(o.angles) - o.feet_body, axis=1).max() for o in outs)
     c, t = standing_controller(gait, ik='differential')

@@ -31,6 +31,10 @@ States (``GaitState.state``):
 * No cmd_vel for ``cmd_vel_timeout`` s: the target velocity is zero, the walk decelerates, the
   legs in the air finish their swing and the robot stands.
 * Gait switch at any time (``set_gait``): the new gait is built from the current feet and modes.
+* The lift rule (issue 18 point 4): a leg lifts only once both neighbours' touchdown is complete
+  (``tigerbug.control.touchdown``): by foot contact (``set_foot_contacts``, while fresh and
+  ``use_foot_contacts``), else ``touchdown_margin`` s after the servos, at ``max_joint_speed``,
+  reach the commanded pose. Every gait gets it as a ``Footing`` in its ``transition``.
 * ``request_home``: stop walking, then step the legs (one tripod at a time) back to home.
 * Servo power (``set_power``, the driver's `servo_power`): relaxed -> sit down to resting (the
   driver has sat the robot down itself; a false 'relaxed' only sits it down), and it rises again
@@ -56,11 +60,11 @@ import numpy as np
 
 from .body import NEUTRAL, BodyPose
 from .config import parameter
-from .control import (STATES, Attempt, HomingPlan, JointSpeedLimit, StateMachine, cap_step, follow_pose,
+from .control import (STATES, Attempt, HomingPlan, JointSpeedLimit, StateMachine, Touchdown, cap_step, follow_pose,
                       largest_acceptable, ramp_velocity, recovery_rate, search_walk)
 from .control.homing import off_home
 from .gait import gait_names, make_gait
-from .gait.base import SWING, BodyStep, Gait, GaitParams, stability_margin
+from .gait.base import SWING, BodyStep, Footing, Gait, GaitParams, stability_margin
 from .kinematics import IK_METHODS, foot_positions, inverse_kinematics, walk_ik
 from .posture import GroundFollower, Reach
 from .model import LEG_COUNT, TIGERBUG, RobotModel
@@ -110,6 +114,13 @@ class ControllerConfig:
     rehome_every: int = parameter(0, 'ik differential: the angles are re-homed from the closed form every '
                                   'this many gait cycles (3.3; 0: never, a singular Jacobian still does)',
                                   min=0, max=1000000)
+    # the lift rule (issue 18 point 4): a leg lifts only once its neighbours' touchdown is complete
+    use_foot_contacts: bool = parameter(True, 'use foot_contacts (when they arrive) for touchdowns and in the free '
+                                        'gait; false: blind')
+    foot_contacts_timeout: float = parameter(0.2, 's: foot contacts older than this are stale: blind until new ones',
+                                             min=0.01, max=10.0)
+    touchdown_margin: float = parameter(0.02, 's: blind, a touchdown is complete this long after the servos reach '
+                                        'it at max_joint_speed (their settling)', min=0.0, max=1.0)
     gait_params: GaitParams = field(default_factory=GaitParams)
 
     def effective_gait_params(self) -> GaitParams:
@@ -208,6 +219,8 @@ class Controller:
         self._power: str | None = None              # the driver's servo_power (None: not known)
         self._stand_when_powered = False
         self._rest_is_start = True                  # resting emits the resting pose as is (power-up)
+        self._touchdown = self._make_touchdown(self.config)
+        self._footing: Footing | None = None        # of the cycle being computed
 
     # ---- inputs ----
     def configure(self, config: ControllerConfig) -> None:
@@ -219,6 +232,9 @@ class Controller:
         self.config = config
         self._joints = JointSpeedLimit(config.max_joint_speed, config.rate_hz)
         self._follow.linear_speed, self._follow.angular_speed = config.posture_linear_speed, config.posture_angular_speed
+        td = self._make_touchdown(config)
+        td.transfer_from(self._touchdown)
+        self._touchdown = td
         self._restrictedness.smoothing = config.gait_params.smoothing
         self._rest_feet = resting_feet(config.resting_height, self.model)
         if self._gait is not None:
@@ -243,6 +259,19 @@ class Controller:
         self._cmd_time = now
         return None
 
+    def set_foot_contacts(self, contact, force=None) -> None:
+        """The latest foot contacts (``contact``: 6 bools, leg 1 first; ``force``: 6 normal forces
+        in N, or None), applied at the next tick: a stance leg's touchdown is complete while its
+        foot touches (the lift rule, ``tigerbug.control.touchdown``), and the free gait uses them.
+        Until the first arrive, and once they are older than ``foot_contacts_timeout``, the
+        controller is blind (the servo lag bound). ValueError if malformed (nothing changes)."""
+        self._touchdown.set_contacts(contact, force)
+
+    @property
+    def footing(self) -> Footing | None:
+        """What the last walking cycle knew of the feet (``Footing``); None before one."""
+        return self._footing
+
     def set_body_pose(self, pose: BodyPose) -> str | None:
         """The posture to walk with (from `body_pose`); None if accepted, else why not. The target
         is clamped before use to what the legs reach at the standing stance with room for half a
@@ -251,9 +280,13 @@ class Controller:
         if not pose.is_finite():
             return 'body_pose with non-finite values ignored'
         gp = self.config.gait_params
-        key = (self.config.standing_height, gp.stride_length, gp.foot_height)
+        cfg = self.config
+        # room for half a stride and for what a stance foot travels while a lift waits for the
+        # neighbours' touchdown (the lift rule: about touchdown_margin and two cycles)
+        wait = (cfg.touchdown_margin + 2.0 / cfg.rate_hz) * cfg.max_linear_speed
+        key = (cfg.standing_height, gp.stride_length, gp.foot_height, wait)
         if self._reach is None or self._reach[0] != key:
-            reach = Reach(self.model, home_feet(self.model, -key[0]), 0.5 * key[1])
+            reach = Reach(self.model, home_feet(self.model, -key[0]), 0.5 * key[1] + wait)
             # and room for the swings: every foot lifted by foot_height, at home and half a stride out
             lift = np.array([0.0, 0.0, key[2]])
             reach.stances += [feet + lift for feet in reach.stances]
@@ -365,6 +398,11 @@ class Controller:
 
     # ---- one cycle ----
     def tick(self, now: float) -> ControlOutput:
+        out = self._tick(now)
+        self._touchdown.observe(out.angles, out.modes)
+        return out
+
+    def _tick(self, now: float) -> ControlOutput:
         cfg = self.config
         dt = 1.0 / cfg.rate_hz
         self._posture = follow_pose(self._posture, self._posture_target, cfg.posture_linear_speed * dt,
@@ -447,16 +485,23 @@ class Controller:
         # commanded stance feet)
         self._follow.update(gait.feet, gait.modes != SWING, gait.ground_z, dt, cfg.follow_ground)
         applied, posture = self._applied_pose, self._follow.posture(self._posture)
+        # The pose applied moves at most at the posture's rate limits (twice: body_pose and the
+        # ground follower each move at them) from the pose the last cycle took: after held or
+        # scaled-down cycles the rate-limited posture has run on ahead, and catching it up in one
+        # cycle (at the joint speed cap) tilted the body faster than the servos follow -- the
+        # falls bench/hostile.py found (issue 18 point 4).
+        posture = follow_pose(applied, posture, 2.0 * cfg.posture_linear_speed * dt, 2.0 * cfg.posture_angular_speed * dt)
         model = self.model
         last_angles = self._angles
         last_feet = self._last_out.feet_body if self._last_out is not None else None
+        footing = self._footing = self._touchdown.footing(now, cfg.use_foot_contacts)
 
         # The gait's transition gets each attempt's pose: the same pose the IK below uses, so a
         # gait's restrictedness (the free gait's) is that of the angles commanded.
         def attempt(a_step: float, a_pose: float, commanded: BodyStep = step, slow: bool = False) -> Attempt:
             bs = BodyStep(step.dx * a_step, step.dy * a_step, step.dyaw * a_step)
             pose = applied.blend(posture, a_pose).raised(h0 + (height - h0) * a_pose)
-            trial = gait.transition(bs, commanded, None if pose == NEUTRAL else pose)  # None: cheaper
+            trial = gait.transition(bs, commanded, None if pose == NEUTRAL else pose, footing)  # None: cheaper
             out = trial.output
             feet_body = pose.feet_in_body(out.feet)
             ik = walk_ik(feet_body, cfg.ik, last_angles, last_feet, gait.cycle, cfg.rehome_every, model)
@@ -553,6 +598,10 @@ class Controller:
         self._follow.reset()            # the sit blends from the pose applied to one without it
 
     # ---- helpers ----
+    @staticmethod
+    def _make_touchdown(cfg: ControllerConfig) -> Touchdown:
+        return Touchdown(cfg.rate_hz, cfg.max_joint_speed, cfg.touchdown_margin, cfg.foot_contacts_timeout)
+
     def _acceptable(self, ik) -> bool:
         return self._joints.acceptable(ik, self._angles)
 

@@ -2,7 +2,9 @@
 
 A thin node around ``tigerbug.controller.Controller`` (the ROS-free core): parameters, topics,
 services and a wall-clock timer. Subscribes `cmd_vel` (geometry_msgs/Twist, or TwistStamped with
-``cmd_vel_stamped:=true``) and `body_pose` (geometry_msgs/PoseStamped); publishes `joint_targets`
+``cmd_vel_stamped:=true``), `body_pose` (geometry_msgs/PoseStamped) and `foot_contacts`
+(tigerbug_msgs/FootContacts, sensor QoS: the lift rule and the free gait use them while fresh,
+``use_foot_contacts``, ``foot_contacts_timeout``); publishes `joint_targets`
 (sensor_msgs/JointState, the 18 joints of tigerbug.model.JOINT_NAMES, rad), `gait_state`
 (tigerbug_msgs/GaitState) and `odom` (nav_msgs/Odometry: leg odometry, tigerbug.odometry, dead
 reckoning from the stance feet commanded, ``odom_frame`` -> ``base_frame``, with a covariance that
@@ -28,7 +30,7 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -47,7 +49,7 @@ from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.ros.stamps import stamp_problem
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet, params_of
-from tigerbug_msgs.msg import GaitState
+from tigerbug_msgs.msg import FootContacts, GaitState
 from tigerbug_msgs.srv import SetGait
 
 _D = ControllerConfig()
@@ -174,6 +176,9 @@ class GaitController(Node):
         self.create_subscription(String, 'servo_power', self._on_servo_power, _LATCHED)
         self._resume_sub = self.create_subscription(JointState, 'joint_states', self._on_joint_states,
                                                     _LATCHED)
+        # foot contact (virtual_tigerbug's touch sensors, sensor QoS): the lift rule and the free
+        # gait use it while it is fresh; no publisher, or use_foot_contacts false: blind
+        self.create_subscription(FootContacts, 'foot_contacts', self._on_foot_contacts, qos_profile_sensor_data)
         self._started_at = time.monotonic()
         self._next_rival_check = self._started_at
         self._decided = False
@@ -259,6 +264,12 @@ class GaitController(Node):
             self.get_logger().warn(f'servo_power ignored: {exc}', throttle_duration_sec=2.0)
             return
         self.get_logger().info(f'servo power: {msg.data}' + (f'; {what}' if what else ''))
+
+    def _on_foot_contacts(self, msg: FootContacts) -> None:
+        try:
+            self.ctl.set_foot_contacts(list(msg.contact), list(msg.force))
+        except ValueError as exc:
+            self.get_logger().warn(f'foot_contacts ignored: {exc}', throttle_duration_sec=2.0)
 
     def _on_joint_states(self, msg: JointState) -> None:
         """Before the first target: start from the driver's last commanded pose."""

@@ -6,7 +6,7 @@ graph (`tigerbug up --sim`), while it walks. Invariants over the whole run:
   joint_states);
 - no two neighbours in swing (gait_state);
 - no snap: no controller joint target moves faster than max_joint_speed between two cycles;
-- no fall of the virtual robot (its diagnostics count falls; the kinematic body, see below).
+- no fall of the virtual robot (its diagnostics count falls; the physics-based MuJoCo body).
 
 The probe marks what it publishes itself (frame_id 'fuzz') so that its own joint_targets and
 gait_state are told apart from the graph's.
@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
-from tigerbug_msgs.msg import GaitState
+from tigerbug_msgs.msg import FootContacts, GaitState
 from tigerbug_msgs.srv import SetGait
 
 from tigerbug.model import JOINT_NAMES, TIGERBUG
@@ -65,6 +65,8 @@ message = st.one_of(
     st.tuples(st.just('joint_targets'), st.tuples(names, st.lists(extreme, max_size=20))),
     st.tuples(st.just('joint_states'), st.tuples(names, st.lists(extreme, max_size=20))),
     st.tuples(st.just('gait_state'), st.tuples(st.text(max_size=20), st.lists(st.integers(0, 255), max_size=8))),
+    st.tuples(st.just('foot_contacts'), st.tuples(st.lists(st.booleans(), min_size=6, max_size=6),
+                                                  st.lists(extreme, min_size=6, max_size=6))),
     st.tuples(st.just('servo_power'), st.one_of(st.sampled_from(['relaxed', 'powered', 'disconnected']),
                                                 st.text(max_size=30))),
     st.tuples(st.just('robot_description'), st.one_of(st.text(max_size=200),
@@ -77,11 +79,9 @@ message = st.one_of(
 def test_fuzz_every_subscriber_of_the_running_graph(ros_domain, ros_probe):
     exe = shutil.which('tigerbug')
     assert exe
-    # The kinematic body: a fall there is the controller's fault alone (the support polygon). On the
-    # MuJoCo body this fuzz still finds an occasional fall (servo lag at a gait switch: issue 18
-    # point 4, the lift rule, is not done yet) -- bench/hostile.py measures it.
-    up = NodeProcess([exe, 'up', '--sim', '--physics', 'kinematic', '--gait', 'tripod'], env=ros_domain.env(),
-                     name='up')
+    # The MuJoCo body (the default physics): servo lag, inertia, friction. A leg lifts only once
+    # its neighbours' touchdown is complete (issue 18 point 4: foot contact, else the servo lag).
+    up = NodeProcess([exe, 'up', '--sim', '--gait', 'tripod'], env=ros_domain.env(), name='up')
     probe = ros_probe
     try:
         for name in NODES:
@@ -101,6 +101,7 @@ def test_fuzz_every_subscriber_of_the_running_graph(ros_domain, ros_probe):
             'joint_targets': probe.publisher(JointState, 'joint_targets'),
             'joint_states': probe.publisher(JointState, 'joint_states'),
             'gait_state': probe.publisher(GaitState, 'gait_state'),
+            'foot_contacts': probe.publisher(FootContacts, 'foot_contacts', qos_profile_sensor_data),
             'servo_power': probe.publisher(String, 'servo_power', latched),
             'robot_description': probe.publisher(String, 'robot_description', latched),
         }
@@ -130,6 +131,10 @@ def test_fuzz_every_subscriber_of_the_running_graph(ros_domain, ros_probe):
                 pubs[topic].publish(msg)
             elif topic == 'gait_state':
                 msg = GaitState(gait=data[0], leg_mode=list(data[1]))
+                msg.header.frame_id = 'fuzz'
+                pubs[topic].publish(msg)
+            elif topic == 'foot_contacts':
+                msg = FootContacts(contact=list(data[0]), force=[float(x) for x in data[1]])
                 msg.header.frame_id = 'fuzz'
                 pubs[topic].publish(msg)
             elif topic in ('servo_power', 'robot_description'):

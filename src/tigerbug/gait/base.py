@@ -95,6 +95,48 @@ class GaitOutput:
     phase: np.ndarray = field(default_factory=lambda: np.full(LEG_COUNT, np.nan))
 
 
+_ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])     # 0-based: leg k+1
+_POSTERIOR = np.array([(k - 1) % LEG_COUNT for k in range(LEG_COUNT)])
+
+
+@dataclass(frozen=True)
+class Footing:
+    """What the gait controller knows of the feet on the ground when a cycle starts (issue 18
+    point 4, the lift rule; issue 12, contact in the gait). Row k = leg k+1.
+
+    ``down``: leg k's touchdown is complete -- it is in stance and its foot is on the ground and
+    carrying: by foot contact where the controller has it, otherwise once the servo lag bounded
+    from the commanded motion has passed (``tigerbug.control.touchdown``). A commanded touchdown
+    is not yet a foot on the ground (the servos lag their command), so a leg may lift only while
+    both its neighbours' touchdown is complete (``may_lift``); every gait keeps this rule.
+
+    ``contact`` / ``force``: the measured foot contact (bool) and normal force (N) of this cycle,
+    None when the controller is blind (no contacts, or they went stale). The fixed gaits ignore
+    them (the thesis' control group); the free gait uses them (``tigerbug.gait.free``)."""
+    down: np.ndarray                        # (6,) bool
+    contact: np.ndarray | None = None       # (6,) bool, None: blind
+    force: np.ndarray | None = None         # (6,) N, None: not measured
+
+    @property
+    def blind(self) -> bool:
+        return self.contact is None
+
+    def may_lift(self) -> np.ndarray:
+        """(6,) bool: both neighbours' (anterior, posterior) touchdown is complete."""
+        down = np.asarray(self.down, dtype=bool)
+        return down[_ANTERIOR] & down[_POSTERIOR]
+
+
+_ANY_LEG = np.ones(LEG_COUNT, dtype=bool)
+_ANY_LEG.flags.writeable = False
+
+
+def lift_allowed(footing: Footing | None) -> np.ndarray:
+    """(6,) bool: the legs the lift rule lets lift this cycle (``Footing.may_lift``); every leg
+    when there is no footing (a gait stepped on its own: its neighbours' modes alone decide)."""
+    return _ANY_LEG if footing is None else footing.may_lift()
+
+
 @dataclass
 class LegsState:
     """What a gait carries from one algorithm cycle to the next. Each gait extends it with its
@@ -173,19 +215,24 @@ class Gait(Protocol):
         ...
 
     def transition(self, body_step: BodyStep, commanded: BodyStep | None = None,
-                   posture: BodyPose | None = None) -> GaitTransition:
+                   posture: BodyPose | None = None, footing: Footing | None = None) -> GaitTransition:
         """The cycle in which the body moves by ``body_step``, without taking it. ``commanded``
         (default the same): the step asked for before the controller scaled it down to keep the
         feet in reach, whose pace the legs keep. ``posture``: the body posture the joint
-        angles are taken under (None: neutral)."""
+        angles are taken under (None: neutral). ``footing``: which legs' touchdown is complete and
+        the foot contacts (``Footing``); a leg lifts only if ``footing.may_lift()`` says so.
+        None: a gait stepped on its own (``tigerbug.experiment.run_walk``), blind: a touchdown is
+        complete once commanded, and a leg may lift in the very cycle its neighbours land (the
+        thesis' gaits)."""
         ...
 
     def commit(self, transition: GaitTransition) -> GaitOutput:
         """Take a transition computed from the gait's current state (ValueError otherwise)."""
         ...
 
-    def step(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
-        """``commit(transition(body_step, commanded, self.posture))``."""
+    def step(self, body_step: BodyStep, commanded: BodyStep | None = None,
+             footing: Footing | None = None) -> GaitOutput:
+        """``commit(transition(body_step, commanded, self.posture, footing))``."""
         ...
 
 
@@ -229,8 +276,8 @@ class GaitBase(Generic[S]):
         return self._output(self._s)
 
     def transition(self, body_step: BodyStep, commanded: BodyStep | None = None,
-                   posture: BodyPose | None = None) -> GaitTransition[S]:
-        state = self._advance(self._s, body_step, commanded, posture)
+                   posture: BodyPose | None = None, footing: Footing | None = None) -> GaitTransition[S]:
+        state = self._advance(self._s, body_step, commanded, posture, footing)
         return GaitTransition(self, self._s, state, self._output(state))
 
     def commit(self, transition: GaitTransition) -> GaitOutput:
@@ -241,16 +288,18 @@ class GaitBase(Generic[S]):
         self._committed(transition.state)
         return transition.output
 
-    def step(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
-        return self.commit(self.transition(body_step, commanded, self.posture))
+    def step(self, body_step: BodyStep, commanded: BodyStep | None = None,
+             footing: Footing | None = None) -> GaitOutput:
+        return self.commit(self.transition(body_step, commanded, self.posture, footing))
 
-    def preview(self, body_step: BodyStep, commanded: BodyStep | None = None) -> GaitOutput:
+    def preview(self, body_step: BodyStep, commanded: BodyStep | None = None,
+                footing: Footing | None = None) -> GaitOutput:
         """The output ``step`` would give, without changing the gait."""
-        return self.transition(body_step, commanded, self.posture).output
+        return self.transition(body_step, commanded, self.posture, footing).output
 
     # ---- for the subclass ----
     def _advance(self, s: S, body_step: BodyStep, commanded: BodyStep | None,
-                 posture: BodyPose | None) -> S:
+                 posture: BodyPose | None, footing: Footing | None) -> S:
         raise NotImplementedError
 
     def _output(self, s: S) -> GaitOutput:

@@ -77,7 +77,8 @@ from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness
 from ..workspace import home_feet
-from .base import STANCE, SWING, BodyStep, GaitBase, GaitOutput, GaitParams, LegsState, leg_state
+from .base import (STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state,
+                   lift_allowed)
 from .free_rules import FreeRules
 from .swing import swing_height
 
@@ -251,7 +252,7 @@ class FreeGait(GaitBase[FreeState]):
         self.detector.update(s.modes)
 
     def _advance(self, s0: FreeState, body_step: BodyStep, commanded: BodyStep | None = None,
-                 posture=None) -> FreeState:
+                 posture=None, footing: Footing | None = None) -> FreeState:
         """The state after one cycle from ``s0`` under body ``posture`` (pure)."""
         p = self.params
         if not isinstance(body_step, BodyStep) or not body_step.is_finite():
@@ -273,7 +274,8 @@ class FreeGait(GaitBase[FreeState]):
         if moving.any():
             s.direction[moving, :2] = -aim[moving, :2] / speed[moving, None]
             s.share = speed / fastest_foot
-        starting = self.rules.start_in_step and self._start_in_step(s, old_r)
+        may_lift = lift_allowed(footing)         # the lift rule (Footing, issue 18)
+        starting = self.rules.start_in_step and self._start_in_step(s, old_r, may_lift)
         if s.lift_unknown.any():            # a swing taken over began ``progress`` behind the foot
             k = s.lift_unknown
             back = s.progress[k] * p.swing_distance * s.share[k] * s.span[k]
@@ -290,6 +292,8 @@ class FreeGait(GaitBase[FreeState]):
             # a leg lifts as its neighbours come down: one of them has just landed, it has not
             landed_next = s.just_landed[ANTERIOR] | s.just_landed[POSTERIOR]
             wants = wants | (stance & landed_next & ~s.just_landed & (old_r >= rules.follow_floor))
+        # a leg lifts only while its neighbours' touchdown is complete
+        wants &= may_lift
         if wants.any():
             air = [bool(m) for m in modes]
             want = wants.tolist()
@@ -395,9 +399,10 @@ class FreeGait(GaitBase[FreeState]):
         s.result = result
         return s
 
-    def _start_in_step(self, s: FreeState, r: np.ndarray) -> bool:
+    def _start_in_step(self, s: FreeState, r: np.ndarray, may_lift: np.ndarray) -> bool:
         """``start_in_step`` (in place): a walk from standing begins in the tripod's phase. Returns
-        whether the start still decides the lifts (the other lift rules wait)."""
+        whether the start still decides the lifts (the other lift rules wait). A tripod lifts only
+        once the lift rule lets all its legs (``may_lift``: the neighbours' touchdown complete)."""
         modes = s.modes
         air = modes == SWING
         if not s.walking:
@@ -412,25 +417,31 @@ class FreeGait(GaitBase[FreeState]):
                 air = modes == SWING
             inside = [t for t in TRIPOD_GROUPS if all(k in t for k in np.flatnonzero(air))]
             if not air.any():
-                s.start_stage = 2
-                s.start_front = int(np.argmax([sum(r[k] for k in t) for t in TRIPOD_GROUPS]))
-                self._lift(s, sorted(TRIPOD_GROUPS[s.start_front]), 0.5)
+                front = int(np.argmax([sum(r[k] for k in t) for t in TRIPOD_GROUPS]))
+                if may_lift[list(TRIPOD_GROUPS[front])].all():
+                    s.start_stage = 2
+                    s.start_front = front
+                    self._lift(s, sorted(TRIPOD_GROUPS[front]), 0.5)
             elif inside:
-                s.start_stage = 2
-                s.start_front = TRIPOD_GROUPS.index(inside[0])
-                self._lift(s, [k for k in sorted(inside[0]) if not air[k]], 0.5)
+                rest = [k for k in sorted(inside[0]) if not air[k]]
+                if may_lift[rest].all():
+                    s.start_stage = 2
+                    s.start_front = TRIPOD_GROUPS.index(inside[0])
+                    self._lift(s, rest, 0.5)
             else:
                 s.start_stage = 1
             return True
         if s.start_stage == 1:                  # the start's swings land first
-            if not air.any():
+            front = int(np.argmax([sum(r[k] for k in t) for t in TRIPOD_GROUPS]))
+            if not air.any() and may_lift[list(TRIPOD_GROUPS[front])].all():
                 s.start_stage = 2
-                s.start_front = int(np.argmax([sum(r[k] for k in t) for t in TRIPOD_GROUPS]))
-                self._lift(s, sorted(TRIPOD_GROUPS[s.start_front]), 0.5)
+                s.start_front = front
+                self._lift(s, sorted(TRIPOD_GROUPS[front]), 0.5)
             return True
         if s.start_stage == 2:                  # the front tripod's half swing; then the rear lifts
-            if not air.any():
-                self._lift(s, sorted(TRIPOD_GROUPS[1 - s.start_front]), 1.0)
+            rear = sorted(TRIPOD_GROUPS[1 - s.start_front])
+            if not air.any() and may_lift[rear].all():
+                self._lift(s, rear, 1.0)
                 s.start_stage = 3
             return True
         return False

@@ -43,7 +43,8 @@ import numpy as np
 
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..workspace import home_feet
-from .base import STANCE, SWING, BodyStep, GaitBase, GaitOutput, GaitParams, LegsState, leg_state
+from .base import (STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state,
+                   lift_allowed)
 from .swing import swing_point
 
 _ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])     # 0-based: leg k+1
@@ -181,7 +182,7 @@ class PeriodicGait(GaitBase[PeriodicState]):
     # pace (phase, swings, touch-down points), so a foot at the edge of its workspace still gets
     # to swing while the body slows or waits.
     def _advance(self, s0: PeriodicState, body_step: BodyStep, commanded: BodyStep | None = None,
-                 posture=None) -> PeriodicState:
+                 posture=None, footing: Footing | None = None) -> PeriodicState:
         """The state after one cycle from ``s0`` (pure; the posture does not matter here)."""
         p = self.params
         beta = self.pattern.duty_factor
@@ -252,14 +253,19 @@ class PeriodicGait(GaitBase[PeriodicState]):
             feet[landed] = target[landed]
             modes[landed] = STANCE
 
-        # Lift-off: a stance leg whose swing window has come lifts if both neighbours are down.
+        # Lift-off: a stance leg whose swing window has come lifts if both neighbours are down:
+        # in stance, and their touchdown complete (``Footing``: not just commanded, issue 18).
+        may_lift = lift_allowed(footing)
         psi = phi + self._offsets
         frac = psi - np.floor(psi)
         window = np.floor(psi - beta + _EPS)              # the same tolerance as ``frac`` below
+        waiting = False
         if walking:
             due = (modes == STANCE) & (frac >= beta - _EPS) & (last_swung < window)
             for k in np.flatnonzero(due):
-                if modes[_ANTERIOR[k]] == STANCE and modes[_POSTERIOR[k]] == STANCE:
+                if modes[_ANTERIOR[k]] == STANCE and modes[_POSTERIOR[k]] == STANCE and not may_lift[k]:
+                    waiting = True                       # a neighbour's touchdown is not complete
+                elif modes[_ANTERIOR[k]] == STANCE and modes[_POSTERIOR[k]] == STANCE:
                     modes[k] = SWING
                     start[k] = feet[k]
                     target[k] = aim[k]
@@ -273,6 +279,13 @@ class PeriodicGait(GaitBase[PeriodicState]):
                     else:                                # late (a transition): a quicker swing
                         span[k] = max(1.0 - frac[k], MIN_LATE_SWING * (1.0 - beta))
                         progress[k] = 0.0
+        if waiting:
+            # The schedule waits for the touchdown (the phase holds this cycle; swings go on): a
+            # lift delayed by the lift rule is not made up by the next leg lifting later still
+            # (at the fastest swing a wave gait would fall a little further behind at every step
+            # until a leg missed its window for good).
+            phi = phi0
+            psi = phi + self._offsets
         s.last_swung, s.span = last_swung, span          # re-fitted above when fresh
         s.phi, s.fresh, s.walking = phi, fresh, walking
         s.phase_out = psi % 1.0                          # = pattern.leg_phases(phi)

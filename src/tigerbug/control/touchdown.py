@@ -1,0 +1,110 @@
+"""When is a commanded touchdown a foot on the ground? The gait controller's answer (``Footing``,
+``tigerbug.gait.base``) for the lift rule: a leg may lift only while both its neighbours'
+touchdown is complete (issue 18 point 4).
+
+A gait ends a swing by commanding the foot onto the ground; the servos lag their command, so the
+foot is still descending for a while. Lifting a neighbour in the next cycle (as the gaits did)
+leaves the body on one foot fewer than the gait believes. Two sources, the first one available:
+
+* foot contact (``set_contacts``: `foot_contacts` of virtual_tigerbug, a foot switch or force
+  sensor; leg 1 first). A leg's touchdown is complete while it is commanded in stance and its foot
+  reports contact. Contacts older than ``contact_timeout`` s are stale: the controller is blind
+  again (no publisher: blind from the start).
+* blind: the servo lag bounded from the commanded motion. A model servo per joint follows the
+  commanded angles at the joint speed cap (``max_joint_speed``, RS-1270 2.2.2); a leg's touchdown
+  is complete once it is commanded in stance, its model servos have reached the commanded angles
+  (the time the servo needs at the cap to cover what was commanded) and ``margin`` s more have
+  passed (the servo's own settling, which the cap does not bound: under load it is slower).
+
+``observe`` takes every cycle's commanded angles and modes; ``footing`` is called at the start of
+a cycle.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from ..gait.base import STANCE, Footing
+from ..model import LEG_COUNT
+
+#: rad: a model servo this close to its command has arrived
+_ARRIVED = 1e-4
+
+
+class Touchdown:
+    """Tracks each leg's touchdown from the commanded motion and the foot contacts."""
+
+    def __init__(self, rate_hz: float, max_joint_speed: float, margin: float, contact_timeout: float):
+        if not (rate_hz > 0 and max_joint_speed > 0 and margin >= 0 and contact_timeout > 0):
+            raise ValueError('rate_hz, max_joint_speed and contact_timeout must be > 0, margin >= 0')
+        self.rate_hz = float(rate_hz)
+        self.max_joint_speed = float(max_joint_speed)
+        self.margin = float(margin)
+        self.contact_timeout = float(contact_timeout)
+        self._servo: np.ndarray | None = None         # (6, 3) model servo angles
+        self._modes = np.zeros(LEG_COUNT, dtype=np.uint8)
+        self._rest = np.full(LEG_COUNT, math.inf)      # s each stance leg has been at rest (observe)
+        self._contact: np.ndarray | None = None
+        self._force: np.ndarray | None = None
+        self._contact_time = -math.inf
+        self._contact_new = False
+
+    # ---- inputs ----
+    def set_contacts(self, contact: Sequence[bool], force: Sequence[float] | None = None) -> None:
+        """The latest foot contacts (6 bools, leg 1 first) and normal forces (6 N, optional);
+        applied at the next ``footing``, which stamps them with its time (ValueError if malformed)."""
+        c = np.asarray(list(contact), dtype=bool)
+        if c.shape != (LEG_COUNT,):
+            raise ValueError(f'foot contacts need {LEG_COUNT} values, got {c.size}')
+        f = None
+        if force is not None:
+            f = np.asarray(list(force), dtype=float)
+            if f.shape != (LEG_COUNT,) or not np.all(np.isfinite(f)):
+                raise ValueError(f'foot forces need {LEG_COUNT} finite values')
+        self._contact, self._force = c, f
+        self._contact_new = True
+
+    def observe(self, angles: np.ndarray, modes: np.ndarray) -> None:
+        """The angles (6, 3) and modes (6,) commanded this cycle."""
+        q = np.asarray(angles, dtype=float).reshape(LEG_COUNT, 3)
+        modes = np.asarray(modes).reshape(LEG_COUNT)
+        dt = 1.0 / self.rate_hz
+        if self._servo is None:
+            self._servo = q.copy()
+        else:
+            step = self.max_joint_speed * dt
+            self._servo = self._servo + np.clip(q - self._servo, -step, step)
+        arrived = np.all(np.abs(q - self._servo) <= _ARRIVED, axis=1)
+        at_rest = (modes == STANCE) & arrived
+        # s each leg has been at rest in stance (-1: not at rest), counted from the cycle its model
+        # servos arrived in stance (0)
+        self._rest = np.where(at_rest, np.where(self._rest >= 0.0, self._rest + dt, 0.0), -1.0)
+        self._modes = modes.astype(np.uint8).copy()
+
+    def transfer_from(self, other: 'Touchdown') -> None:
+        """Carry the legs' state and the contacts over from ``other`` (a new configuration)."""
+        self._servo = None if other._servo is None else other._servo.copy()
+        self._modes, self._rest = other._modes.copy(), other._rest.copy()
+        self._contact, self._force = other._contact, other._force
+        self._contact_time, self._contact_new = other._contact_time, other._contact_new
+
+    # ---- output ----
+    def contacts_fresh(self, now: float) -> bool:
+        return self._contact is not None and now - self._contact_time <= self.contact_timeout
+
+    def footing(self, now: float, use_contacts: bool = True) -> Footing:
+        """Which legs' touchdown is complete at the start of the cycle at ``now`` (s)."""
+        if self._contact_new:
+            self._contact_time = now
+            self._contact_new = False
+        stance = self._modes == STANCE
+        if use_contacts and self.contacts_fresh(now):
+            assert self._contact is not None
+            return Footing(stance & self._contact, self._contact.copy(),
+                           None if self._force is None else self._force.copy())
+        return Footing(stance & (self._rest >= self.margin - 1e-9))
+
+
+__all__ = ['Touchdown']
