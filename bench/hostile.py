@@ -32,8 +32,9 @@ RATE = 50.0
 
 
 def run(seed: int, seconds: float, physics: str, contacts: bool = True,
-        config: ControllerConfig | None = None) -> tuple[int, float]:
-    """Falls after the rise (s > 3) of one seed's hostile stream, and the time simulated."""
+        config: ControllerConfig | None = None) -> tuple[int, float, float]:
+    """Falls after the rise (s > 3) of one seed's hostile stream, the time simulated and the
+    path the body walked meanwhile (m, in the ground plane: it did not just stand still)."""
     rng = np.random.default_rng(seed)
     ctl = Controller(config or ControllerConfig(stand_time=1.0))
     body = make_body(physics, seed=seed)
@@ -43,6 +44,8 @@ def run(seed: int, seconds: float, physics: str, contacts: bool = True,
     dt = 1.0 / RATE
     cmd = (0.0, 0.0, 0.0)
     falls0 = None
+    path = 0.0
+    last_xy = None
     for _ in range(int(seconds * RATE)):
         if t > 3.0:                                  # risen: the hostile part
             if rng.random() < dt / 0.5:
@@ -60,8 +63,13 @@ def run(seed: int, seconds: float, physics: str, contacts: bool = True,
             ctl.set_foot_contacts(state.contacts, state.forces)
         if falls0 is None and t > 3.0:
             falls0 = state.falls
+        if t > 3.0:
+            xy = np.asarray(state.position[:2], dtype=float)
+            if last_xy is not None:
+                path += float(np.hypot(*(xy - last_xy)))
+            last_xy = xy
         t += dt
-    return int(state.falls - (falls0 or 0)), t
+    return int(state.falls - (falls0 or 0)), t, path
 
 
 def main(argv=None) -> int:
@@ -74,13 +82,16 @@ def main(argv=None) -> int:
     modes = {'both': (True, False), 'on': (True,), 'off': (False,)}[args.contacts]
     for contacts in modes:
         total = 0
+        walked = 0.0
         t0 = time.monotonic()
         how = 'foot contacts' if contacts else 'blind'
         for seed in range(args.seeds):
-            falls, _ = run(seed, args.seconds, args.physics, contacts)
+            falls, _, path = run(seed, args.seconds, args.physics, contacts)
             total += falls
-            print(f'seed {seed}: {falls} falls in {args.seconds:g} s ({args.physics}, {how})', flush=True)
-        print(f'total ({how}): {total} falls in {args.seeds} x {args.seconds:g} s; '
+            walked += path
+            print(f'seed {seed}: {falls} falls in {args.seconds:g} s, walked {path:.1f} m ({args.physics}, {how})',
+                  flush=True)
+        print(f'total ({how}): {total} falls in {args.seeds} x {args.seconds:g} s, walked {walked:.1f} m; '
               f'wall {time.monotonic() - t0:.0f} s; load average {os.getloadavg()[0]:.1f}', flush=True)
     return 0
 

@@ -15,6 +15,7 @@ _spec.loader.exec_module(hostile)
 @pytest.mark.parametrize('seed,seconds,contacts', [(4, 30.0, True), (4, 30.0, False), (5, 42.0, True)],
                          ids=['seed4-contacts', 'seed4-blind', 'seed5-contacts'])
 def test_no_fall_under_the_hostile_stream(seed, seconds, contacts):
-    falls, t = hostile.run(seed, seconds, 'mujoco', contacts)
+    falls, t, walked = hostile.run(seed, seconds, 'mujoco', contacts)
     assert t == pytest.approx(seconds, abs=0.05)
     assert falls == 0
+    assert walked > 0.05 * (seconds - 3.0)          # it walked (not only stood): > 5 cm/s

@@ -169,3 +169,27 @@ def test_blind_touchdown_counts_the_servo_travel_at_the_speed_cap():
         td.observe(q, stance)
         downs.append(bool(td.footing(i / RATE).down[0]))
     assert downs.index(True) == 6 and all(downs[6:])
+
+
+@pytest.mark.parametrize('gait', ['ripple', 'free'])
+def test_run_walk_feeds_the_body_contacts_to_the_gait(gait):
+    """run_walk(contacts=True): each cycle's Footing comes from the body's contacts of the last
+    step, so a leg lifts only once each neighbour has touched since its commanded touchdown (or has
+    stood NO_CONTACT_WAIT past the blind bound without any contact): MuJoCo body, servo lag."""
+    from tigerbug.control.touchdown import NO_CONTACT_WAIT
+    from tigerbug.experiment import run_walk
+    rate = 20.0
+    r = run_walk(gait, command=BodyStep(0.004, 0.0, 0.01), cycles=200, physics='mujoco', contacts=True,
+                 rate_hz=rate)
+    modes, contacts = r.traces['modes'], r.traces['contacts']
+    landed = np.zeros(6, int)
+    lifts = 0
+    for i in range(1, len(modes)):
+        for k in np.flatnonzero((modes[i - 1] == STANCE) & (modes[i] == SWING)):
+            lifts += 1
+            for j in _neighbours(k):
+                assert modes[i - 1][j] == STANCE, (i, k, j)
+                touched = contacts[landed[j]:i, j].any()
+                assert touched or (i - landed[j]) / rate >= NO_CONTACT_WAIT, (i, k, j)
+        landed[(modes[i - 1] == SWING) & (modes[i] == STANCE)] = i
+    assert lifts > 30 and r.falls == 0 and r.distance > 0.4, (lifts, r.falls, r.distance)

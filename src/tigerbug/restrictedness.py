@@ -186,6 +186,27 @@ def tigerbug_parameters(model: RobotModel = TIGERBUG,
     )
 
 
+def _lost_contact(r: LegReadings) -> np.ndarray:
+    """s of R(contact): 1 for a stance foot whose ``sensors['contact']`` is False, else 0 (a
+    swinging leg, a touching foot, or no sensor: blind)."""
+    contact = r.sensors.get('contact')
+    if contact is None or r.modes is None:
+        return _ZEROS
+    return ((np.asarray(r.modes) == 0) & ~np.asarray(contact, dtype=bool)).astype(float)
+
+
+_ZEROS = np.zeros(LEG_COUNT)
+_ZEROS.flags.writeable = False
+
+
+def contact_parameter() -> RestrictednessParameter:
+    """R(contact), the sensor entry of 6.2.2 #3 (issue 12): a stance foot that lost its contact
+    (``LegReadings.sensors['contact']``, False) is a slipping or unsupported leg, at its limit:
+    R = 1 (Eq. 11 at the maximum) added to its total with s = 1; touching, swinging or blind, s = 0
+    (the total is then the thesis' table's)."""
+    return RestrictednessParameter('contact', 0.0, 1.0, lambda r: _ONES, _lost_contact)
+
+
 @dataclass
 class RestrictednessResult:
     total: np.ndarray                   # (6,) R_i of Eq. 13
@@ -264,6 +285,6 @@ def parameter_table(r: Restrictedness) -> list[tuple[str, float, float]]:
 
 
 __all__ = ['ANTERIOR', 'POSTERIOR', 'DEFAULT_SMOOTHING', 'FOOT_DISTANCE_MIN', 'LegReadings',
-           'Restrictedness', 'RestrictednessParameter', 'RestrictednessResult', 'approach_rates',
+           'Restrictedness', 'RestrictednessParameter', 'RestrictednessResult', 'approach_rates', 'contact_parameter',
            'parameter_restrictedness', 'parameter_table', 'standing_foot_distance',
            'tigerbug_parameters', 'towards_scales']

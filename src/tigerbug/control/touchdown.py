@@ -7,9 +7,13 @@ foot is still descending for a while. Lifting a neighbour in the next cycle (as 
 leaves the body on one foot fewer than the gait believes. Two sources, the first one available:
 
 * foot contact (``set_contacts``: `foot_contacts` of virtual_tigerbug, a foot switch or force
-  sensor; leg 1 first). A leg's touchdown is complete while it is commanded in stance and its foot
-  reports contact. Contacts older than ``contact_timeout`` s are stale: the controller is blind
-  again (no publisher: blind from the start).
+  sensor; leg 1 first). A leg's touchdown is complete once its foot has reported contact since it
+  was commanded down (a stance foot the others unload below the contact threshold later stays
+  down: on six feet the load share is indeterminate and often near zero on one). A stance foot
+  that reports no contact at all is taken as down ``NO_CONTACT_WAIT`` s after the blind bound
+  (the fixed gaits are blind to terrain; the free gait puts no foot in stance without ground).
+  Contacts older than ``contact_timeout`` s are stale: the controller is blind again (no
+  publisher: blind from the start).
 * blind: the servo lag bounded from the commanded motion. A model servo per joint follows the
   commanded angles at the joint speed cap (``max_joint_speed``, RS-1270 2.2.2); a leg's touchdown
   is complete once it is commanded in stance, its model servos have reached the commanded angles
@@ -31,6 +35,8 @@ from ..model import LEG_COUNT
 
 #: rad: a model servo this close to its command has arrived
 _ARRIVED = 1e-4
+#: s after the blind bound at which a commanded touchdown without any contact counts as complete
+NO_CONTACT_WAIT = 0.25
 
 
 class Touchdown:
@@ -50,6 +56,7 @@ class Touchdown:
         self._force: np.ndarray | None = None
         self._contact_time = -math.inf
         self._contact_new = False
+        self._touched = np.zeros(LEG_COUNT, dtype=bool)  # contact seen since the commanded touchdown
 
     # ---- inputs ----
     def set_contacts(self, contact: Sequence[bool], force: Sequence[float] | None = None) -> None:
@@ -81,12 +88,14 @@ class Touchdown:
         # s each leg has been at rest in stance (-1: not at rest), counted from the cycle its model
         # servos arrived in stance (0)
         self._rest = np.where(at_rest, np.where(self._rest >= 0.0, self._rest + dt, 0.0), -1.0)
+        self._touched &= modes == STANCE
         self._modes = modes.astype(np.uint8).copy()
 
     def transfer_from(self, other: 'Touchdown') -> None:
         """Carry the legs' state and the contacts over from ``other`` (a new configuration)."""
         self._servo = None if other._servo is None else other._servo.copy()
         self._modes, self._rest = other._modes.copy(), other._rest.copy()
+        self._touched = other._touched.copy()
         self._contact, self._force = other._contact, other._force
         self._contact_time, self._contact_new = other._contact_time, other._contact_new
 
@@ -100,11 +109,14 @@ class Touchdown:
             self._contact_time = now
             self._contact_new = False
         stance = self._modes == STANCE
+        settled = self._rest >= self.margin - 1e-9
         if use_contacts and self.contacts_fresh(now):
             assert self._contact is not None
-            return Footing(stance & self._contact, self._contact.copy(),
+            self._touched |= stance & self._contact
+            waited = self._rest >= self.margin + NO_CONTACT_WAIT - 1e-9
+            return Footing(stance & (self._touched | waited), self._contact.copy(),
                            None if self._force is None else self._force.copy())
-        return Footing(stance & (self._rest >= self.margin - 1e-9))
+        return Footing(stance & settled)
 
 
 __all__ = ['Touchdown']

@@ -38,6 +38,8 @@ import numpy as np
 from ..body import BodyPose
 from ..convergence import TRIPOD_GROUPS, settled_pattern, support_sequence
 from ..gait import make_gait
+from ..control import Touchdown
+from ..controller import ControllerConfig
 from ..gait.base import STANCE, SWING, BodyStep, GaitParams, stability_margin
 from ..kinematics import IK_METHODS, inverse_kinematics, walk_ik
 from ..model import LEG_COUNT, TIGERBUG
@@ -57,6 +59,7 @@ START_READINGS = ('ground', 'apex')
 THESIS_RATE_HZ = 2.6
 DEFAULT_RATE_HZ = 20.0
 RESTING_HEIGHT = 0.04
+_CONTROLLER = ControllerConfig()
 
 
 @dataclass(frozen=True)
@@ -152,7 +155,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
              ik: str = 'closed', rehome_every: int = 0, repeats: int = 4,
              body_options: dict | None = None, traces: bool = True,
              stop_distance: float | None = None, stop_on_fall: bool = False,
-             follow_ground: bool = False) -> WalkResult:
+             follow_ground: bool = False, contacts: bool = False) -> WalkResult:
     """One walk (see the module docstring).
 
     gait            a registered gait (``tigerbug.gait.gait_names``)
@@ -176,6 +179,12 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     follow_ground   the body follows the plane of the stance feet (``posture`` on top), as the gait
                     controller's ``follow_ground`` (``tigerbug.posture.GroundFollower``, at its
                     default posture speeds); a no-op while the stance feet are at the nominal ground
+    contacts        feed the body's foot contacts of the last step (``SimState.contacts`` and
+                    ``.forces``) to the gait every cycle as its ``Footing``, as the gait controller
+                    does with `foot_contacts`: a stance leg's touchdown is complete while its foot
+                    touches and a leg lifts only while both neighbours' is (the lift rule), and the
+                    free gait uses contact (``tigerbug.gait.free``). False: blind (the gait alone,
+                    a leg may lift in the cycle its neighbours land: the thesis' gaits)
     """
     t_wall = time.perf_counter()
     if physics not in PHYSICS:
@@ -245,17 +254,28 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     body_feet_prev = pose.feet_in_body(start_feet)
     q = angles
     follower = GroundFollower() if follow_ground else None
+    touchdown = None
+    if contacts:                        # the gait controller's touchdown tracking, its defaults
+        touchdown = Touchdown(rate_hz, _CONTROLLER.max_joint_speed, _CONTROLLER.touchdown_margin,
+                              _CONTROLLER.foot_contacts_timeout)
+        touchdown.observe(q, g.modes)
     walk_pose = pose
     for i in range(n):
         if follower is not None:
             follower.update(g.feet, g.modes != SWING, g.ground_z, dt)
             walk_pose = follower.posture(pose)
             g.posture = None if walk_pose == BodyPose() else walk_pose
-        out = g.step(steps[min(i, len(steps) - 1)])
+        footing = None
+        if touchdown is not None:
+            touchdown.set_contacts(state.contacts, state.forces)
+            footing = touchdown.footing(i * dt)
+        out = g.step(steps[min(i, len(steps) - 1)], footing=footing)
         fb = walk_pose.feet_in_body(out.feet)
         if not (physics == 'none' and ik == 'closed'):     # no body: the angles are not needed
             q = walk_ik(fb, ik, q, body_feet_prev, i, rehome_every).angles
         body_feet_prev = fb
+        if touchdown is not None:
+            touchdown.observe(q, out.modes)
         moved = g.body_moved
         if isinstance(body, _NoBody):
             body.advance(moved)
