@@ -280,13 +280,9 @@ class Controller:
         if not pose.is_finite():
             return 'body_pose with non-finite values ignored'
         gp = self.config.gait_params
-        cfg = self.config
-        # room for half a stride and for what a stance foot travels while a lift waits for the
-        # neighbours' touchdown (the lift rule: about touchdown_margin and two cycles)
-        wait = (cfg.touchdown_margin + 2.0 / cfg.rate_hz) * cfg.max_linear_speed
-        key = (cfg.standing_height, gp.stride_length, gp.foot_height, wait)
+        key = (self.config.standing_height, gp.stride_length, gp.foot_height)
         if self._reach is None or self._reach[0] != key:
-            reach = Reach(self.model, home_feet(self.model, -key[0]), 0.5 * key[1] + wait)
+            reach = Reach(self.model, home_feet(self.model, -key[0]), 0.5 * key[1])
             # and room for the swings: every foot lifted by foot_height, at home and half a stride out
             lift = np.array([0.0, 0.0, key[2]])
             reach.stances += [feet + lift for feet in reach.stances]
