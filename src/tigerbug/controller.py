@@ -528,7 +528,7 @@ class Controller:
         walking = (bool((gout.modes == SWING).any()) or not moved.is_zero() or not step.is_zero()
                    or gait.walking)
         states.state = 'walking' if walking else 'standing'
-        out = self._emit(best, gout.phase, restrictedness)
+        out = self._emit(best, gout.phase, restrictedness, footing.touching())
         if states.state == 'standing' and states.pending:
             self._start_pending()
         return out
@@ -625,7 +625,8 @@ class Controller:
     def _applied_pose_for(self, weight: float) -> BodyPose:
         return self._posture.scaled(weight).raised(self._height_offset)
 
-    def _emit(self, a: Attempt, phase: np.ndarray = _NANS, restrictedness: np.ndarray = _ZEROS) -> ControlOutput:
+    def _emit(self, a: Attempt, phase: np.ndarray = _NANS, restrictedness: np.ndarray = _ZEROS,
+              touching: np.ndarray | None = None) -> ControlOutput:
         """The cycle's output from the attempt taken (and the state it left)."""
         self._angles = a.ik.angles
         self._feet = a.feet
@@ -639,7 +640,9 @@ class Controller:
             cycle=gait.cycle if gait is not None else 0,
             converged_cycle=gait.converged_cycle if gait is not None else 0,
             phase=np.array(phase, dtype=float), restrictedness=np.array(restrictedness, dtype=float),
-            stability_margin=stability_margin(a.feet, a.modes, (pose.x, pose.y)),
+            # the stability check counts only the stance feet that touch (with foot contact)
+            stability_margin=stability_margin(a.feet, a.modes if touching is None else
+                                              np.where(touching, a.modes, SWING), (pose.x, pose.y)),
             velocity=self._v_moved if gait is not None else _ZERO3,
             scale=a.fraction, posture=pose)
         self._last_out = out

@@ -78,6 +78,14 @@ class GaitParams:
     max_restrictedness: float = parameter(0.9, 'free gait: R at which a stance leg swings', min=0.1, max=5.0)
     # 0.1 in the thesis
     smoothing: float = parameter(0.1, 'Eq. 12 smoothing (the value inside ln())', min=0.001, max=0.99)
+    # The free gait with foot contact (Footing.contact; issue 12): a swing that has not touched
+    # down at the nominal ground keeps descending this far; no ground by then: a hole
+    search_depth: float = parameter(0.03, 'm: free gait with contact: how far below the nominal ground a swing '
+                                    'that found no ground keeps descending before it takes it for a hole',
+                                    min=0.0, max=0.1)
+    foothold_retries: int = parameter(2, 'free gait with contact: over a hole the leg lifts and tries a foothold '
+                                      'nearer home this many times, then gives up its step (stays in the air)',
+                                      min=0, max=10)
     # Fixed gaits: bounds of a swing's duration in algorithm cycles (the gait controller sets them
     # from its min/max_swing_time and rate_hz). Shorter would be a snap; longer, a crawl in the air.
     min_swing_cycles: float = 8.0
@@ -120,6 +128,13 @@ class Footing:
     @property
     def blind(self) -> bool:
         return self.contact is None
+
+    def touching(self) -> np.ndarray:
+        """(6,) bool: the feet that carry as far as is known: measured contact, or a stance foot
+        whose touchdown is not complete yet (it has not had the chance to report); blind: all."""
+        if self.contact is None:
+            return np.ones(LEG_COUNT, dtype=bool)
+        return np.asarray(self.contact, dtype=bool) | ~np.asarray(self.down, dtype=bool)
 
     def may_lift(self) -> np.ndarray:
         """(6,) bool: both neighbours' (anterior, posterior) touchdown is complete."""

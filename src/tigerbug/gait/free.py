@@ -59,6 +59,15 @@ lifts, for a whole swing, the cycle after it has landed. From then on the other 
 (with ``follow_landing`` the tripod goes on in step). It never lifts a leg next to one in the
 air.
 
+With foot contact (a ``Footing`` with ``contact``, from the gait controller's `foot_contacts` or
+``run_walk(contacts=True)``; issue 12, docs/free_gait.md): a swing ends where its foot touches in
+the descending half (an obstacle), or searches down to ``search_depth`` below the ground at its
+nominal end; a hole is retried nearer home ``foothold_retries`` times, then the step is given up
+(the leg held up, never put in stance without ground); a stance foot that lost contact gets
+R(contact) (``tigerbug.restrictedness.contact_parameter``, 6.2.2 #3); a leg lifts only if the
+other stance feet that touch hold the body (4.2.2). Blind (no contact): none of it, the thesis'.
+Every leg lifts only once its neighbours' touchdown is complete (``Footing.may_lift``).
+
 Omnidirectional: the stance motion is the ``BodyStep`` (x, y, yaw and any mix), restrictedness
 sees joint angles and foot distances whatever the direction, and the swing aims along each foot's
 own direction of travel. Convergence (5.4.1): a ``ConvergenceDetector`` watches the modes;
@@ -75,7 +84,8 @@ import numpy as np
 from ..convergence import TRIPOD_GROUPS, ConvergenceDetector
 from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
-from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness
+from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness, contact_parameter, tigerbug_parameters
+from ..support import points_margin
 from ..workspace import home_feet
 from .base import (STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state,
                    lift_allowed)
@@ -113,6 +123,10 @@ class FreeState(LegsState):
     start_stage: int = 0
     start_front: int = 0        # index into TRIPOD_GROUPS of the front tripod
     span: np.ndarray = field(default_factory=lambda: np.ones(LEG_COUNT))  # (6,) swing length / swing_distance
+    # With foot contact (Footing.contact): a swing at its nominal end without ground searches down
+    searching: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=bool))
+    tries: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # holes met this step
+    gave_up: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=bool))  # no foothold: in the air
 
 
 class FreeGait(GaitBase[FreeState]):
@@ -141,8 +155,9 @@ class FreeGait(GaitBase[FreeState]):
         self.rules_override = rules
         self.params = params if params is not None else GaitParams()   # before GaitBase: used below
         self.model = model
-        self.restrictedness = restrictedness or Restrictedness(smoothing=self.params.smoothing,
-                                                               model=model)
+        # the thesis' table (4.4.2) and R(contact) (6.2.2 #3: 0 while blind or touching)
+        self.restrictedness = restrictedness or Restrictedness(
+            tigerbug_parameters(model) + (contact_parameter(),), smoothing=self.params.smoothing, model=model)
         self.hold = hold
         self.reach = float(reach)
         stance = modes == STANCE
@@ -275,6 +290,10 @@ class FreeGait(GaitBase[FreeState]):
             s.direction[moving, :2] = -aim[moving, :2] / speed[moving, None]
             s.share = speed / fastest_foot
         may_lift = lift_allowed(footing)         # the lift rule (Footing, issue 18)
+        # Foot contact (issue 12): ``touching`` are the feet that carry (a stance foot whose
+        # touchdown is not complete yet counts as touching: it has had no chance to report).
+        sensed = footing is not None and not footing.blind
+        touching = footing.touching() if footing is not None else np.ones(LEG_COUNT, dtype=bool)
         starting = self.rules.start_in_step and self._start_in_step(s, old_r, may_lift)
         if s.lift_unknown.any():            # a swing taken over began ``progress`` behind the foot
             k = s.lift_unknown
@@ -310,13 +329,14 @@ class FreeGait(GaitBase[FreeState]):
                     continue        # 4.4.3: a more restricted neighbour needs the swing more
                 if rules.stagger and (k + 3) % LEG_COUNT in switched:
                     continue
+                if sensed and not self._stable_without(feet, air, touching, k, posture):
+                    continue        # the feet that touch would not hold the body without it
                 air[k] = True
                 switched.append(k)
             if switched:
                 modes[switched] = SWING
                 s.progress[switched] = 0.0
-                s.lift[switched, :2] = feet[switched, :2]
-                s.lift[switched, 2] = self.ground_z
+                s.lift[switched] = feet[switched]          # z: where the foot stood
                 s.lift_unknown[switched] = False
                 s.rising[switched] = False
                 s.falling[switched] = False
@@ -367,19 +387,29 @@ class FreeGait(GaitBase[FreeState]):
             sw3 = swinging[:, None]
             motion[:, :2] = np.where(sw3, xy - feet[:, :2], motion[:, :2])
             new[:, :2] = np.where(sw3, xy, new[:, :2])
-            new[:, 2] = np.where(swinging, self.ground_z + height, self.ground_z)
+            # from the lift point's height (on an obstacle: above the ground) down to the ground
+            lz = s.lift[:, 2]
+            base = lz + (self.ground_z - lz) * np.clip(prog_new, 0.0, 1.0)
+            new[:, 2] = np.where(swinging, base + height, feet[:, 2])
             landed = swinging & (prog_new >= 1.0 - 1e-12)
-            s.progress = np.where(swinging & ~landed, prog_new, 0.0)
+            if sensed:
+                assert footing is not None and footing.contact is not None
+                landed = self._touchdown(s, feet, new, prog, prog_new, swinging, footing.contact)
+            s.progress = np.where(swinging & ~landed, np.minimum(prog_new, 1.0), 0.0)
             s.span[landed] = 1.0
             if landed.any():                              # back on the ground: stance (4.4.3)
-                new[landed, 2] = self.ground_z
+                if not sensed:
+                    new[landed, 2] = self.ground_z
                 modes[landed] = STANCE
+                s.tries[landed] = 0
         else:
-            new[:, 2] = self.ground_z
+            new[:, 2] = feet[:, 2]
 
         # Restrictedness of the new pose (Eq. 13) and its trend (4.5.1).
         body_feet = None if posture is None else posture.feet_in_body(new)
-        result = self.restrictedness.of_feet(new, motion, modes, body_feet=body_feet)
+        # R(contact): a stance foot that lost its contact (its touchdown was complete) is restricted
+        sensors = {'contact': touching} if sensed else None
+        result = self.restrictedness.of_feet(new, motion, modes, sensors=sensors, body_feet=body_feet)
         r = result.total
         diff = r - old_r
         up = move & (diff > _TINY)
@@ -452,13 +482,61 @@ class FreeGait(GaitBase[FreeState]):
         s.modes[legs] = SWING
         s.progress[legs] = 0.0
         s.span[legs] = span
-        s.lift[legs, :2] = s.feet[legs, :2]
-        s.lift[legs, 2] = self.ground_z
+        s.lift[legs] = s.feet[legs]             # z: where the foot stood
         s.lift_unknown[legs] = False
         s.rising[legs] = False
         s.falling[legs] = False
         s.just_landed[legs] = False
         s.lru = tuple(k for k in s.lru if k not in legs) + tuple(legs)
+
+    def _stable_without(self, feet: np.ndarray, air: list, touching: np.ndarray, k: int, posture) -> bool:
+        """The stability check of a lift (4.2.2) counting only the feet that touch: leg ``k``
+        lifting leaves the centre of mass (the posture's x, y) inside the polygon of the other
+        stance feet that touch (three or more)."""
+        legs = [j for j in range(LEG_COUNT) if j != k and not air[j] and touching[j]]
+        if len(legs) < 3:
+            return False
+        com = (0.0, 0.0) if posture is None else (posture.x, posture.y)
+        return points_margin(feet[legs, :2].tolist(), com) > 0.0
+
+    def _touchdown(self, s: FreeState, feet: np.ndarray, new: np.ndarray, prog: np.ndarray,
+                   prog_new: np.ndarray, swinging: np.ndarray, contact) -> np.ndarray:
+        """A swing's end with foot contact (issue 12); in place on ``s`` and ``new``; returns the
+        legs that touch down this cycle.
+
+        * A foot that touches in the descending half of its swing (an obstacle) or while searching
+          lands where it is (the contact is of the position commanded last cycle).
+        * A swing at its nominal end without contact keeps descending below the ground, by
+          foot_height per min_swing_cycles, up to ``search_depth``.
+        * Deeper without ground (a hole): the leg lifts again and tries a foothold nearer home
+          (half the swing), ``foothold_retries`` times; then it gives up its step and stays in the
+          air at the lift height (restricted), never set down without ground."""
+        p = self.params
+        c = np.asarray(contact, dtype=bool)
+        early = swinging & c & ((prog >= 0.5) | s.searching | s.gave_up)
+        new[early] = feet[early]                              # where it touched
+        held = swinging & s.gave_up & ~early                  # no foothold found: stays up
+        new[held] = feet[held]
+        ended = swinging & ~early & ~s.gave_up & (prog_new >= 1.0 - 1e-12)
+        # down past the nominal ground (a new search starts at it: the contact comes next cycle)
+        deeper = ended & s.searching
+        new[deeper, 2] = feet[deeper, 2] - p.foot_height / max(p.min_swing_cycles, 1.0)
+        hole = deeper & (new[:, 2] < self.ground_z - p.search_depth - 1e-12)
+        s.searching = (s.searching | ended) & ~early & ~hole
+        retry = hole & (s.tries < p.foothold_retries)
+        give_up = hole & ~retry
+        if retry.any():             # lift again: a swing half as long from the same lift point
+            s.tries[retry] += 1
+            s.span[retry] = s.span[retry] * 0.5
+            new[retry, 2] = self.ground_z - p.search_depth
+            s.lift[retry, 2] = new[retry, 2]
+            prog_new[retry] = 0.0
+        if give_up.any():           # no foothold: the leg is held up, restricted (its step given up)
+            s.gave_up |= give_up
+            new[give_up, 2] = self.ground_z + p.foot_height
+        prog_new[s.searching | s.gave_up] = 1.0
+        s.gave_up &= ~early
+        return early
 
     @staticmethod
     def _check_order(s: FreeState, r: list, priority: str) -> Sequence[int]:

@@ -1,0 +1,155 @@
+"""The free gait with foot contact (issue 12), scripted contacts (tigerbug.gait.base.Footing):
+touchdown early on an obstacle, search descent below the nominal ground, a hole (retry nearer
+home, then give up: never in stance without ground), a stance foot that loses contact (R(contact)),
+and the stability check that counts only the feet that touch."""
+import numpy as np
+
+from tigerbug.controller import Controller, ControllerConfig
+from tigerbug.gait import make_gait
+from tigerbug.gait.base import STANCE, SWING, BodyStep, Footing, GaitParams
+from tigerbug.support import points_margin
+from tigerbug.workspace import home_feet
+
+GROUND = -0.106
+FWD = BodyStep(0.004, 0.0, 0.0)
+P = GaitParams()
+
+
+def _gait(**kw):
+    return make_gait('free', home_feet(ground_z=GROUND), np.zeros(6, np.uint8), P, ground_z=GROUND, **kw)
+
+
+def _footing(g, contact):
+    contact = np.asarray(contact, dtype=bool)
+    return Footing(g.modes == STANCE, contact)
+
+
+def _walk_until_swing(g, leg, contact_of=None, limit=400):
+    """Walk (every foot touching unless ``contact_of``) until ``leg`` is in swing."""
+    for _ in range(limit):
+        c = np.ones(6, bool) if contact_of is None else contact_of(g)
+        g.step(FWD, footing=_footing(g, c))
+        if g.modes[leg] == SWING:
+            return
+    raise AssertionError(f'leg {leg + 1} never swung')
+
+
+def test_a_swing_touching_down_early_lands_on_the_obstacle():
+    g = _gait()
+    _walk_until_swing(g, 0)
+    z_obstacle = None
+    for _ in range(60):
+        air = g.feet[0, 2] - GROUND
+        descending = g.swing_progress[0] >= 0.5
+        c = np.ones(6, bool)
+        c[0] = descending and air < 0.6 * P.foot_height     # an obstacle under the descending foot
+        if c[0] and z_obstacle is None:
+            z_obstacle = g.feet[0, 2]
+        g.step(FWD, footing=_footing(g, c))
+        if g.modes[0] == STANCE:
+            break
+    assert g.modes[0] == STANCE and z_obstacle is not None
+    assert g.feet[0, 2] == z_obstacle > GROUND + 0.005      # landed where it touched, above the ground
+    for _ in range(5):                                      # a stance foot stays on the obstacle
+        g.step(FWD, footing=_footing(g, np.ones(6, bool)))
+        if g.modes[0] == STANCE:
+            assert g.feet[0, 2] == z_obstacle
+
+
+def test_a_swing_without_ground_searches_down_and_lands_where_it_finds_it():
+    g = _gait()
+    _walk_until_swing(g, 0)
+    depth = 0.012                                           # ground 12 mm below the nominal
+    zs = []
+    for _ in range(80):
+        c = np.ones(6, bool)
+        c[0] = g.modes[0] == STANCE or g.feet[0, 2] <= GROUND - depth + 1e-9
+        g.step(FWD, footing=_footing(g, c))
+        zs.append(g.feet[0, 2])
+        if g.modes[0] == STANCE:
+            break
+    assert g.modes[0] == STANCE
+    assert GROUND - depth - 0.005 < g.feet[0, 2] <= GROUND - depth + 1e-9
+    below = [z for z in zs if z < GROUND - 1e-9]
+    assert len(below) >= 3 and all(np.diff(below) <= 1e-12)        # it descended step by step
+
+
+def test_a_hole_is_retried_nearer_home_then_given_up_never_stood_on():
+    g = _gait()
+    _walk_until_swing(g, 0)
+    lift_x = g.lift_points[0, 0]
+    no_ground = np.ones(6, bool)
+    no_ground[0] = False                                    # leg 1 never finds ground
+    lows, spans = 0, []
+    for _ in range(300):
+        g.step(FWD, footing=_footing(g, no_ground))
+        assert g.modes[0] == SWING                          # never in stance without ground
+        assert g.feet[0, 2] >= GROUND - P.search_depth - 1e-9
+        lows += g.feet[0, 2] <= GROUND - P.search_depth + 1e-6
+        spans.append(g._s.span[0])
+    assert set(np.round(spans, 6)) >= {1.0 / 2 ** k for k in range(1, P.foothold_retries + 1)}
+    assert g._s.gave_up[0] and g._s.tries[0] == P.foothold_retries
+    assert g.feet[0, 2] == GROUND + P.foot_height           # held up, its step given up
+    assert abs(g.feet[0, 0] - lift_x) < P.swing_distance   # the retries aimed nearer than the first
+    assert lows >= 1 + P.foothold_retries
+    assert np.all(g.modes[[1, 5]] == STANCE)                # its neighbours stay down meanwhile
+
+
+def test_a_stance_foot_that_loses_contact_is_restricted():
+    ref, g = _gait(), _gait()
+    for _ in range(5):
+        ref.step(FWD, footing=_footing(ref, np.ones(6, bool)))
+        g.step(FWD, footing=_footing(g, np.ones(6, bool)))
+    lost = np.ones(6, bool)
+    lost[3] = False                                         # leg 4, in stance and down, loses contact
+    out_ref = ref.step(FWD, footing=_footing(ref, np.ones(6, bool)))
+    out = g.step(FWD, footing=_footing(g, lost))
+    assert out.modes[3] == STANCE
+    r_contact = g.result.of('contact')
+    scales = g.result.scales[g.result.names.index('contact')]
+    assert scales[3] == 1.0 and scales.sum() == 1.0 and r_contact[3] == 1.0
+    np.testing.assert_allclose(out.restrictedness - out_ref.restrictedness, np.eye(6)[3], atol=1e-12)
+    blind = _gait()                                         # blind: R(contact) never counts
+    for _ in range(6):
+        blind.step(FWD)
+    assert blind.result.scales[blind.result.names.index('contact')].sum() == 0.0
+
+
+def test_the_stability_check_counts_only_feet_that_touch():
+    """Legs 2, 4, 6 (0-based 1, 3, 5) have lost contact: the other three are the only support, so
+    none of them may lift (two feet are no polygon), while the blind gait lifts them."""
+    g = _gait()
+    contact = np.array([True, False, True, False, True, False])
+    lifted = set()
+    for _ in range(200):
+        before = g.modes
+        out = g.step(FWD, footing=Footing(g.modes == STANCE, contact))
+        lifted |= {int(k) for k in np.flatnonzero((before == STANCE) & (out.modes == SWING))}
+    assert not lifted & {0, 2, 4}
+    blind = _gait()
+    lifted_blind = set()
+    for _ in range(200):
+        before = blind.modes
+        out = blind.step(FWD)
+        lifted_blind |= {int(k) for k in np.flatnonzero((before == STANCE) & (out.modes == SWING))}
+    assert lifted_blind & {0, 2, 4}
+
+
+def test_the_controller_margin_counts_only_touching_feet():
+    ctl = Controller(ControllerConfig(gait='free', stand_time=0.2))
+    ctl.request_stand()
+    t = 0.0
+    for _ in range(20):
+        ctl.tick(t)
+        t += 0.02
+    contact = np.array([True, True, True, False, False, False])
+    ctl.set_foot_contacts([True] * 6)
+    for _ in range(10):
+        ctl.set_cmd_vel(0.0, 0.0, 0.0, t)
+        out = ctl.tick(t)
+        t += 0.02
+    ctl.set_foot_contacts(contact)
+    ctl.set_cmd_vel(0.0, 0.0, 0.0, t)
+    out = ctl.tick(t)
+    xy = out.feet[contact, :2].tolist()
+    assert out.stability_margin == points_margin(xy, (out.posture.x, out.posture.y)) < 0.0
