@@ -1,0 +1,48 @@
+"""gait_controller subscribes foot_contacts (tigerbug_msgs/FootContacts, sensor QoS, best effort as
+virtual_tigerbug publishes it) and hands it to the core: over real rclpy topics, the published
+gait_state.stability_margin counts only the stance feet that touch; contacts that stop arriving go
+stale (blind again); use_foot_contacts:=false ignores them; a message with a NaN force is refused
+(logged) and changes nothing."""
+import time
+
+from rclpy.qos import qos_profile_sensor_data
+
+from tigerbug_msgs.msg import FootContacts
+
+
+def _publish_for(node, pub, contact, seconds, bad=False):
+    """Publish ``contact`` at 20 Hz for ``seconds``; with ``bad`` each message is followed by one
+    saying every foot touches but with a NaN force (to be refused)."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        pub.publish(FootContacts(contact=list(contact), force=[5.0] * 6))
+        if bad:
+            pub.publish(FootContacts(contact=[True] * 6, force=[5.0] * 5 + [float('nan')]))
+        node.probe.spin_for(0.05)
+
+
+def _margin(node):
+    return node.states[-1].stability_margin
+
+
+def test_the_margin_counts_only_touching_feet_and_stale_contacts_are_dropped(gait_controller):
+    node = gait_controller()
+    pub = node.probe.publisher(FootContacts, 'foot_contacts', qos_profile_sensor_data)
+    _publish_for(node, pub, [True] * 6, 1.0)
+    assert _margin(node) > 0.05
+    half = [True, True, True, False, False, False]         # legs 4-6 lost their contact
+    _publish_for(node, pub, half, 1.0)
+    assert _margin(node) < 0.0, node.states[-1]
+    n = len(node.states)
+    _publish_for(node, pub, half, 1.0, bad=True)            # the NaN ones are refused: no change
+    assert all(m.stability_margin < 0.0 for m in list(node.states)[n + 5:])
+    node.probe.spin_for(1.0)                                # no more contacts: stale after 0.2 s, blind
+    assert _margin(node) > 0.05
+    assert 'foot_contacts ignored' in node.proc.output
+
+
+def test_use_foot_contacts_false_ignores_them(gait_controller):
+    node = gait_controller('use_foot_contacts:=false')
+    pub = node.probe.publisher(FootContacts, 'foot_contacts', qos_profile_sensor_data)
+    _publish_for(node, pub, [True, True, True, False, False, False], 1.0)
+    assert _margin(node) > 0.05
