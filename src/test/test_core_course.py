@@ -52,7 +52,7 @@ def test_blind_gaits_cross_flat_and_fall_on_the_step(quick):
         if not r['run']:
             continue
         w = walks[key]
-        assert r['per_cycle'] == pytest.approx(w['distance'] / w['cycles'])
+        assert r['per_cycle'] == pytest.approx(w['distance'] / w['cycles']) and r['mean_x'] == w['x']
         assert r['pattern'] == w['pattern'] and r['min_margin'] == w['min_margin']
         assert r['slip_per_m'] == pytest.approx(w['slip'] / w['distance'])
     assert walks['flat', 'tripod']['min_margin'] > 0 and walks['flat', 'free']['min_margin'] > 0
@@ -61,7 +61,7 @@ def test_blind_gaits_cross_flat_and_fall_on_the_step(quick):
 
 def test_blind_free_gait_walks_the_modes_of_flat_ground(quick):
     _, res = quick
-    conv = {c['terrain']: c for c in res['convergence']}
+    conv = {c['terrain']: c for c in res['convergence']['free']}
     # open loop: until it fell on the step, its legs did exactly what they did on flat ground
     assert conv['step20']['same_modes_as_flat'] == 1
     flat = next(w for w in res['walks'] if w['terrain'] == 'flat' and w['gait'] == 'free')

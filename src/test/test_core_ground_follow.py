@@ -151,3 +151,19 @@ def test_walk_runner_follow_ground_is_a_no_op_for_a_blind_gait():
     a, b = run_walk(**kw), run_walk(**kw, follow_ground=True)
     assert a.support_sequence == b.support_sequence and a.displacement == b.displacement
     np.testing.assert_array_equal(a.traces['angles'], b.traces['angles'])
+
+
+def test_the_plane_is_that_of_the_stance_feet_that_touch_when_contacts_are_measured():
+    from tigerbug.gait.base import Footing
+    from tigerbug.posture import supporting
+    modes = np.array([0, 1, 0, 0, 0, 0], dtype=np.uint8)
+    down = modes == STANCE
+    assert supporting(modes).tolist() == down.tolist()
+    assert supporting(modes, Footing(down)).tolist() == down.tolist()            # blind: commanded
+    contact = np.array([1, 0, 1, 1, 0, 1], dtype=bool)                           # leg 5 over a hole
+    assert supporting(modes, Footing(down, contact)).tolist() == [True, False, True, True, False, True]
+    # a stance foot that does not touch (over a dip, commanded 20 mm lower) does not tilt the body
+    feet = home_feet(ground_z=G)
+    feet[4, 2] -= 0.02
+    assert follow_target(feet, supporting(modes, Footing(down, contact)), G) == NEUTRAL
+    assert follow_target(feet, supporting(modes), G) != NEUTRAL

@@ -66,7 +66,7 @@ from .control.homing import off_home
 from .gait import gait_names, make_gait
 from .gait.base import SWING, BodyStep, Footing, Gait, GaitParams, stability_margin
 from .kinematics import IK_METHODS, foot_positions, inverse_kinematics, walk_ik
-from .posture import GroundFollower, Reach
+from .posture import GroundFollower, Reach, supporting
 from .model import LEG_COUNT, TIGERBUG, RobotModel
 from .restrictedness import LegReadings, Restrictedness
 from .gait.envelope import check_gait_envelope
@@ -477,9 +477,10 @@ class Controller:
         goal = cfg.standing_height + gait.ground_z
         dz = cfg.posture_linear_speed * dt
         height = h0 + min(max(goal - h0, -dz), dz)
-        # the walking posture: body_pose on top of the plane of the supporting feet (the
-        # commanded stance feet)
-        self._follow.update(gait.feet, gait.modes != SWING, gait.ground_z, dt, cfg.follow_ground)
+        footing = self._footing = self._touchdown.footing(now, cfg.use_foot_contacts)
+        # the walking posture: body_pose on top of the plane of the supporting feet (the stance
+        # feet that touch where the contacts are measured, else the commanded stance feet)
+        self._follow.update(gait.feet, supporting(gait.modes, footing), gait.ground_z, dt, cfg.follow_ground)
         applied, posture = self._applied_pose, self._follow.posture(self._posture)
         # The pose applied moves at most at the posture's rate limits (twice: body_pose and the
         # ground follower each move at them) from the pose the last cycle took: after held or
@@ -490,7 +491,6 @@ class Controller:
         model = self.model
         last_angles = self._angles
         last_feet = self._last_out.feet_body if self._last_out is not None else None
-        footing = self._footing = self._touchdown.footing(now, cfg.use_foot_contacts)
 
         # The gait's transition gets each attempt's pose: the same pose the IK below uses, so a
         # gait's restrictedness (the free gait's) is that of the angles commanded.

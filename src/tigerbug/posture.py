@@ -32,6 +32,7 @@ import numpy as np
 
 from .body import BodyPose
 from .control.limits import follow_pose
+from .gait.base import STANCE, Footing
 from .config import parameter
 from .kinematics import foot_positions, inverse_kinematics
 from .model import STANDING_ANGLES, TIGERBUG, RobotModel
@@ -217,6 +218,15 @@ FOLLOW_DEADBAND = 1e-4
 #: cannot hold it)
 FOLLOW_MAX_TILT = 0.35
 FOLLOW_MAX_HEIGHT = 0.06
+
+
+def supporting(modes: np.ndarray, footing: Footing | None = None) -> np.ndarray:
+    """The supporting legs (6,) bool: the legs in stance, and of them only those whose foot
+    touches where the foot contacts are measured (``footing`` not blind)."""
+    support = np.asarray(modes) == STANCE
+    if footing is not None and footing.contact is not None:
+        support = support & np.asarray(footing.contact, dtype=bool)
+    return support
 
 
 def support_plane(feet: np.ndarray, support: np.ndarray) -> tuple[float, float, float] | None:

@@ -4,10 +4,11 @@ posture_controller levelling, gait_controller walking the free gait -- walks 1 m
 virtual robot's ground truth) with no fall, and every joint command the gait controller sent is
 inside the Table 1 limits.
 
-The rubble is mild (4 mm RMS, 80 mm features: bench/mild_rubble.yaml with a fixed seed): the free
-gait is blind here (it is not fed the foot contacts), and on the terrain course it falls on
-10 mm RMS rubble in every seed (README, "Measured figures"). 0.1 m/s (within max_linear_speed)
-keeps the walk to about 12 s.
+The rubble is mild (4 mm RMS, 80 mm features: bench/mild_rubble.yaml with a fixed seed): the
+gait controller takes virtual_tigerbug's `foot_contacts` (use_foot_contacts, its default: the lift
+rule and R(contact)), but its feet still land at the height it expects, and on the terrain course
+the free gait falls on 10 mm RMS rubble in every seed, with contact or without (README, "Measured
+figures"). 0.1 m/s (within max_linear_speed) keeps the walk to about 12 s.
 """
 import re
 import shutil

@@ -78,21 +78,21 @@ def report_md(res: dict) -> list[str]:
           'controller\'s defaults at 20 Hz: `step_length` a cycle, capped at what the gait\'s swings keep up '
           'with) until it has crossed the distance, falls (the walk ends at its first fall: `falls` counts '
           'walks that fell) or has walked twice the cycles the crossing needs (a stall). '
-          'Success: crossed without a fall. Per cycle: distance / cycles walked. Margin: the least static '
+          'Success: crossed without a fall. Reached: how far ahead the walks ended (mean). Per cycle: distance / cycles walked. Margin: the least static '
           'stability margin (4.2.2) of the commanded stance feet; measured: the 5th percentile over the '
           "walk of the margin of the body's centre of mass over the feet really in contact (the worst walk). "
           'Slip: the stance feet\'s slide, all six feet, per metre walked. Pattern: what the legs settled into '
           'by the 5.4.1 rule (repeated 4 times in a row at the end of the walk); none: no gait repeated 4 '
           'times (the walk ended first, or the legs did not settle).', '',
-          '| terrain | gait | walks | success | falls | stalls | mm / cycle | margin, commanded | '
-          'margin p5, measured | slip mm/m | pattern |', '|---|---|---|---|---|---|---|---|---|---|---|']
+          '| terrain | gait | walks | success | falls | stalls | reached | mm / cycle | margin, commanded | '
+          'margin p5, measured | slip mm/m | pattern |', '|---|---|---|---|---|---|---|---|---|---|---|---|']
     for r in res['table']:
         if not r['run']:
-            md.append(f"| {labels[r['terrain']]} | {glabels[r['gait']]} | - | {r['note']} | | | | | | | |")
+            md.append(f"| {labels[r['terrain']]} | {glabels[r['gait']]} | - | {r['note']} | | | | | | | | |")
             continue
         pats = ', '.join(f'{k} {v}' for k, v in r['patterns'].items())
         md.append(f"| {labels[r['terrain']]} | {glabels[r['gait']]} | {r['walks']} | {r['success'] * 100:.0f} % | "
-                  f"{r['falls']} | {r['stalls']} | {_mm(r['per_cycle'], '.2f')} | {_mm(r['min_margin'])} mm | "
+                  f"{r['falls']} | {r['stalls']} | {r['mean_x']:.2f} m | {_mm(r['per_cycle'], '.2f')} | {_mm(r['min_margin'])} mm | "
                   f"{_mm(r['body_margin_p5'])} mm | {_mm(r['slip_per_m'], '.0f')} | {pats} |")
     md += [''] + convergence_md(res, labels)
     pngs = [t['name'] for t in res['terrains']
@@ -105,31 +105,40 @@ def report_md(res: dict) -> list[str]:
 
 def convergence_md(res: dict, labels: dict) -> list[str]:
     conv = res['convergence']
-    if not conv:
+    if not any(conv.values()):
         return []
+    glabels = {g['name']: g['label'] for g in res['gaits']}
     md = ['## Does the free gait converge to a wave gait on rough ground? (Fielding, thesis 5.4.2)', '',
           'Fielding found the free gait converging to a tripod on flat ground and to a wave gait on rough '
-          'ground. Per terrain, the patterns the free gait (no contact) settled into, and in how many walks '
-          'its legs\' modes were exactly those of its walk on flat ground over the cycles both lasted:', '',
-          '| terrain | walks | patterns | modes as on flat | mean cycles walked |', '|---|---|---|---|---|']
-    for c in conv:
-        same = '-' if c['same_modes_as_flat'] is None else f"{c['same_modes_as_flat']}/{c['walks']}"
-        md.append(f"| {labels[c['terrain']]} | {c['walks']} | "
-                  f"{', '.join(f'{k} {v}' for k, v in c['patterns'].items())} | {same} | {c['mean_cycles']:.0f} |")
-    rough = [c for c in conv if c['terrain'] != 'flat']
-    waves = sum(c['patterns'].get('wave', 0) for c in rough)
-    walks = sum(c['walks'] for c in rough)
-    same = sum(c['same_modes_as_flat'] or 0 for c in rough)
-    md += ['', f"On the {len(rough)} other terrains the free gait settled into a wave in {waves} of {walks} "
-           f"walks; its modes were those of flat ground in {same} of {walks}."]
-    if waves == 0 and same == walks:
-        md.append('So it does **not** converge to a wave gait here: without foot contact the free gait is '
-                  'open loop -- its restrictedness (Eq. 13) is that of the commanded joint angles, which the '
-                  'ground does not change -- so it walks exactly the gait it walks on flat ground (it settles '
-                  'into the tripod) until the body falls; a walk that ends in a fall before the tripod has '
-                  'repeated four times counts as none. A terrain can change the gait only through an input '
-                  'that senses it (foot contact, 6.2.2 #3).')
-    md.append('')
+          'ground. Per terrain, the patterns the free gait settled into, and in how many walks its legs\' '
+          'modes were exactly those of its walk on flat ground over the cycles both lasted:', '']
+    for gait, rows in conv.items():
+        if not rows:
+            continue
+        md += [f'### {glabels[gait]}', '',
+               '| terrain | walks | patterns | modes as on flat | mean cycles walked |', '|---|---|---|---|---|']
+        for c in rows:
+            same = '-' if c['same_modes_as_flat'] is None else f"{c['same_modes_as_flat']}/{c['walks']}"
+            md.append(f"| {labels[c['terrain']]} | {c['walks']} | "
+                      f"{', '.join(f'{k} {v}' for k, v in c['patterns'].items())} | {same} | {c['mean_cycles']:.0f} |")
+        rough = [c for c in rows if c['terrain'] != 'flat']
+        waves = sum(c['patterns'].get('wave', 0) for c in rough)
+        walks = sum(c['walks'] for c in rough)
+        same = sum(c['same_modes_as_flat'] or 0 for c in rough)
+        md += ['', f"On the {len(rough)} other terrains it settled into a wave in {waves} of {walks} "
+               f"walks; its modes were those of flat ground in {same} of {walks}."]
+        if waves == 0 and walks and same == walks:
+            md.append('So it does **not** converge to a wave gait here: its modes do not depend on the ground '
+                      '(without foot contact the free gait is open loop -- its restrictedness, Eq. 13, is that '
+                      'of the commanded joint angles, which the ground does not change), so it walks exactly '
+                      'the gait it walks on flat ground (it settles into the tripod) until the body falls; a '
+                      'walk that ends in a fall before the tripod has repeated four times counts as none. A '
+                      'terrain can change the gait only through an input that senses it (foot contact, '
+                      '6.2.2 #3).')
+        elif waves == 0:
+            md.append('It does **not** converge to a wave gait here; where its modes differ from flat '
+                      'ground, the ground changed them through the foot contacts.')
+        md.append('')
     return md
 
 

@@ -18,6 +18,7 @@ crossing needs at that speed have gone by (a stall). Per terrain x gait:
   success       share of the walks that crossed ``distance`` without a fall
   falls         walks that fell (each ends at its first fall)
   stalls        walks that neither crossed nor fell
+  reached       how far ahead (+x) the walks ended, mean (m)
   per cycle     mean distance per algorithm cycle (m), over the cycles walked
   min margin    least static stability margin (4.2.2) of the commanded stance feet (m), and
                 the measured one: the 5th percentile over the walk's cycles of the margin of the
@@ -110,11 +111,10 @@ GAITS: tuple[CourseGait, ...] = (
     CourseGait('free', 'free', label='free gait, no contact'),
     CourseGait('free+contact', 'free', contacts=True, label='free gait with foot contact'),
 )
-#: Gaits the walk runner can walk yet. The free gait with contact needs ``run_walk(contacts=True)``
-#: (the gait fed the body's foot contacts), which is not in the runner yet: its column is reported
-#: as not run.
-AVAILABLE = ('tripod', 'wave', 'free')
-NOT_AVAILABLE_REASON = 'not run: the walk runner does not feed foot contacts to the gait yet'
+#: Gaits the walk runner can walk (all of them: the free gait with contact is
+#: ``run_walk(contacts=True)``, the body's foot contacts fed to the gait as gait_controller does).
+AVAILABLE = ('tripod', 'wave', 'free', 'free+contact')
+NOT_AVAILABLE_REASON = 'not run'
 
 
 def terrain_by_name(name: str) -> CourseTerrain:
@@ -161,6 +161,7 @@ def course_walks(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[C
                     gait=g.gait, params=params, command=BodyStep(speed, 0.0, 0.0), cycles=cycles,
                     physics='mujoco', terrain=t.kind, seed=seed, body_options=t.body_options(distance),
                     rate_hz=rate_hz, hold_time=HOLD_TIME, stop_distance=distance, stop_on_fall=True, traces=True,
+                    contacts=g.contacts, follow_ground=True,
                     _course=dict(terrain=t.name, gait=g.name, seed=seed, speed=speed)))
     walks.sort(key=lambda w: -int(w['cycles']))
     return walks
@@ -205,6 +206,7 @@ def summarise(records: list[dict], terrains: Sequence[CourseTerrain], gaits: Seq
                 falls=sum(1 for r in rs if r['falls']), stalls=sum(r['stalled'] for r in rs),
                 per_cycle=sum(r['distance'] for r in rs) / cyc if cyc else 0.0,
                 mean_distance=sum(r['distance'] for r in rs) / len(rs),
+                mean_x=sum(r['x'] for r in rs) / len(rs),
                 body_margin_p5=min(margins) if margins else math.nan,
                 min_margin=min(r['min_margin'] for r in rs),
                 slip_per_m=sum(slips) / len(slips) if slips else math.nan,
@@ -255,7 +257,8 @@ def run_course(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[Cou
         gaits=[dict(name=g.name, gait=g.gait, contacts=g.contacts, label=g.label,
                     run=g.name in AVAILABLE) for g in gaits],
         walks=records, table=summarise(records, terrains, gaits),
-        convergence=convergence(records, terrains),
+        convergence={g.name: convergence(records, terrains, g.name) for g in gaits
+                     if g.gait == 'free' and g.name in AVAILABLE},
         wall_time=wall, cpu_time=cpu, walks_wall_time=sum(r['wall_time'] for r in records))
 
 

@@ -43,7 +43,7 @@ from ..controller import ControllerConfig
 from ..gait.base import STANCE, SWING, BodyStep, GaitParams, stability_margin
 from ..kinematics import IK_METHODS, inverse_kinematics, walk_ik
 from ..model import LEG_COUNT, TIGERBUG
-from ..posture import GroundFollower
+from ..posture import GroundFollower, supporting
 from ..workspace import STANDING_HEIGHT, home_feet, resting_feet
 
 #: bodies a walk runs on; 'none': the gait alone (no body, no IK: fast convergence sweeps; the
@@ -261,14 +261,14 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         touchdown.observe(q, g.modes)
     walk_pose = pose
     for i in range(n):
-        if follower is not None:
-            follower.update(g.feet, g.modes != SWING, g.ground_z, dt)
-            walk_pose = follower.posture(pose)
-            g.posture = None if walk_pose == BodyPose() else walk_pose
         footing = None
         if touchdown is not None:
             touchdown.set_contacts(state.contacts, state.forces)
             footing = touchdown.footing(i * dt)
+        if follower is not None:
+            follower.update(g.feet, supporting(g.modes, footing), g.ground_z, dt)
+            walk_pose = follower.posture(pose)
+            g.posture = None if walk_pose == BodyPose() else walk_pose
         out = g.step(steps[min(i, len(steps) - 1)], footing=footing)
         fb = walk_pose.feet_in_body(out.feet)
         if not (physics == 'none' and ik == 'closed'):     # no body: the angles are not needed
