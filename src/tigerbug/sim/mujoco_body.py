@@ -496,11 +496,7 @@ class MujocoBody:
             watched = self._watch()                 # a chunk's falls and slip; no SimState
             fell |= watched[0]
             slide += watched[1]
-        state = self._update(n * h)
-        fell |= state.fell
-        slide += state.slip
-        self.state = replace(state, fell=fell, slip=slide)
-        return self.state
+        return self._update(n * h, fell, slide)       # the last chunk's state, the step's falls and slip
 
     def snapshot(self) -> MujocoSnapshot:
         """Everything a later ``restore`` needs to continue exactly from here (the whole MjData,
@@ -576,8 +572,13 @@ class MujocoBody:
     def _feet_world(self) -> np.ndarray:
         return self.d.site_xpos[self._feet].copy()
 
-    def _update(self, dt: float) -> SimState:
+    def _update(self, dt: float, fell_before: bool = False, slide_before: np.ndarray | None = None) -> SimState:
+        """The state now; ``fell``/``slip`` include the earlier chunks' of the same step."""
         fell, slide, contact, belly, margin, forces, feet, rot = self._watch()
+        if slide_before is not None:
+            fell = fell_before | fell
+            slide_before += slide
+            slide = slide_before
         qpos, qvel, sensordata = self._qpos, self._qvel, self._sensordata
         self.state = SimState(
             self.time, qpos[0:3].copy(), rot, qvel[0:3].copy(), sensordata[self._gyro].copy(),
