@@ -119,7 +119,10 @@ def test_a_restored_snapshot_continues_bit_for_bit_and_belongs_to_its_body():
     after = trace(body, seq[10:], dt=0.05)          # 25 physics steps per cycle, in watched chunks
     trace(body, seq[::-1])                          # somewhere else entirely
     body.restore(snap)
+    body.state.position[:] = 99.0                   # what a caller was handed is its own
     assert np.array_equal(trace(body, seq[10:], dt=0.05), after)
+    body.restore(snap)
+    assert body.state.position[0] != 99.0            # the snapshot kept its own state
     with pytest.raises(PhysicsError, match='not taken of this body'):
         make_body('mujoco', terrain='rubble', seed=5).restore(snap)
 

@@ -44,6 +44,7 @@ raise ``PhysicsError`` naming the parameters that set it up.
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import asdict, dataclass, fields, replace
 
@@ -363,7 +364,6 @@ def compile_xml(xml: str, context: str) -> mujoco.MjModel:
 
 
 def _copy_model(m: mujoco.MjModel) -> mujoco.MjModel:
-    import copy
     return copy.copy(m)
 
 
@@ -680,6 +680,9 @@ class MujocoSnapshot:
 
 
 def _copied(v):
+    """A copy of a snapshot's array or state (what a caller of ``step`` is handed may be kept)."""
+    if isinstance(v, SimState):
+        return copy.deepcopy(v)
     return v.copy() if isinstance(v, np.ndarray) else v
 
 
