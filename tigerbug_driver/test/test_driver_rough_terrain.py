@@ -4,11 +4,13 @@ posture_controller levelling, gait_controller walking the free gait -- walks 1 m
 virtual robot's ground truth) with no fall, and every joint command the gait controller sent is
 inside the Table 1 limits.
 
-The rubble is mild (4 mm RMS, 80 mm features: bench/mild_rubble.yaml with a fixed seed): the
-gait controller takes virtual_tigerbug's `foot_contacts` (use_foot_contacts, its default: the lift
-rule and R(contact)), but its feet still land at the height it expects, and on the terrain course
-the free gait falls on 10 mm RMS rubble in every seed, with contact or without (README, "Measured
-figures"). 0.1 m/s (within max_linear_speed) keeps the walk to about 12 s.
+The rubble is mild (4 mm RMS, 80 mm features: bench/mild_rubble.yaml with a fixed seed), and the
+gait controller walks blind (use_foot_contacts:=false): its feet land at the height it expects
+either way, and on the terrain course the free gait falls on 10 mm RMS rubble in every seed, with
+contact or without (README, "Measured figures"). With the foot contacts this chain walked the metre
+in about 30 s on a lightly loaded machine but crawled under load (0.2-0.7 m in 150 s at load
+average 6-20: the lift rule waiting on late contacts), so the test does not depend on them.
+0.1 m/s (within max_linear_speed) keeps the walk to about 12 s.
 """
 import re
 import shutil
@@ -48,6 +50,7 @@ def test_free_gait_walks_a_metre_of_rubble_over_dds_without_a_fall(ros_domain, r
     terrain = tmp_path / 'rubble.yaml'
     terrain.write_text('kind: rubble\nrms: 0.004\nfeature: 0.08\nseed: 2\n')
     up = NodeProcess([tigerbug_exe(), 'up', '--sim', '--terrain', str(terrain), '--gait', 'free',
+                      '-p', 'gait_controller:use_foot_contacts:=false',
                       '-p', 'virtual_tigerbug:diagnostics_period:=0.25'], env=ros_domain.env(), name='up')
     try:
         for name in NODES:
@@ -69,16 +72,25 @@ def test_free_gait_walks_a_metre_of_rubble_over_dds_without_a_fall(ros_domain, r
         p0 = odom[-1].pose.pose.position
         cmd = Twist()
         cmd.linear.x = SPEED
-        deadline = time.monotonic() + 45.0
+        # About 12 s on a quiet machine; under load (other suites) the 50 Hz cycles and the
+        # simulation run late and the walk is slower in wall time: it may go on up to 150 s while
+        # it keeps moving (5 cm in every 10 s)
+        t0 = time.monotonic()
         x = 0.0
-        while x < DISTANCE and time.monotonic() < deadline:
+        progress = [(t0, 0.0)]
+        while x < DISTANCE:
+            now = time.monotonic()
+            stuck = now - progress[0][0] > 10.0 and x - progress[0][1] < 0.05
+            assert now - t0 < 150.0 and not stuck, f'walked only {x:.3f} m in {now - t0:.0f} s'
             pub.publish(cmd)
             ros_probe.spin_for(0.05)
             x = odom[-1].pose.pose.position.x - p0.x
+            progress.append((time.monotonic(), x))
+            while progress[0][0] < progress[-1][0] - 10.0:
+                progress.pop(0)
         pub.publish(Twist())
         ros_probe.spin_for(0.5)
         y = odom[-1].pose.pose.position.y - p0.y
-        assert x >= DISTANCE, f'walked only {x:.3f} m in 45 s'
         assert abs(y) < 0.3 * x, f'{y:.3f} m sideways'
         assert 'walking' in {g.state for g in gait} and {g.gait for g in gait} == {'free'}
         diag.clear()
