@@ -110,7 +110,8 @@ def _parser() -> argparse.ArgumentParser:
     crs = sub.add_parser('course', help='the terrain course: every gait over flat, slope, steps, rubble, gap '
                                         '(MuJoCo; a report)',
                          description='Walks the fixed tripod, the fixed wave and the free gait over the '
-                                     'terrain course of issue 12 on the MuJoCo TigerBug (random terrains '
+                                     'terrain course of issue 12 on the MuJoCo TigerBug, with and without '
+                                     'foot contact (random terrains '
                                      'with several seeds) and writes report.md, results.json and the free '
                                      'gait\'s gait diagram per terrain (PNG).')
     crs.add_argument('-o', '--output', metavar='DIR', help='report directory (default: ./tigerbug-course-<time>)')
@@ -119,7 +120,8 @@ def _parser() -> argparse.ArgumentParser:
     crs.add_argument('--distance', type=float, default=2.0, metavar='M', help='m to cross (default 2.0)')
     crs.add_argument('--terrains', metavar='LIST', help='comma-separated: flat, slope10, step20, step40, rubble10, '
                                                         'rubble20, gap60 (default: all)')
-    crs.add_argument('--gaits', metavar='LIST', help='comma-separated: tripod, wave, free, free+contact (default: all)')
+    crs.add_argument('--gaits', metavar='LIST', help='comma-separated: tripod, wave, free, free+contact, free+contact-nofollow '
+                                                     '(default: all)')
     crs.add_argument('--quick', action='store_true', help='flat and step20, tripod and free, one seed, 0.8 m (seconds)')
     crs.add_argument('--quiet', action='store_true', help='no progress lines')
 

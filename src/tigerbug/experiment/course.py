@@ -92,6 +92,7 @@ class CourseGait:
     gait: str
     contacts: bool = False
     label: str = ''
+    follow_ground: bool = True          # the body follows the plane of the supporting feet
 
 
 TERRAINS: tuple[CourseTerrain, ...] = (
@@ -110,10 +111,12 @@ GAITS: tuple[CourseGait, ...] = (
     CourseGait('wave', 'wave', label='fixed wave (blind)'),
     CourseGait('free', 'free', label='free gait, no contact'),
     CourseGait('free+contact', 'free', contacts=True, label='free gait with foot contact'),
+    CourseGait('free+contact-nofollow', 'free', contacts=True, follow_ground=False,
+               label='free gait with foot contact, body not following the ground'),
 )
 #: Gaits the walk runner can walk (all of them: the free gait with contact is
 #: ``run_walk(contacts=True)``, the body's foot contacts fed to the gait as gait_controller does).
-AVAILABLE = ('tripod', 'wave', 'free', 'free+contact')
+AVAILABLE = ('tripod', 'wave', 'free', 'free+contact', 'free+contact-nofollow')
 NOT_AVAILABLE_REASON = 'not run'
 
 
@@ -161,7 +164,7 @@ def course_walks(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[C
                     gait=g.gait, params=params, command=BodyStep(speed, 0.0, 0.0), cycles=cycles,
                     physics='mujoco', terrain=t.kind, seed=seed, body_options=t.body_options(distance),
                     rate_hz=rate_hz, hold_time=HOLD_TIME, stop_distance=distance, stop_on_fall=True, traces=True,
-                    contacts=g.contacts, follow_ground=True,
+                    contacts=g.contacts, follow_ground=g.follow_ground,
                     _course=dict(terrain=t.name, gait=g.name, seed=seed, speed=speed)))
     walks.sort(key=lambda w: -int(w['cycles']))
     return walks
@@ -254,7 +257,7 @@ def run_course(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[Cou
         params={k: v for k, v in (params or default_params()).__dict__.items() if k != 'free_rules'},
         terrains=[dict(name=t.name, label=t.label, kind=t.kind, params=t.params, random=t.random)
                   for t in terrains],
-        gaits=[dict(name=g.name, gait=g.gait, contacts=g.contacts, label=g.label,
+        gaits=[dict(name=g.name, gait=g.gait, contacts=g.contacts, follow_ground=g.follow_ground, label=g.label,
                     run=g.name in AVAILABLE) for g in gaits],
         walks=records, table=summarise(records, terrains, gaits),
         convergence={g.name: convergence(records, terrains, g.name) for g in gaits
