@@ -167,3 +167,13 @@ def test_the_plane_is_that_of_the_stance_feet_that_touch_when_contacts_are_measu
     feet[4, 2] -= 0.02
     assert follow_target(feet, supporting(modes, Footing(down, contact)), G) == NEUTRAL
     assert follow_target(feet, supporting(modes), G) != NEUTRAL
+
+
+def test_height_only_follow_keeps_the_body_level():
+    feet = on_plane(0.02, 0.1, 0.0)
+    p = follow_target(feet, ALL, G, attitude=False)
+    assert p == BodyPose(z=pytest.approx(0.02))
+    f = GroundFollower(attitude=False)
+    for _ in range(100):
+        f.update(feet, ALL, G, 0.02)
+    assert f.pose.roll == 0.0 and f.pose.pitch == 0.0 and f.pose.z == pytest.approx(0.02)

@@ -242,13 +242,14 @@ def support_plane(feet: np.ndarray, support: np.ndarray) -> tuple[float, float, 
     return float(sol[0]), float(sol[1]), float(sol[2])
 
 
-def follow_target(feet: np.ndarray, support: np.ndarray, ground_z: float) -> BodyPose:
+def follow_target(feet: np.ndarray, support: np.ndarray, ground_z: float, attitude: bool = True) -> BodyPose:
     """The body posture that keeps the body at its standing height above, and parallel to, the
     plane of the supporting feet (issue 12: the body follows the ground): z = the plane's height
     under the body centre above ``ground_z`` (the gait's nominal ground), roll and pitch the
     plane's (its normal becomes the body's z axis). NEUTRAL when every supporting foot is within
     ``FOLLOW_DEADBAND`` of ``ground_z`` -- flat ground, or a blind gait, whose stance feet are all
-    at the nominal ground -- or when the feet give no plane."""
+    at the nominal ground -- or when the feet give no plane. ``attitude`` False: the height only
+    (the body kept level in the neutral frame)."""
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
     if not support.any() or float(np.max(np.abs(feet[support, 2] - ground_z))) <= FOLLOW_DEADBAND:
@@ -263,7 +264,7 @@ def follow_target(feet: np.ndarray, support: np.ndarray, ground_z: float) -> Bod
     roll = float(np.clip(math.asin(b / norm), -FOLLOW_MAX_TILT, FOLLOW_MAX_TILT))
     pitch = float(np.clip(-math.atan(a), -FOLLOW_MAX_TILT, FOLLOW_MAX_TILT))
     z = float(np.clip(c - ground_z, -FOLLOW_MAX_HEIGHT, FOLLOW_MAX_HEIGHT))
-    return BodyPose(0.0, 0.0, z, roll, pitch, 0.0)
+    return BodyPose(0.0, 0.0, z, roll, pitch, 0.0) if attitude else BodyPose(0.0, 0.0, z, 0.0, 0.0, 0.0)
 
 
 class GroundFollower:
@@ -276,9 +277,10 @@ class GroundFollower:
     body ends level (the levelling integrates away the plane's tilt; its height still follows the
     plane); without levelling the body is parallel to the supporting feet."""
 
-    def __init__(self, linear_speed: float = 0.05, angular_speed: float = 0.5):
+    def __init__(self, linear_speed: float = 0.05, angular_speed: float = 0.5, attitude: bool = True):
         self.linear_speed = linear_speed          # m/s
         self.angular_speed = angular_speed        # rad/s
+        self.attitude = attitude                  # follow the plane's attitude too (else height only)
         self.pose = BodyPose()                    # the follow pose now
         self.target = BodyPose()
 
@@ -286,7 +288,7 @@ class GroundFollower:
                enabled: bool = True) -> BodyPose:
         """One cycle: move the follow pose towards the plane of ``feet[support]`` (towards
         neutral when not ``enabled``)."""
-        self.target = follow_target(feet, support, ground_z) if enabled else BodyPose()
+        self.target = follow_target(feet, support, ground_z, self.attitude) if enabled else BodyPose()
         if self.pose != self.target:
             self.pose = follow_pose(self.pose, self.target, self.linear_speed * dt, self.angular_speed * dt)
         return self.pose

@@ -155,7 +155,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
              ik: str = 'closed', rehome_every: int = 0, repeats: int = 4,
              body_options: dict | None = None, traces: bool = True,
              stop_distance: float | None = None, stop_on_fall: bool = False,
-             follow_ground: bool = False, contacts: bool = False) -> WalkResult:
+             follow_ground: bool = False, contacts: bool = False, follow_attitude: bool = False) -> WalkResult:
     """One walk (see the module docstring).
 
     gait            a registered gait (``tigerbug.gait.gait_names``)
@@ -178,7 +178,11 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     stop_on_fall    end the walk at its first fall (``falls`` is then 0 or 1)
     follow_ground   the body follows the plane of the stance feet (``posture`` on top), as the gait
                     controller's ``follow_ground`` (``tigerbug.posture.GroundFollower``, at its
-                    default posture speeds); a no-op while the stance feet are at the nominal ground
+                    default posture speeds); a no-op while the stance feet are at the nominal ground.
+                    ``follow_attitude`` False (default): its height only -- in the node graph the
+                    posture controller's levelling takes the attitude back to level, and a walk here
+                    has no levelling (followed unopposed, the tilt to the touched feet's plane made
+                    the free gait with contact fall on the terrain course, even on flat ground)
     contacts        feed the body's foot contacts of the last step (``SimState.contacts`` and
                     ``.forces``) to the gait every cycle as its ``Footing``, as the gait controller
                     does with `foot_contacts`: a stance leg's touchdown is complete while its foot
@@ -253,7 +257,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     dragged = 0
     body_feet_prev = pose.feet_in_body(start_feet)
     q = angles
-    follower = GroundFollower() if follow_ground else None
+    follower = GroundFollower(attitude=follow_attitude) if follow_ground else None
     touchdown = None
     if contacts:                        # the gait controller's touchdown tracking, its defaults
         touchdown = Touchdown(rate_hz, _CONTROLLER.max_joint_speed, _CONTROLLER.touchdown_margin,
