@@ -153,3 +153,35 @@ def test_the_controller_margin_counts_only_touching_feet():
     out = ctl.tick(t)
     xy = out.feet[contact, :2].tolist()
     assert out.stability_margin == points_margin(xy, (out.posture.x, out.posture.y)) < 0.0
+
+
+def test_late_contacts_do_not_slow_the_free_gait_on_flat_ground():
+    """Over DDS a foot contact arrives a cycle or more after the physics saw it. A swing at the
+    nominal ground waits ``search_wait`` cycles for it before it searches deeper: with the contacts
+    two cycles late the free gait walks as far as blind (before the wait: 0.59 m of 1.28 m)."""
+    import collections
+
+    from tigerbug.controller import Controller, ControllerConfig
+    from tigerbug.sim import make_body
+
+    def walk(delay):
+        ctl = Controller(ControllerConfig(gait='free', stand_time=1.0))
+        body = make_body('mujoco', seed=2)
+        ctl.request_stand()
+        late = collections.deque()
+        t, dt, x0 = 0.0, 0.02, None
+        for _ in range(550):
+            if t > 3.0:
+                ctl.set_cmd_vel(0.1, 0.0, 0.0, t)
+                x0 = float(body.state.position[0]) if x0 is None else x0
+            s = body.step(ctl.tick(t).angles.reshape(18), dt)
+            late.append((s.contacts.copy(), s.forces.copy()))
+            if delay is not None and len(late) > delay:
+                ctl.set_foot_contacts(*late.popleft())
+            t += dt
+        assert s.falls == 0
+        return float(s.position[0]) - x0
+
+    blind = walk(None)
+    assert blind > 0.7
+    assert walk(2) > 0.9 * blind

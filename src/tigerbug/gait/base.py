@@ -86,6 +86,9 @@ class GaitParams:
     foothold_retries: int = parameter(2, 'free gait with contact: over a hole the leg lifts and tries a foothold '
                                       'nearer home this many times, then gives up its step (stays in the air)',
                                       min=0, max=10)
+    search_wait: int = parameter(6, 'free gait with contact: algorithm cycles a swing waits at the nominal ground '
+                                 'for its contact (the servos\' lag and the sensor\'s latency: over DDS a contact '
+                                 'arrives a cycle or more late) before it searches deeper', min=0, max=50)
     # Fixed gaits: bounds of a swing's duration in algorithm cycles (the gait controller sets them
     # from its min/max_swing_time and rate_hz). Shorter would be a snap; longer, a crawl in the air.
     min_swing_cycles: float = 8.0

@@ -127,6 +127,7 @@ class FreeState(LegsState):
     searching: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=bool))
     tries: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # holes met this step
     gave_up: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=bool))  # no foothold: in the air
+    waited: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # cycles at the nominal end
 
 
 class FreeGait(GaitBase[FreeState]):
@@ -518,8 +519,11 @@ class FreeGait(GaitBase[FreeState]):
         held = swinging & s.gave_up & ~early                  # no foothold found: stays up
         new[held] = feet[held]
         ended = swinging & ~early & ~s.gave_up & (prog_new >= 1.0 - 1e-12)
-        # down past the nominal ground (a new search starts at it: the contact comes next cycle)
-        deeper = ended & s.searching
+        # At the nominal ground the foot waits ``search_wait`` cycles for its contact (the servos
+        # lag the command and a contact arrives late: descending at once overshot into the ground,
+        # by a cycle's search for every cycle of latency), then searches down past it.
+        s.waited = np.where(ended, s.waited + 1, 0)
+        deeper = ended & s.searching & (s.waited > p.search_wait)
         new[deeper, 2] = feet[deeper, 2] - p.foot_height / max(p.min_swing_cycles, 1.0)
         hole = deeper & (new[:, 2] < self.ground_z - p.search_depth - 1e-12)
         s.searching = (s.searching | ended) & ~early & ~hole
