@@ -36,7 +36,7 @@ def run(seed: int, seconds: float, physics: str, contacts: bool = True,
     """Falls after the rise (s > 3) of one seed's hostile stream, the time simulated and the
     path the body walked meanwhile (m, in the ground plane: it did not just stand still)."""
     rng = np.random.default_rng(seed)
-    ctl = Controller(config or ControllerConfig(stand_time=1.0))
+    ctl = Controller(config or ControllerConfig(stand_time=1.0, use_foot_contacts=contacts))
     body = make_body(physics, seed=seed)
     ctl.request_stand()
     gaits = [g for g in gait_names()]

@@ -136,7 +136,7 @@ def test_the_stability_check_counts_only_feet_that_touch():
 
 
 def test_the_controller_margin_counts_only_touching_feet():
-    ctl = Controller(ControllerConfig(gait='free', stand_time=0.2))
+    ctl = Controller(ControllerConfig(gait='free', stand_time=0.2, use_foot_contacts=True))
     ctl.request_stand()
     t = 0.0
     for _ in range(20):
@@ -165,7 +165,7 @@ def test_late_contacts_do_not_slow_the_free_gait_on_flat_ground():
     from tigerbug.sim import make_body
 
     def walk(delay):
-        ctl = Controller(ControllerConfig(gait='free', stand_time=1.0))
+        ctl = Controller(ControllerConfig(gait='free', stand_time=1.0, use_foot_contacts=True))
         body = make_body('mujoco', seed=2)
         ctl.request_stand()
         late = collections.deque()

@@ -52,6 +52,7 @@ def test_a_neighbour_never_down_keeps_the_legs_beside_it_on_the_ground(name):
 
 
 def _controller(**kw):
+    kw.setdefault('use_foot_contacts', True)     # off by default (the node's parameter)
     ctl = Controller(ControllerConfig(stand_time=0.2, **kw))
     ctl.request_stand()
     t = 0.0

@@ -115,8 +115,11 @@ class ControllerConfig:
                                   'this many gait cycles (3.3; 0: never, a singular Jacobian still does)',
                                   min=0, max=1000000)
     # the lift rule (issue 18 point 4): a leg lifts only once its neighbours' touchdown is complete
-    use_foot_contacts: bool = parameter(True, 'use foot_contacts (when they arrive) for touchdowns and in the free '
-                                        'gait; false: blind')
+    # Off by default: over DDS a contact arrives cycles late and the lift rule waits for it (the
+    # demo on the MuJoCo robot: 1.43 m and no periodic pattern with contacts, 1.82 m and a tripod
+    # blind, same course); the blind bound alone gave 0 falls in bench/hostile.py
+    use_foot_contacts: bool = parameter(False, 'use foot_contacts (when they arrive) for touchdowns and in the free '
+                                        'gait (off: blind, the lift rule bounds the servos\' lag)')
     foot_contacts_timeout: float = parameter(0.2, 's: foot contacts older than this are stale: blind until new ones',
                                              min=0.01, max=10.0)
     touchdown_margin: float = parameter(0.02, 's: blind, a touchdown is complete this long after the servos reach '

@@ -1,7 +1,7 @@
 """gait_controller subscribes foot_contacts (tigerbug_msgs/FootContacts, sensor QoS, best effort as
 virtual_tigerbug publishes it) and hands it to the core: over real rclpy topics, the published
 gait_state.stability_margin counts only the stance feet that touch; contacts that stop arriving go
-stale (blind again); use_foot_contacts:=false ignores them; a message with a NaN force is refused
+stale (blind again); use_foot_contacts:=true uses them, the default (false) ignores them; a message with a NaN force is refused
 (logged) and changes nothing."""
 import time
 
@@ -26,7 +26,7 @@ def _margin(node):
 
 
 def test_the_margin_counts_only_touching_feet_and_stale_contacts_are_dropped(gait_controller):
-    node = gait_controller()
+    node = gait_controller('use_foot_contacts:=true')
     pub = node.probe.publisher(FootContacts, 'foot_contacts', qos_profile_sensor_data)
     _publish_for(node, pub, [True] * 6, 1.0)
     assert _margin(node) > 0.05
@@ -42,7 +42,7 @@ def test_the_margin_counts_only_touching_feet_and_stale_contacts_are_dropped(gai
 
 
 def test_use_foot_contacts_false_ignores_them(gait_controller):
-    node = gait_controller('use_foot_contacts:=false')
+    node = gait_controller()                    # the default: use_foot_contacts false
     pub = node.probe.publisher(FootContacts, 'foot_contacts', qos_profile_sensor_data)
     _publish_for(node, pub, [True, True, True, False, False, False], 1.0)
     assert _margin(node) > 0.05
