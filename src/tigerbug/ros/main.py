@@ -55,8 +55,9 @@ def _dump_profile(prof, name: str, with_pid: bool = True) -> None:
 class _Stop:
     """SIGINT/SIGTERM: a flag the spin loop checks (so a signal never interrupts rclpy's start-up,
     a callback half way, e.g. a serial write, nor the shutdown hook), and a KeyboardInterrupt only
-    while the node is being made (``interruptible``: its constructor may block, e.g. on a port). The handler only sets flags: no lock is taken in it, so signals arriving together
-    (the supervisor's SIGINT, its death's SIGTERM) cannot deadlock it.
+    while the node is being made (``interruptible``: its constructor may block, e.g. on a port).
+    The handler only sets flags: no lock is taken in it, so signals arriving together (the
+    supervisor's SIGINT, its death's SIGTERM) cannot deadlock it.
 
     Under a supervisor (PARENT_ENV set), a watcher thread also stops the node when the supervisor
     is gone (re-parented: even if the PR_SET_PDEATHSIG signal was missed), and exits the process
