@@ -7,7 +7,6 @@ rosbags' AnyReader *without* a type store of our own: only the definitions embed
 import json
 import os
 import math
-import shutil
 import signal
 
 from geometry_msgs.msg import Pose, PoseStamped, Twist
@@ -23,13 +22,7 @@ from tigerbug_msgs.msg import GaitState
 from tigerbug.ros.ament import share_directory
 from tigerbug.model import JOINT_NAMES
 from tigerbug.cli.record import DEFAULT_TOPICS
-from tigerbug_testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
-
-
-def tigerbug_exe():
-    exe = shutil.which('tigerbug')
-    assert exe, 'the tigerbug command is not on PATH (source install/setup.bash)'
-    return exe
+from tigerbug_testing import NodeProcess, ros_domain, ros_probe, tigerbug_exe  # noqa: F401
 
 
 def sample(topic, i):

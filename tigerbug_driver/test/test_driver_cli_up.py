@@ -9,7 +9,6 @@ configured (--on-exit relax: the virtual robot, stopped after the driver, sinks 
 import math
 import os
 import re
-import shutil
 import signal
 import time
 
@@ -18,15 +17,9 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from tigerbug_msgs.msg import GaitState
 
-from tigerbug_testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
+from tigerbug_testing import NodeProcess, ros_domain, ros_probe, tigerbug_exe  # noqa: F401
 
 NODES = ('virtual_tigerbug', 'ssc32_driver', 'state_publisher', 'posture_controller', 'gait_controller')
-
-
-def tigerbug_exe():
-    exe = shutil.which('tigerbug')
-    assert exe, 'the tigerbug command is not on PATH (source install/setup.bash)'
-    return exe
 
 
 def pids(up):

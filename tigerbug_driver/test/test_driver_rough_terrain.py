@@ -13,7 +13,6 @@ average 6-20: the lift rule waiting on late contacts), so the test does not depe
 0.1 m/s (within max_linear_speed) keeps the walk to about 12 s.
 """
 import re
-import shutil
 import signal
 import time
 
@@ -25,25 +24,11 @@ from sensor_msgs.msg import JointState
 from tigerbug_msgs.msg import GaitState
 
 from tigerbug.model import JOINT_NAMES, TIGERBUG
-from tigerbug_testing import NodeProcess, ros_domain, ros_probe  # noqa: F401
+from tigerbug_testing import NodeProcess, body_values, ros_domain, ros_probe, tigerbug_exe  # noqa: F401
 
 NODES = ('virtual_tigerbug', 'ssc32_driver', 'state_publisher', 'posture_controller', 'gait_controller')
 SPEED = 0.1         # m/s
 DISTANCE = 1.0      # m
-
-
-def tigerbug_exe():
-    exe = shutil.which('tigerbug')
-    assert exe, 'the tigerbug command is not on PATH (source install/setup.bash)'
-    return exe
-
-
-def body_values(diag):
-    for arr in reversed(diag):
-        for s in arr.status:
-            if s.name == 'virtual_tigerbug: body':
-                return {kv.key: kv.value for kv in s.values}
-    return None
 
 
 def test_free_gait_walks_a_metre_of_rubble_over_dds_without_a_fall(ros_domain, ros_probe, tmp_path):

@@ -19,7 +19,7 @@ from nav_msgs.msg import Odometry
 from tigerbug_msgs.msg import GaitState
 
 from tigerbug.body import rpy_from_quaternion
-from tigerbug_testing import NodeProcess
+from tigerbug_testing import NodeProcess, body_values
 
 RATE = 50.0
 
@@ -27,14 +27,6 @@ RATE = 50.0
 def yaw_of(msg: Odometry) -> float:
     o = msg.pose.pose.orientation
     return rpy_from_quaternion(o.x, o.y, o.z, o.w)[2]
-
-
-def body_values(diag):
-    for arr in reversed(diag):
-        for s in arr.status:
-            if s.name == 'virtual_tigerbug: body':
-                return {kv.key: kv.value for kv in s.values}
-    return None
 
 
 @pytest.fixture

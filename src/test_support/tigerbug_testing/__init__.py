@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -31,8 +32,8 @@ import pytest
 from tigerbug.ros.ament import find_executable
 from tigerbug.ros.domain import DomainLease
 
-__all__ = ['DomainLease', 'NodeProcess', 'RosProbe', 'ros_domain', 'ros_probe', 'standing_controller',
-           'wait_until']
+__all__ = ['DomainLease', 'NodeProcess', 'RosProbe', 'body_values', 'ros_domain', 'ros_probe',
+           'standing_controller', 'tigerbug_exe', 'wait_until']
 
 
 #: every NodeProcess started (stopped at the end of the test that leased the domain: see ros_domain)
@@ -78,6 +79,23 @@ def stop_descendants(token: str) -> list[int]:
         except (OSError, ValueError):
             continue        # gone, or not ours
     return killed
+
+
+def tigerbug_exe() -> str:
+    """The installed `tigerbug` command (the workspace's install/ must be sourced)."""
+    exe = shutil.which('tigerbug')
+    assert exe, 'the tigerbug command is not on PATH (source install/setup.bash)'
+    return exe
+
+
+def body_values(diag) -> dict | None:
+    """The key/values of the newest 'virtual_tigerbug: body' status in the DiagnosticArray
+    messages ``diag`` (oldest first), or None if there is none yet."""
+    for arr in reversed(diag):
+        for s in arr.status:
+            if s.name == 'virtual_tigerbug: body':
+                return {kv.key: kv.value for kv in s.values}
+    return None
 
 
 class NodeProcess:
