@@ -202,7 +202,7 @@ def test_record_to_a_read_only_or_invalid_path_is_a_one_line_error(tmp_path):
 
 def test_record_warns_of_silent_topics_follows_the_namespace_and_fails_when_empty(ros_domain, ros_probe, tmp_path):
     """Under --namespace the relative names are the namespace's; a topic nobody publishes is said
-    (once); a bag with no message at all makes the command exit 1, saying so."""
+    (once, and again when it gets a publisher); a bag with no message at all makes the command exit 1, saying so."""
     bag = tmp_path / 'ns'
     gait = ros_probe.publisher(GaitState, '/bug1/gait_state', 100)         # there before the recorder
     other = ros_probe.publisher(GaitState, '/gait_state', 100)             # another namespace: not ours
@@ -226,8 +226,11 @@ def test_record_warns_of_silent_topics_follows_the_namespace_and_fails_when_empt
     assert counts == {'/bug1/gait_state': 10} and [m.cycle for m in messages['/bug1/gait_state']] == list(range(10))
 
     empty = NodeProcess([tigerbug_exe(), 'record', str(tmp_path / 'empty'), 'nothing:std_msgs/msg/String',
-                         '--duration', '3'], env=ros_domain.env(), name='recorder')
+                         '--duration', '12'], env=ros_domain.env(), name='recorder')
+    empty.wait_for_output(r'nobody publishes /nothing \(yet\)', timeout=40)
+    late = ros_probe.publisher(String, '/nothing', 10)                     # appears, says nothing
+    empty.wait_for_output(r'/nothing has a publisher now', timeout=20)
     assert empty.proc.wait(60) == 1, empty.output
     empty.stop()
-    assert 'nobody publishes /nothing (yet)' in empty.output
+    ros_probe.node.destroy_publisher(late)
     assert 'wrote no message: nobody published on /nothing' in empty.output

@@ -165,7 +165,8 @@ class Recorder:
         self.closed = False
         self.started = time.monotonic()
         self.silent_warned: set[str] = set()         # topics said to have no publisher
-        self.silent_after = 2.0                      # s of discovery before saying so
+        self.silent_after = 5.0                      # s of discovery before saying so (a loaded
+                                                     # machine can take 2-3 s to discover a publisher)
         for name, msgtype in self.topics.items():
             if msgtype:
                 self._subscribe(name, msgtype)
@@ -190,15 +191,20 @@ class Recorder:
 
     def _discover(self) -> None:
         """Subscribe to topics whose type only discovery tells; match best-effort publishers;
-        say which topics nobody publishes (once each, after ``silent_after`` s of discovery)."""
+        say which topics nobody publishes (after ``silent_after`` s of discovery), and when one that was
+        said to be silent gets a publisher."""
         graph = dict(self.node.get_topic_names_and_types())
-        if time.monotonic() - self.started >= self.silent_after:
-            for name in self.topics:
-                topic = self._resolved(name)
-                if topic not in self.silent_warned and self.node.count_publishers(topic) == 0:
-                    self.silent_warned.add(topic)
-                    self.node.get_logger().warn(f'nobody publishes {topic} (yet): nothing to record there '
-                                                '(a typo, another namespace, or the node is not running?)')
+        for name in self.topics:
+            topic = self._resolved(name)
+            published = self.counts.get(topic, 0) > 0 or self.node.count_publishers(topic) > 0
+            if topic in self.silent_warned and published:
+                self.silent_warned.discard(topic)
+                self.node.get_logger().info(f'{topic} has a publisher now')
+            elif (topic not in self.silent_warned and not published
+                  and time.monotonic() - self.started >= self.silent_after):
+                self.silent_warned.add(topic)
+                self.node.get_logger().warn(f'nobody publishes {topic} (yet): nothing to record there '
+                                            '(a typo, another namespace, or the node is not running?)')
         for name, _wanted in self.topics.items():
             topic = self._resolved(name)
             types = [t for t in graph.get(topic, []) if '/msg/' in t]
