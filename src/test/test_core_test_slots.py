@@ -1,0 +1,69 @@
+"""The machine-wide test slots (tigerbug_testing.slots): a second suite waits for a free slot."""
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tigerbug_testing.slots import Slot, slot_count
+
+HOLD = '''
+import sys, time
+from pathlib import Path
+from tigerbug_testing.slots import Slot
+s = Slot(Path(sys.argv[1]), count=1)
+s.acquire()
+print('held', flush=True)
+time.sleep(float(sys.argv[2]))
+'''
+
+
+def _holder(directory, seconds):
+    proc = subprocess.Popen([sys.executable, '-c', HOLD, str(directory), str(seconds)], stdout=subprocess.PIPE,
+                            text=True, env={'PYTHONPATH': ':'.join(sys.path)})
+    assert proc.stdout.readline().strip() == 'held'
+    return proc
+
+
+def test_a_taken_slot_makes_the_next_test_wait_and_a_dead_holder_gives_it_back(tmp_path):
+    holder = _holder(tmp_path, 1.5)                 # another suite's test holds the only slot
+    t0 = time.monotonic()
+    mine = Slot(tmp_path, count=1)
+    assert mine.acquire() == 0
+    waited = time.monotonic() - t0
+    assert waited >= 0.8, waited                   # it waited for the holder to finish
+    mine.release()
+    holder.wait(10)
+
+    killed = _holder(tmp_path, 60)
+    killed.kill()                                   # a killed suite's slot is free again
+    killed.wait(10)
+    t0 = time.monotonic()
+    again = Slot(tmp_path, count=1)
+    again.acquire()
+    assert time.monotonic() - t0 < 5
+    again.release()
+
+
+def test_two_slots_run_two_tests_at_once(tmp_path):
+    holder = _holder(tmp_path, 30)
+    try:
+        other = Slot(tmp_path, count=2)
+        t0 = time.monotonic()
+        assert other.acquire() == 1                 # the second slot is free: no wait
+        assert time.monotonic() - t0 < 1
+        other.release()
+    finally:
+        holder.kill()
+        holder.wait(10)
+
+
+def test_the_slot_count_comes_from_the_environment_and_bad_values_are_refused(monkeypatch):
+    monkeypatch.setenv('TIGERBUG_TEST_SLOTS', '5')
+    assert slot_count() == 5
+    monkeypatch.delenv('TIGERBUG_TEST_SLOTS')
+    assert slot_count() >= 3
+    for bad in ('0', 'many', '-2'):
+        monkeypatch.setenv('TIGERBUG_TEST_SLOTS', bad)
+        with pytest.raises(pytest.UsageError, match='TIGERBUG_TEST_SLOTS'):
+            slot_count()

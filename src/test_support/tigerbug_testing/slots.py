@@ -1,0 +1,85 @@
+"""Machine-wide test slots: two test suites on one machine share its cores, not double its load.
+
+Every test runs holding one of ``TIGERBUG_TEST_SLOTS`` slots (an flock'ed file per slot under
+``TIGERBUG_TEST_SLOT_DIR``, default /tmp/tigerbug-test-slots), taken before pytest-timeout's clock
+starts and given back when the test's teardown ends. One suite's xdist workers (3 by default) never
+wait; a second suite started on the same machine (another clone, another user's CI job) waits for
+free slots instead of running six tests at once on two cores, where the suite's DDS, serial and
+physics tests miss their deadlines. A process that dies gives its slot back (the kernel drops the
+lock).
+
+Loaded by the repository's top-level conftest.py (``pytest_plugins``).
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+SLOT_DIR = Path(os.environ.get('TIGERBUG_TEST_SLOT_DIR', '/tmp/tigerbug-test-slots'))
+
+
+def slot_count() -> int:
+    """Tests that may run at once on this machine: ``TIGERBUG_TEST_SLOTS``, else one more than its
+    cores, at least 3 (the test command's default xdist workers)."""
+    raw = os.environ.get('TIGERBUG_TEST_SLOTS', '')
+    if raw:
+        try:
+            n = int(raw)
+        except ValueError:
+            raise pytest.UsageError(f'TIGERBUG_TEST_SLOTS={raw!r}: expected a whole number >= 1') from None
+        if n < 1:
+            raise pytest.UsageError(f'TIGERBUG_TEST_SLOTS={raw!r}: expected a whole number >= 1')
+        return n
+    return max(3, (os.cpu_count() or 1) + 1)
+
+
+class Slot:
+    """One held slot: ``acquire`` blocks (polling) until a slot is free."""
+
+    def __init__(self, directory: Path = SLOT_DIR, count: int | None = None):
+        self.directory = directory
+        self.count = slot_count() if count is None else count
+        self._fd: int | None = None
+        self.waited = 0.0                          # s spent waiting for the last slot
+
+    def acquire(self, poll: float = 0.05) -> int:
+        self.directory.mkdir(parents=True, exist_ok=True)
+        start = time.monotonic()
+        while True:
+            for i in range(self.count):
+                fd = os.open(self.directory / f'slot-{i}', os.O_RDWR | os.O_CREAT, 0o666)
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    os.close(fd)
+                    continue
+                self._fd = fd
+                self.waited = time.monotonic() - start
+                return i
+            time.sleep(poll)
+
+    def release(self) -> None:
+        if self._fd is not None:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            os.close(self._fd)
+            self._fd = None
+
+
+def pytest_configure(config) -> None:
+    slot_count()                                   # a bad TIGERBUG_TEST_SLOTS: one clear usage error
+
+
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)
+def pytest_runtest_protocol(item, nextitem):
+    """Hold a machine-wide slot around a test's setup, call and teardown (outermost, so the wait
+    is not counted in the test's timeout)."""
+    slot = Slot()
+    slot.acquire()
+    try:
+        yield
+    finally:
+        slot.release()
