@@ -76,16 +76,30 @@ def planar_motion(before: np.ndarray, after: np.ndarray) -> tuple[float, float, 
     """The rigid planar motion (dx, dy, dyaw) of the body between two views of fixed ground points
     (n, 2+) in the body frame: ``before = R(dyaw) after + (dx, dy)``, least squares over n >= 2
     points (the 2-D Kabsch solution). Returns (dx, dy, dyaw, rms residual)."""
-    p = np.asarray(before, dtype=float)[:, :2]
-    c = np.asarray(after, dtype=float)[:, :2]
-    pm, cm = p.mean(axis=0), c.mean(axis=0)
-    h = (c - cm).T @ (p - pm)
-    dyaw = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+    p = [(float(q[0]), float(q[1])) for q in before]       # a handful of points: plain floats
+    c = [(float(q[0]), float(q[1])) for q in after]
+    return _planar_motion(p, c)
+
+
+def _planar_motion(p: list[tuple[float, float]], c: list[tuple[float, float]]) -> tuple[float, float, float, float]:
+    n = len(p)
+    pmx, pmy = sum(q[0] for q in p) / n, sum(q[1] for q in p) / n
+    cmx, cmy = sum(q[0] for q in c) / n, sum(q[1] for q in c) / n
+    h00 = h01 = h10 = h11 = 0.0                  # H = (c - cm)^T (p - pm)
+    for (px, py), (cx, cy) in zip(p, c):
+        ax, ay, bx, by = cx - cmx, cy - cmy, px - pmx, py - pmy
+        h00 += ax * bx
+        h01 += ax * by
+        h10 += ay * bx
+        h11 += ay * by
+    dyaw = math.atan2(h01 - h10, h00 + h11)
     cs, sn = math.cos(dyaw), math.sin(dyaw)
-    r = np.array([[cs, -sn], [sn, cs]])
-    t = pm - r @ cm
-    res = p - (c @ r.T + t)
-    return float(t[0]), float(t[1]), dyaw, float(math.sqrt(np.mean(np.sum(res * res, axis=1))))
+    tx, ty = pmx - (cs * cmx - sn * cmy), pmy - (sn * cmx + cs * cmy)
+    sq = 0.0
+    for (px, py), (cx, cy) in zip(p, c):
+        ex, ey = px - (cs * cx - sn * cy + tx), py - (sn * cx + cs * cy + ty)
+        sq += ex * ex + ey * ey
+    return tx, ty, dyaw, math.sqrt(sq / n)
 
 
 @dataclass
@@ -100,9 +114,9 @@ class LegOdometry:
     def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> None:
         """Start over at (x, y, yaw) in odom with zero uncertainty."""
         self._x, self._y, self._yaw = float(x), float(y), float(yaw)
-        self._cov = np.zeros((3, 3))            # x, y, yaw of the neutral frame
-        self._feet: np.ndarray | None = None
-        self._stance: np.ndarray | None = None
+        self._cov: tuple[tuple[float, ...], ...] = ((0.0,) * 3,) * 3   # x, y, yaw of the neutral frame
+        self._feet: list[tuple[float, ...]] | None = None     # the last cycle's feet and stance legs
+        self._stance: list[bool] = []
         self.distance = 0.0
         self.turned = 0.0
         self.unobserved_cycles = 0
@@ -115,42 +129,55 @@ class LegOdometry:
         """One controller cycle: the feet (6, 3) in the neutral body frame, the legs' modes, the
         posture applied, and the body velocity (vx, vy, wz in the neutral frame) the controller
         applied, used only where too few feet stayed in stance. Returns the estimate after it."""
-        feet = np.asarray(feet, dtype=float)
-        stance = np.asarray(modes) == STANCE
+        self.advance(feet, modes, posture, velocity)
+        return self.estimate()
+
+    def advance(self, feet: np.ndarray, modes: np.ndarray, posture: BodyPose = NEUTRAL,
+                velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """``update`` without building the estimate (a cycle whose estimate nobody reads)."""
+        rows = [tuple(map(float, f)) for f in np.asarray(feet, dtype=float).tolist()]
+        stance = [m == STANCE for m in np.asarray(modes).tolist()]
         dx = dy = dyaw = res = 0.0
         n = 0
         if self._feet is not None:
-            finite = np.all(np.isfinite(feet), axis=1)
-            used = stance & self._stance & finite
-            if used.sum() < 2:          # an exchange of support: the feet landing and lifting
-                used = (stance | self._stance) & finite
-            n = int(used.sum())
+            finite = [all(map(math.isfinite, f)) for f in rows]
+            used = [a and b and f for a, b, f in zip(stance, self._stance, finite)]
+            if sum(used) < 2:           # an exchange of support: the feet landing and lifting
+                used = [(a or b) and f for a, b, f in zip(stance, self._stance, finite)]
+            n = sum(used)
             if n >= 2:
-                dx, dy, dyaw, res = planar_motion(self._feet[used], feet[used])
+                dx, dy, dyaw, res = _planar_motion([(f[0], f[1]) for f, u in zip(self._feet, used) if u],
+                                                   [(f[0], f[1]) for f, u in zip(rows, used) if u])
             else:
                 dt = 1.0 / self.rate_hz
                 dx, dy, dyaw = (float(v) * dt for v in velocity)
                 self.unobserved_cycles += 1
             self._integrate(dx, dy, dyaw)
-        if stance.any():
-            self._height = float(-np.mean(feet[stance, 2]))
-        self._feet, self._stance = feet.copy(), stance
+        heights = [f[2] for f, st in zip(rows, stance) if st]
+        if heights:
+            self._height = -(sum(heights) / len(heights))
+        self._feet, self._stance = rows, stance
         self._posture = posture
         self._last = (dx, dy, dyaw, n, res)
-        return self.estimate()
 
     def _integrate(self, dx: float, dy: float, dyaw: float) -> None:
         """Compose the cycle's motion (in the old neutral frame) and grow the covariance."""
         c, s = math.cos(self._yaw), math.sin(self._yaw)
         wx, wy = c * dx - s * dy, s * dx + c * dy
-        # P' = F P F^T + G Q G^T (the motion's noise is in the body frame, G rotates it into odom)
-        f = np.array([[1.0, 0.0, -wy], [0.0, 1.0, wx], [0.0, 0.0, 1.0]])
+        # P' = F P F^T + G Q G^T (the motion's noise is in the body frame, G rotates it into odom;
+        # F = [[1, 0, -wy], [0, 1, wx], [0, 0, 1]], Q diagonal), written out for the 3x3
         ds, da = math.hypot(dx, dy), abs(dyaw)
         nz = self.noise
-        q = np.diag([nz.linear ** 2 * ds, nz.linear ** 2 * ds,
-                     nz.angular ** 2 * da + nz.heading_per_metre ** 2 * ds])
-        g = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self._cov = f @ self._cov @ f.T + g @ q @ g.T
+        ql = nz.linear ** 2 * ds                                     # Q = diag(ql, ql, qa)
+        qa = nz.angular ** 2 * da + nz.heading_per_metre ** 2 * ds
+        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = self._cov
+        a0, a1, a2 = p00 - wy * p20, p01 - wy * p21, p02 - wy * p22     # rows of F P
+        b0, b1, b2 = p10 + wx * p20, p11 + wx * p21, p12 + wx * p22
+        c00, c01, c02 = a0 - a2 * wy, a1 + a2 * wx, a2                  # (F P) F^T
+        c11, c12, c22 = b1 + b2 * wx, b2, p22
+        c10, c20, c21 = b0 - b2 * wy, p20 - p22 * wy, p21 + p22 * wx
+        # G Q G^T with G the rotation by yaw: ql I in x, y (a rotation keeps it), qa on yaw
+        self._cov = ((c00 + ql, c01, c02), (c10, c11 + ql, c12), (c20, c21, c22 + qa))
         self._x += wx
         self._y += wy
         self._yaw = math.atan2(math.sin(self._yaw + dyaw), math.cos(self._yaw + dyaw))
@@ -160,6 +187,10 @@ class LegOdometry:
     def update_from(self, out) -> OdometryEstimate:
         """``update`` from a ``tigerbug.controller.ControlOutput``."""
         return self.update(out.feet, out.modes, out.posture, out.velocity)
+
+    def advance_from(self, out) -> None:
+        """``advance`` from a ``tigerbug.controller.ControlOutput``."""
+        self.advance(out.feet, out.modes, out.posture, out.velocity)
 
     def estimate(self) -> OdometryEstimate:
         """base_link in odom: the neutral frame's planar pose at the stance height, then the posture."""
@@ -173,7 +204,7 @@ class LegOdometry:
         v = rp.T @ np.array([dx, dy, 0.0]) * self.rate_hz
         u = self.noise.unobserved ** 2
         # pose: x, y, yaw from the filter; z, roll, pitch unobserved (row-major 6x6, built as a list)
-        c = self._cov.tolist()
+        c = self._cov
         cov = [0.0] * 36
         for i, a in enumerate((0, 1, 5)):
             for j, b in enumerate((0, 1, 5)):

@@ -485,17 +485,19 @@ class GaitController(Node):
         gs.phase = out.phase
         gs.converged_cycle = int(out.converged_cycle)
         self.pub_state.publish(gs)
-        self._publish_odom(self.odometry.update_from(out), stamp)
+        self._publish_odom(out, stamp)
         self._last_out = out
 
-    def _publish_odom(self, est, stamp) -> None:
-        # odom and /tf are volatile: a message nobody is matched to reaches no one, so it is not
-        # built (in the walking graph nothing listens; a recorder or rviz that subscribes gets
-        # every cycle from its match on)
+    def _publish_odom(self, out, stamp) -> None:
+        # odom and /tf are volatile: a message nobody is matched to reaches no one, so neither it
+        # nor the estimate is built (in the walking graph nothing listens; a recorder or rviz that
+        # subscribes gets every cycle from its match on); the odometry integrates every cycle
         odom = self.pub_odom.get_subscription_count() > 0
         tf = self.pub_tf is not None and self.pub_tf.get_subscription_count() > 0
         if not (odom or tf):
+            self.odometry.advance_from(out)
             return
+        est = self.odometry.update_from(out)
         msg = self._odom                             # one message object each, refilled each cycle
         msg.header.stamp = stamp
         p = msg.pose.pose
