@@ -29,13 +29,14 @@ def _ok(distance=0.1, falls=0, margin=0.02):
 def test_space_points_map_to_the_controller_configuration_and_its_checks():
     p = FREE.point({'max_restrictedness': 0.95, 'step_length': 0.006, 'swing_distance': 0.06,
                     'foot_height': 0.03, 'smoothing': 0.1, 'free.near_band': 0.05, 'free.priority': 'adaptive',
-                    'free.swing_pace': 1.5, 'free.yield_to_restricted': False, 'free.stagger': True})
+                    'free.swing_pace': 1.5, 'free.yield_to_restricted': False, 'free.stagger': True,
+                    'free.start_in_step': False, 'free.follow_landing': True})
     cfg = FREE.config(p)
     assert cfg.gait == 'free' and cfg.gait_params.max_restrictedness == 0.95
     assert cfg.gait_params.step_length == 0.006 and cfg.gait_params.smoothing == 0.1
     rules = cfg.gait_params.free_rules                  # the rule switches, as gait_controller's free.*
-    assert (rules.near_band, rules.priority, rules.swing_pace, rules.yield_to_restricted, rules.stagger) == \
-        (0.05, 'adaptive', 1.5, False, True)
+    assert (rules.near_band, rules.priority, rules.swing_pace, rules.yield_to_restricted, rules.stagger,
+            rules.start_in_step, rules.follow_landing) == (0.05, 'adaptive', 1.5, False, True, False, True)
     assert rules.landing_clamp and rules.wait_unsupported           # never searched: kept on
     with pytest.raises(ValueError, match='not one of'):
         FREE.point({**p, 'free.stagger': 1})

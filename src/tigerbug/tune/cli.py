@@ -106,7 +106,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument('--gait', choices=('free', 'fixed'),
                    help='what to tune: the free gait (max_restrictedness, step_length, swing_distance, '
                         'foot_height, smoothing and the rule switches free.near_band, free.priority, '
-                        'free.swing_pace, free.yield_to_restricted, free.stagger) or a fixed gait (gait = '
+                        'free.swing_pace, free.yield_to_restricted, free.stagger, free.start_in_step, '
+                        'free.follow_landing) or a fixed gait (gait = '
                         'duty factor, step_length, stride_length, min_swing_time, foot_height); default free')
     s.add_argument('--optimizer', metavar='NAME',
                    help='pso (default, the thesis\' 6.3.2), cma, de, random, or any nevergrad optimizer name')

@@ -10,7 +10,8 @@ Spaces (thesis 5.3.2 swept the first three free-gait dimensions by hand, Table 3
 
     free    max_restrictedness, step_length ("differential leg motion", m per algorithm cycle),
             swing_distance, foot_height, smoothing (Eq. 12), and the free gait's rule switches
-            free.near_band, free.priority, free.swing_pace, free.yield_to_restricted, free.stagger
+            free.near_band, free.priority, free.swing_pace, free.yield_to_restricted, free.stagger,
+            free.start_in_step, free.follow_landing
     fixed   gait (the duty factor: tripod 1/2, ripple 2/3, wave 5/6), step_length, stride_length,
             min_swing_time (the fastest swing), foot_height
 """
@@ -184,6 +185,8 @@ FREE = SearchSpace('free', (
     Dimension('free.swing_pace', 1.0, 2.5, '', description='swing speed over the stance feet\'s'),
     Dimension('free.yield_to_restricted', choices=(True, False), description='yield to a more restricted neighbour'),
     Dimension('free.stagger', choices=(True, False), description='opposite legs never lift together'),
+    Dimension('free.start_in_step', choices=(True, False), description='a walk from standing begins in the tripod\'s phase'),
+    Dimension('free.follow_landing', choices=(True, False), description='a leg also lifts the cycle after a neighbour landed'),
 ), fixed=(('gait', 'free'),))
 
 FIXED = SearchSpace('fixed', (
