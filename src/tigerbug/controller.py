@@ -214,6 +214,7 @@ class Controller:
         self._angles = inverse_kinematics(self._rest_feet, model).angles
         self._last_out: ControlOutput | None = None
         self._home0 = home_feet(model, 0.0)
+        self._home0_list = self._home0.tolist()     # for the step cap (plain floats)
         self._joints = JointSpeedLimit(self.config.max_joint_speed, self.config.rate_hz)
         # Eq. 13 for gaits that report no restrictedness (the fixed gaits): the free gait's table
         self._restrictedness = Restrictedness(smoothing=self.config.gait_params.smoothing, model=model)
@@ -617,7 +618,7 @@ class Controller:
         if step.is_zero():
             return step
         cap = min(self.config.gait_params.step_length, gait.max_travel_per_cycle())
-        return cap_step(step, cap, np.vstack([self._home0, gait.feet]))
+        return cap_step(step, cap, self._home0_list + gait.feet.tolist())
 
     def _commanded_restrictedness(self, feet: np.ndarray, modes: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """Each leg's total R (Eq. 13, the free gait's table and smoothing) of the joint angles

@@ -252,7 +252,9 @@ def follow_target(feet: np.ndarray, support: np.ndarray, ground_z: float, attitu
     (the body kept level in the neutral frame)."""
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
-    if not support.any() or float(np.max(np.abs(feet[support, 2] - ground_z))) <= FOLLOW_DEADBAND:
+    # plain floats for the common case (six feet, on the nominal ground): no numpy call's overhead
+    off = [abs(z - ground_z) for z, on in zip(feet[:, 2].tolist(), support.tolist()) if on]
+    if not off or max(off) <= FOLLOW_DEADBAND:
         return BodyPose()
     plane = support_plane(feet, support)
     if plane is None:

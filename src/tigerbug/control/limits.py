@@ -44,23 +44,32 @@ def recovery_rate(v: Velocity, max_linear_accel: float, max_angular_accel: float
     return r
 
 
-def _travel(step: BodyStep, points: np.ndarray) -> float:
-    moved = step.ground_motion(points) - points
-    return float(np.max(np.hypot(moved[:, 0], moved[:, 1])))
+def _travel(step: BodyStep, points: list[list[float]]) -> float:
+    """The farthest any of ``points`` (x, y, ...) moves horizontally in the step: the x-y part of
+    ``step.ground_motion(points) - points``, in plain floats (one numpy call, the hypot)."""
+    c, s = math.cos(step.dyaw), math.sin(step.dyaw)
+    dx, dy = step.dx, step.dy
+    mx, my = [], []
+    for p in points:
+        px, py = p[0] - dx, p[1] - dy
+        mx.append((c * px + s * py) - p[0])
+        my.append((-s * px + c * py) - p[1])
+    return max(np.hypot(mx, my).tolist())
 
 
-def cap_step(step: BodyStep, cap: float, points: np.ndarray) -> BodyStep:
+def cap_step(step: BodyStep, cap: float, points) -> BodyStep:
     """The step scaled (as a whole: the turning radius stays) so that none of ``points`` (feet on
-    the ground, (n, 3)) travels more than ``cap`` m in the cycle."""
+    the ground, (n, 3): an array or nested lists) travels more than ``cap`` m in the cycle."""
     if step.is_zero():
         return step
-    t = _travel(step, points)
+    pts = np.asarray(points, dtype=float).tolist()
+    t = _travel(step, pts)
     for _ in range(3):          # travel is not quite linear in a scaled step (the rotation)
         if t <= cap or t <= 0.0:
             break
         k = cap / t * (1.0 - 1e-12)
         step = BodyStep(step.dx * k, step.dy * k, step.dyaw * k)
-        t = _travel(step, points)
+        t = _travel(step, pts)
     return step
 
 

@@ -82,14 +82,15 @@ class Touchdown:
             self._servo = q.copy()
         else:
             step = self.max_joint_speed * dt
-            self._servo = self._servo + np.clip(q - self._servo, -step, step)
-        arrived = np.all(np.abs(q - self._servo) <= _ARRIVED, axis=1)
-        at_rest = (modes == STANCE) & arrived
+            self._servo = self._servo + np.minimum(np.maximum(q - self._servo, -step), step)   # = np.clip
+        arrived = (np.abs(q - self._servo) <= _ARRIVED).all(axis=1).tolist()
+        stance = [m == STANCE for m in modes.tolist()]
         # s each leg has been at rest in stance (-1: not at rest), counted from the cycle its model
         # servos arrived in stance (0)
-        self._rest = np.where(at_rest, np.where(self._rest >= 0.0, self._rest + dt, 0.0), -1.0)
-        self._touched &= modes == STANCE
-        self._modes = modes.astype(np.uint8).copy()
+        self._rest = np.array([(r + dt if r >= 0.0 else 0.0) if st and ok else -1.0
+                               for r, st, ok in zip(self._rest.tolist(), stance, arrived)])
+        self._touched &= stance
+        self._modes = modes.astype(np.uint8)
 
     def transfer_from(self, other: 'Touchdown') -> None:
         """Carry the legs' state and the contacts over from ``other`` (a new configuration)."""

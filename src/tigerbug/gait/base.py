@@ -50,18 +50,19 @@ class BodyStep:
         return self.dx == 0.0 and self.dy == 0.0 and self.dyaw == 0.0
 
     def is_finite(self) -> bool:
-        return all(math.isfinite(v) for v in (self.dx, self.dy, self.dyaw))
+        return math.isfinite(self.dx) and math.isfinite(self.dy) and math.isfinite(self.dyaw)
 
     def ground_motion(self, feet: np.ndarray) -> np.ndarray:
-        """Where points fixed on the ground are seen after the body made this step (6, 3):
-        p' = Rz(-dyaw) (p - d)."""
+        """Where points fixed on the ground are seen after the body made this step (n, 3):
+        p' = Rz(-dyaw) (p - d). Plain floats: a handful of points, where numpy's per-call cost
+        would dominate."""
         c, s = math.cos(self.dyaw), math.sin(self.dyaw)
-        px = feet[:, 0] - self.dx
-        py = feet[:, 1] - self.dy
-        out = feet.copy()
-        out[:, 0] = c * px + s * py
-        out[:, 1] = -s * px + c * py
-        return out
+        dx, dy = self.dx, self.dy
+        out = []
+        for x, y, z in np.asarray(feet, dtype=float).tolist():
+            px, py = x - dx, y - dy
+            out.append((c * px + s * py, -s * px + c * py, z))
+        return np.array(out).reshape(-1, 3)
 
 
 @dataclass
@@ -333,5 +334,5 @@ def stability_margin(feet: np.ndarray, modes: np.ndarray, com=(0.0, 0.0)) -> flo
     negative when the projection lies outside it (statically unstable). With fewer than three
     stance feet the "polygon" is a segment or a point, and the margin is minus the distance to it
     (``tigerbug.support``)."""
-    xy = np.asarray(feet, dtype=float)[np.asarray(modes) == STANCE, :2].tolist()
+    xy = [f[:2] for f, m in zip(np.asarray(feet, dtype=float).tolist(), np.asarray(modes).tolist()) if m == STANCE]
     return points_margin(xy, com)

@@ -43,12 +43,12 @@ import numpy as np
 
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..workspace import home_feet
-from .base import (STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state,
-                   lift_allowed)
+from .base import STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state
 from .swing import swing_point
 
 _ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])     # 0-based: leg k+1
 _POSTERIOR = np.array([(k - 1) % LEG_COUNT for k in range(LEG_COUNT)])
+_ANTERIOR_L, _POSTERIOR_L = _ANTERIOR.tolist(), _POSTERIOR.tolist()
 _EPS = 1e-9
 #: A leg that lifts late swings over at least this fraction of its nominal swing window.
 MIN_LATE_SWING = 0.5
@@ -183,7 +183,11 @@ class PeriodicGait(GaitBase[PeriodicState]):
     # to swing while the body slows or waits.
     def _advance(self, s0: PeriodicState, body_step: BodyStep, commanded: BodyStep | None = None,
                  posture=None, footing: Footing | None = None) -> PeriodicState:
-        """The state after one cycle from ``s0`` (pure; the posture does not matter here)."""
+        """The state after one cycle from ``s0`` (pure; the posture does not matter here).
+
+        Six legs: the per-leg decisions run on Python floats and index lists, the arithmetic on
+        the (6, 3) arrays in a few numpy calls (at this size a numpy call's overhead is most of
+        its cost)."""
         p = self.params
         beta = self.pattern.duty_factor
         if not body_step.is_finite():
@@ -195,12 +199,15 @@ class PeriodicGait(GaitBase[PeriodicState]):
         feet, modes, start, target = s.feet, s.modes, s.start, s.target
         progress, span, amp, last_swung = s.progress, s.span, s.amp, s.last_swung
         walking = moving or not commanded.is_zero()
-        swinging = modes == SWING
-        any_swinging = bool(swinging.any())
+        mode_list = modes.tolist()
+        swing_legs = [k for k in range(LEG_COUNT) if mode_list[k] == SWING]
+        stance_legs = [k for k in range(LEG_COUNT) if mode_list[k] != SWING]
+        any_swinging = bool(swing_legs)
         lo, hi = self.phase_bounds()
         phi0 = s.phi
         fresh = s.fresh
         home = self.home
+        ground_z = self.ground_z
         home_motion = commanded.ground_motion(home) - home     # the ground at each home foot
         if fresh and walking:                             # now the direction is known: re-fit
             phi0 = self._best_phase(feet, modes, home_motion)
@@ -209,7 +216,7 @@ class PeriodicGait(GaitBase[PeriodicState]):
 
         # Phase advance: by distance (a stroke is stride_length), bounded by the swing times.
         if walking:
-            travel = float(np.hypot(home_motion[:, 0], home_motion[:, 1]).max())
+            travel = max(np.hypot(home_motion[:, 0], home_motion[:, 1]).tolist())
             dphi = min(max(travel * beta / max(p.stride_length, _EPS), lo), hi)
         elif any_swinging:
             dphi = lo                                     # stopping: finish the swings
@@ -219,66 +226,74 @@ class PeriodicGait(GaitBase[PeriodicState]):
         if dphi > 0.0:
             fresh = False
 
-        # Stance feet move with the ground, rigidly (the body moves over them).
-        stance = ~swinging
-        if moving and not swinging.all():
-            if any_swinging:
-                feet[stance] = body_step.ground_motion(feet[stance])
-            else:
-                feet = s.feet = body_step.ground_motion(feet)
-        feet[stance, 2] = self.ground_z
+        # Stance feet move with the ground, rigidly (the body moves over them). All rows at once:
+        # the swing feet's rows are set below (the Eq. 14 arch), whatever they held.
+        if moving and stance_legs:
+            feet = s.feet = body_step.ground_motion(feet)
+        feet[:, 2] = ground_z
 
         # Touch-down points: the next stance stroke centred on home (at this command and rate).
         if walking and dphi > 0.0:
-            stroke = home_motion * (beta / dphi)
-            aim = home - 0.5 * stroke
+            aim = home - 0.5 * (home_motion * (beta / dphi))      # stroke = home_motion * beta / dphi
         else:
             aim = home.copy()
-        aim[:, 2] = self.ground_z
+        aim[:, 2] = ground_z
 
         # Swing feet: progress on the Eq. 14 arch towards the (rate-limited) touch-down point.
         if any_swinging:
-            idx = np.flatnonzero(swinging)
-            du = np.minimum(np.maximum(dphi / span[idx], 1.0 / max(p.max_swing_cycles, 1.0)),
-                            1.0 / max(p.min_swing_cycles, 1.0))
-            progress[idx] = np.minimum(progress[idx] + du, 1.0)
+            idx = np.array(swing_legs)
+            du_lo, du_hi = 1.0 / max(p.max_swing_cycles, 1.0), 1.0 / max(p.min_swing_cycles, 1.0)
+            span_l, progress_l = span.tolist(), progress.tolist()
+            for k in swing_legs:
+                du = min(max(dphi / span_l[k], du_lo), du_hi)
+                progress_l[k] = min(progress_l[k] + du, 1.0)
+            progress[:] = progress_l
             max_move = 2.0 * max(p.step_length, 1e-4)     # a target moves smoothly, never jumps
             delta = aim[idx] - target[idx]
             dist = np.hypot(delta[:, 0], delta[:, 1])
             scale = np.minimum(1.0, max_move / np.maximum(dist, _EPS))
             target[idx, :2] += delta[:, :2] * scale[:, None]
-            target[idx, 2] = self.ground_z
-            feet[idx] = swing_point(start[idx], target[idx], progress[idx], amp[idx], self.ground_z)
-            landed = idx[progress[idx] >= 1.0 - _EPS]
-            feet[landed] = target[landed]
-            modes[landed] = STANCE
+            target[idx, 2] = ground_z
+            feet[idx] = swing_point(start[idx], target[idx], progress[idx], amp[idx], ground_z)
+            landed = [k for k in swing_legs if progress_l[k] >= 1.0 - _EPS]
+            if landed:
+                feet[landed] = target[landed]
+                modes[landed] = STANCE
+                for k in landed:
+                    mode_list[k] = STANCE
 
         # Lift-off: a stance leg whose swing window has come lifts if both neighbours are down:
         # in stance, and their touchdown complete (``Footing``: not just commanded, issue 18).
-        may_lift = lift_allowed(footing)
         psi = phi + self._offsets
-        frac = psi - np.floor(psi)
-        window = np.floor(psi - beta + _EPS)              # the same tolerance as ``frac`` below
         waiting = False
         if walking:
-            due = (modes == STANCE) & (frac >= beta - _EPS) & (last_swung < window)
-            for k in np.flatnonzero(due):
-                if modes[_ANTERIOR[k]] == STANCE and modes[_POSTERIOR[k]] == STANCE and not may_lift[k]:
+            down = None if footing is None else footing.down.tolist()
+            last_l = last_swung.tolist()
+            for k, psi_k in enumerate(psi.tolist()):
+                frac = psi_k - math.floor(psi_k)
+                window = math.floor(psi_k - beta + _EPS)  # the same tolerance as ``frac`` below
+                if not (mode_list[k] == STANCE and frac >= beta - _EPS and last_l[k] < window):
+                    continue                             # not due
+                ant, post = _ANTERIOR_L[k], _POSTERIOR_L[k]
+                if mode_list[ant] != STANCE or mode_list[post] != STANCE:
+                    continue
+                if down is not None and not (down[ant] and down[post]):
                     waiting = True                       # a neighbour's touchdown is not complete
-                elif modes[_ANTERIOR[k]] == STANCE and modes[_POSTERIOR[k]] == STANCE:
-                    modes[k] = SWING
-                    start[k] = feet[k]
-                    target[k] = aim[k]
-                    amp[k] = p.foot_height
-                    last_swung[k] = window[k]
-                    late = frac[k] - beta
-                    if late <= dphi + _EPS:              # on time: the swing is timed from phase beta
-                        span[k] = 1.0 - beta
-                        progress[k] = max(late, 0.0) / span[k]
-                        feet[k] = swing_point(start[k], target[k], progress[k], amp[k], self.ground_z)
-                    else:                                # late (a transition): a quicker swing
-                        span[k] = max(1.0 - frac[k], MIN_LATE_SWING * (1.0 - beta))
-                        progress[k] = 0.0
+                    continue
+                modes[k] = SWING
+                mode_list[k] = SWING
+                start[k] = feet[k]
+                target[k] = aim[k]
+                amp[k] = p.foot_height
+                last_swung[k] = window
+                late = frac - beta
+                if late <= dphi + _EPS:                  # on time: the swing is timed from phase beta
+                    span[k] = 1.0 - beta
+                    progress[k] = max(late, 0.0) / span[k]
+                    feet[k] = swing_point(start[k], target[k], progress[k], amp[k], ground_z)
+                else:                                    # late (a transition): a quicker swing
+                    span[k] = max(1.0 - frac, MIN_LATE_SWING * (1.0 - beta))
+                    progress[k] = 0.0
         if waiting:
             # The schedule waits for the touchdown (the phase holds this cycle; swings go on): a
             # lift delayed by the lift rule is not made up by the next leg lifting later still
