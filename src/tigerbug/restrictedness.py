@@ -111,9 +111,22 @@ def _joint(index: int) -> Reader:
     return read
 
 
-def _neighbour_distance(neighbour: np.ndarray) -> Reader:
+_NEIGHBOURS = np.stack([ANTERIOR, POSTERIOR])
+
+
+def _neighbour_vectors(r: LegReadings) -> np.ndarray:
+    """(2, 6, 3): from each foot to its anterior (row 0) and posterior (row 1) neighbour's foot,
+    computed once per ``LegReadings`` (the distances and the approach rates share them)."""
+    v = r.cache.get('neighbour_vectors')
+    if v is None:
+        v = r.cache['neighbour_vectors'] = r.feet[_NEIGHBOURS] - r.feet
+    return v
+
+
+def _neighbour_distance(which: int) -> Reader:
+    """Reader of the distance to the anterior (``which`` 0) or the posterior (1) neighbour."""
     def read(r: LegReadings) -> np.ndarray:
-        d = r.feet[neighbour] - r.feet
+        d = _neighbour_vectors(r)[which]
         return np.sqrt(np.einsum('ij,ij->i', d, d))
     return read
 
@@ -125,11 +138,9 @@ def approach_rates(readings: LegReadings) -> tuple[np.ndarray, np.ndarray]:
         z = np.zeros(LEG_COUNT)
         return z, z
     m = readings.motion[:, :2]
-    to_a = readings.feet[ANTERIOR, :2] - readings.feet[:, :2]
-    to_p = readings.feet[POSTERIOR, :2] - readings.feet[:, :2]
-    rate_a = np.einsum('ij,ij->i', m, to_a) / np.maximum(np.hypot(to_a[:, 0], to_a[:, 1]), 1e-9)
-    rate_p = np.einsum('ij,ij->i', m, to_p) / np.maximum(np.hypot(to_p[:, 0], to_p[:, 1]), 1e-9)
-    return rate_a, rate_p
+    to = _neighbour_vectors(readings)[..., :2]                  # both neighbours at once
+    rates = np.einsum('ij,kij->ki', m, to) / np.maximum(np.hypot(to[..., 0], to[..., 1]), 1e-9)
+    return rates[0], rates[1]
 
 
 def towards_scales(readings: LegReadings, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
@@ -180,9 +191,9 @@ def tigerbug_parameters(model: RobotModel = TIGERBUG,
         RestrictednessParameter('knee', float(lo[1]), float(hi[1]), _joint(1)),
         RestrictednessParameter('ankle', float(lo[2]), float(hi[2]), _joint(2)),
         RestrictednessParameter('anterior', distance_min, distance_max,
-                                _neighbour_distance(ANTERIOR), _anterior_scale),
+                                _neighbour_distance(0), _anterior_scale),
         RestrictednessParameter('posterior', distance_min, distance_max,
-                                _neighbour_distance(POSTERIOR), _posterior_scale),
+                                _neighbour_distance(1), _posterior_scale),
     )
 
 
@@ -266,7 +277,7 @@ class Restrictedness:
             values[i] = p.read(readings)
             scales[i] = p.scale(readings)
         per = np.exp(self._eps * (np.abs(values - self._mid) - self._half))     # Eq. 11
-        total = np.sum(scales * per, axis=0)            # Eq. 13
+        total = np.add.reduce(scales * per, axis=0)     # Eq. 13 (= np.sum, without its wrapper)
         return RestrictednessResult(total, per, scales, self.names)
 
     def of_feet(self, feet: np.ndarray, motion: np.ndarray | None = None,
