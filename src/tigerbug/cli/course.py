@@ -21,17 +21,11 @@ from pathlib import Path
 from typing import Any
 
 from ..experiment import course as C
+from .tables import load_average as _load, md_table, output_directory, pyplot, save_figure
 
 QUICK_TERRAINS = ('flat', 'step20')
 QUICK_GAITS = ('tripod', 'free')
 QUICK_DISTANCE = 0.8
-
-
-def _load() -> str:
-    try:
-        return '{:.2f} {:.2f} {:.2f}'.format(*os.getloadavg())
-    except OSError:
-        return 'unknown'
 
 
 def _mm(x: Any, fmt: str = '.1f') -> str:
@@ -54,9 +48,7 @@ def write(res: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     files = [out / 'results.json']
     (out / 'results.json').write_text(json.dumps(res, indent=1, default=_json))
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     for t in res['terrains']:
         p = _diagram(res, t, out / f"gait_{t['name']}.png", plt)
         if p is not None:
@@ -83,17 +75,18 @@ def report_md(res: dict) -> list[str]:
           "walk of the margin of the body's centre of mass over the feet really in contact (the worst walk). "
           'Slip: the stance feet\'s slide, all six feet, per metre walked. Pattern: what the legs settled into '
           'by the 5.4.1 rule (repeated 4 times in a row at the end of the walk); none: no gait repeated 4 '
-          'times (the walk ended first, or the legs did not settle).', '',
-          '| terrain | gait | walks | success | falls | stalls | reached | mm / cycle | margin, commanded | '
-          'margin p5, measured | slip mm/m | pattern |', '|---|---|---|---|---|---|---|---|---|---|---|---|']
+          'times (the walk ended first, or the legs did not settle).', '']
+    rows = []
     for r in res['table']:
         if not r['run']:
-            md.append(f"| {labels[r['terrain']]} | {glabels[r['gait']]} | - | {r['note']} | | | | | | | | |")
+            rows.append([labels[r['terrain']], glabels[r['gait']], '-', r['note'], *[''] * 8])
             continue
-        pats = ', '.join(f'{k} {v}' for k, v in r['patterns'].items())
-        md.append(f"| {labels[r['terrain']]} | {glabels[r['gait']]} | {r['walks']} | {r['success'] * 100:.0f} % | "
-                  f"{r['falls']} | {r['stalls']} | {r['mean_x']:.2f} m | {_mm(r['per_cycle'], '.2f')} | {_mm(r['min_margin'])} mm | "
-                  f"{_mm(r['body_margin_p5'])} mm | {_mm(r['slip_per_m'], '.0f')} | {pats} |")
+        rows.append([labels[r['terrain']], glabels[r['gait']], r['walks'], f"{r['success'] * 100:.0f} %",
+                     r['falls'], r['stalls'], f"{r['mean_x']:.2f} m", _mm(r['per_cycle'], '.2f'),
+                     f"{_mm(r['min_margin'])} mm", f"{_mm(r['body_margin_p5'])} mm", _mm(r['slip_per_m'], '.0f'),
+                     ', '.join(f'{k} {v}' for k, v in r['patterns'].items())])
+    md += md_table(['terrain', 'gait', 'walks', 'success', 'falls', 'stalls', 'reached', 'mm / cycle',
+                    'margin, commanded', 'margin p5, measured', 'slip mm/m', 'pattern'], rows)
     md += [''] + convergence_md(res, labels)
     pngs = [t['name'] for t in res['terrains']
             if any(w['gait'] == 'free' and w['terrain'] == t['name'] for w in res['walks'])]
@@ -115,12 +108,11 @@ def convergence_md(res: dict, labels: dict) -> list[str]:
     for gait, rows in conv.items():
         if not rows:
             continue
-        md += [f'### {glabels[gait]}', '',
-               '| terrain | walks | patterns | modes as on flat | mean cycles walked |', '|---|---|---|---|---|']
-        for c in rows:
-            same = '-' if c['same_modes_as_flat'] is None else f"{c['same_modes_as_flat']}/{c['walks']}"
-            md.append(f"| {labels[c['terrain']]} | {c['walks']} | "
-                      f"{', '.join(f'{k} {v}' for k, v in c['patterns'].items())} | {same} | {c['mean_cycles']:.0f} |")
+        md += [f'### {glabels[gait]}', '']
+        md += md_table(['terrain', 'walks', 'patterns', 'modes as on flat', 'mean cycles walked'],
+                       [[labels[c['terrain']], c['walks'], ', '.join(f'{k} {v}' for k, v in c['patterns'].items()),
+                         '-' if c['same_modes_as_flat'] is None else f"{c['same_modes_as_flat']}/{c['walks']}",
+                         f"{c['mean_cycles']:.0f}"] for c in rows])
         rough = [c for c in rows if c['terrain'] != 'flat']
         waves = sum(c['patterns'].get('wave', 0) for c in rough)
         walks = sum(c['walks'] for c in rough)
@@ -170,10 +162,7 @@ def _diagram(res: dict, terrain: dict, path: Path, plt) -> Path | None:
         ax.set_title(f"{terrain['label']}: {w['gait']}, {end} after {w['cycles']} cycles "
                      f"({w['x']:.2f} m); pattern: {w['pattern']}", fontsize=9)
     axes[-1, 0].set_xlabel('algorithm cycle (black: the leg in swing)')
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, plt, dpi=90)
 
 
 def _json(o):
@@ -209,9 +198,8 @@ def main(output: str | None = None, workers: int | None = None, seeds: int = C.S
     if workers < 1 or seeds < 1 or not (math.isfinite(distance) and 0 < distance <= 3.0):
         print('tigerbug course: --workers and --seeds must be >= 1 and --distance in (0, 3] m', file=sys.stderr)
         return 2
-    out = Path(output) if output else Path(f'tigerbug-course-{time.strftime("%Y%m%d-%H%M%S")}')
-    if out.exists() and not out.is_dir():
-        print(f'tigerbug course: {out} exists and is not a directory', file=sys.stderr)
+    out = output_directory(output, 'course')
+    if out is None:
         return 2
     command = ' '.join(['tigerbug', 'course', *sys.argv[2:]]) if sys.argv and 'course' in sys.argv[1:2] \
         else 'tigerbug course'

@@ -13,31 +13,14 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from .tables import cell as _f, load_average as _load, md_table, output_directory, pyplot, save_figure
+
 EXPERIMENTS = ('table3', 'table4', 'walks', 'priority')
-
-
-def _load() -> str:
-    try:
-        a, b, c = os.getloadavg()
-        return f'{a:.2f} {b:.2f} {c:.2f}'
-    except OSError:
-        return 'unknown'
-
-
-def _f(x: Any, fmt: str = '.1f') -> str:
-    if x is None:
-        return '-'
-    if isinstance(x, float) and math.isinf(x):
-        return 'inf'
-    if isinstance(x, float) and math.isnan(x):
-        return 'n/a'
-    return format(x, fmt) if isinstance(x, (int, float)) and not isinstance(x, bool) else str(x)
 
 
 def _mmm(s: dict) -> str:
@@ -94,9 +77,7 @@ def write(res: dict, out: Path) -> list[Path]:
           'Load average (1, 5, 15 min) before / after each part, and its wall time: ' +
           '; '.join(f"{k} {v['load_before']} / {v['load_after']}, {v['seconds']} s" for k, v in res['timing'].items())
           + '.', '']
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     if 'table3' in res:
         md += _table3_md(res['table3'])
         files.append(_table3_png(res['table3'], out / 'table3.png', plt))
@@ -129,35 +110,34 @@ def _table3_md(t: dict) -> list[str]:
           'straight line the body moved (the thesis: a tape measure); efficiency = distance / '
           '(cycles x differential leg motion), the share of the nominal travel made.', '']
     keys = list(runs)
-    md.append('| max R | step | swing | thesis | ' + ' | '.join(keys) + ' |')
-    md.append('|---|---|---|---|' + '---|' * len(keys))
     n = len(runs[keys[0]]['rows']) if keys else 0
+    rows3 = []
     for i in range(n):
         r0 = runs[keys[0]]['rows'][i]
-        cells = [f"{runs[k]['rows'][i]['distance_cm']:.1f} cm ({runs[k]['rows'][i]['efficiency'] * 100:.0f} %)"
-                 for k in keys]
-        md.append(f"| {r0['max_r']:g} | {r0['step_mm']} mm | {r0['swing_mm']} mm | {r0['thesis_cm']:.1f} cm "
-                  f"({r0['thesis_efficiency'] * 100:.0f} %) | " + ' | '.join(cells) + ' |')
-    md += ['', '| run | Spearman rho vs the thesis | within-block trend 5/60 < 5/80 < 6/60 | furthest set |'
-           ' falls | nominal lost to waiting / to the body |', '|---|---|---|---|---|---|']
-    th = t['thesis_trend']
-    md.append(f"| thesis | 1 | {_blocks(th)} | 0.95 / 6 / 60 | - | 77-83 % of it lost, cause not separable |")
+        rows3.append([f"{r0['max_r']:g}", f"{r0['step_mm']} mm", f"{r0['swing_mm']} mm",
+                      f"{r0['thesis_cm']:.1f} cm ({r0['thesis_efficiency'] * 100:.0f} %)",
+                      *(f"{runs[k]['rows'][i]['distance_cm']:.1f} cm ({runs[k]['rows'][i]['efficiency'] * 100:.0f} %)"
+                        for k in keys)])
+    md += md_table(['max R', 'step', 'swing', 'thesis', *keys], rows3)
+    summary = [['thesis', 1, _blocks(t['thesis_trend']), '0.95 / 6 / 60', '-',
+                '77-83 % of it lost, cause not separable']]
     for k, v in runs.items():
         rows = v['rows']
         nominal = sum(x['fed_cm'] + x['waited_cm'] for x in rows)
         waited = sum(x['waited_cm'] for x in rows) / nominal * 100
         body = sum(x['lost_body_cm'] for x in rows) / nominal * 100
         f = v['furthest']
-        md.append(f"| {k} | {_f(v['spearman_rho'], '.2f')} | {_blocks(v['trend'])} | "
-                  f"{f['max_r']:g} / {f['step_mm']} / {f['swing_mm']} | {sum(x['falls'] for x in rows)} | "
-                  f"{waited:.0f} % / {body:.0f} % |")
+        summary.append([k, _f(v['spearman_rho'], '.2f'), _blocks(v['trend']),
+                        f"{f['max_r']:g} / {f['step_mm']} / {f['swing_mm']}", sum(x['falls'] for x in rows),
+                        f'{waited:.0f} % / {body:.0f} %'])
+    md += [''] + md_table(['run', 'Spearman rho vs the thesis', 'within-block trend 5/60 < 5/80 < 6/60',
+                           'furthest set', 'falls', 'nominal lost to waiting / to the body'], summary)
     if t.get('loss_sensitivity'):
         md += ['', 'Losses of the MuJoCo model, one at a time, on 0.9 / 5 mm / 60 mm (no fit to the 12 '
-               'numbers: the model keeps its defaults everywhere else):', '',
-               '| variant | distance | efficiency | foot slip | falls |', '|---|---|---|---|---|']
-        for x in t['loss_sensitivity']:
-            md.append(f"| {x['variant']} | {x['distance_cm']:.1f} cm | {x['efficiency'] * 100:.0f} % | "
-                      f"{x['slip_cm']:.1f} cm | {x['falls']} |")
+               'numbers: the model keeps its defaults everywhere else):', '']
+        md += md_table(['variant', 'distance', 'efficiency', 'foot slip', 'falls'],
+                       [[x['variant'], f"{x['distance_cm']:.1f} cm", f"{x['efficiency'] * 100:.0f} %",
+                         f"{x['slip_cm']:.1f} cm", x['falls']] for x in t['loss_sensitivity']])
     md.append('')
     return md
 
@@ -185,10 +165,7 @@ def _table3_png(t: dict, path: Path, plt) -> Path:
     ax.set_title('Table 3: max R / differential leg motion (mm) / swing distance (mm)')
     ax.legend(fontsize=8, ncol=3)
     ax.grid(axis='y', alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, plt)
 
 
 def _table4_md(t: dict) -> list[str]:
@@ -204,25 +181,23 @@ def _table4_md(t: dict) -> list[str]:
           "(what start_in_step does), in brackets with whole swings only (the thesis' swing) and with the "
           'fastest swing the swing-time bounds allow.', '']
     for v in t['runs'].values():
-        md += [f"### rules {v['rules']}, legs starting in swing: {v['start_reading']}", '',
-               '| swing legs | starts | thesis | tripod | recognised, whole period | median < thesis? | '
-               'least possible (whole swings; fastest) | recognised, one step | least possible | tripod begins |',
-               '|---|---|---|---|---|---|---|---|---|---|']
-        for r in v['rows']:
-            md.append(f"| {r['swing']} | {r['starts']} | {r['thesis_cycles']} | {r['tripod']}/{r['starts']} | "
-                      f"{_mmm(r['period'])} | {'yes' if r['faster'] else 'NO'} | {_f(r['bound_period']['median'], 'g')} "
-                      f"({_f(r['bound_whole']['median'], 'g')}; {_f(r['bound_fastest']['median'], 'g')}) | "
-                      f"{_mmm(r['step'])} | {_f(r['bound_step']['median'], 'g')} | {_mmm(r['onset'])} |")
+        md += [f"### rules {v['rules']}, legs starting in swing: {v['start_reading']}", '']
+        md += md_table(['swing legs', 'starts', 'thesis', 'tripod', 'recognised, whole period', 'median < thesis?',
+                        'least possible (whole swings; fastest)', 'recognised, one step', 'least possible',
+                        'tripod begins'],
+                       [[r['swing'], r['starts'], r['thesis_cycles'], f"{r['tripod']}/{r['starts']}",
+                         _mmm(r['period']), 'yes' if r['faster'] else 'NO',
+                         f"{_f(r['bound_period']['median'], 'g')} ({_f(r['bound_whole']['median'], 'g')}; "
+                         f"{_f(r['bound_fastest']['median'], 'g')})",
+                         _mmm(r['step']), _f(r['bound_step']['median'], 'g'), _mmm(r['onset'])] for r in v['rows']])
         md.append('')
     if t.get('body_check'):
         md += ['The same walks on the bodies (one start per row, default rules, legs in swing at the apex): '
-               'the gait is open loop, so its modes are the same on every body.', '',
-               '| body | start | same support sequence | recognised | falls | least margin |',
-               '|---|---|---|---|---|---|']
-        for x in t['body_check']:
-            md.append(f"| {x['physics']} | {''.join('W' if b else 'S' for b in x['start'])} | "
-                      f"{'yes' if x['same_sequence'] else 'NO'} | {_f(x['recognised'], 'g')} | {x['falls']} | "
-                      f"{x['min_margin_mm']:.1f} mm |")
+               'the gait is open loop, so its modes are the same on every body.', '']
+        md += md_table(['body', 'start', 'same support sequence', 'recognised', 'falls', 'least margin'],
+                       [[x['physics'], ''.join('W' if b else 'S' for b in x['start']),
+                         'yes' if x['same_sequence'] else 'NO', _f(x['recognised'], 'g'), x['falls'],
+                         f"{x['min_margin_mm']:.1f} mm"] for x in t['body_check']])
         md.append('')
     return md
 
@@ -239,10 +214,7 @@ def _table4_png(t: dict, path: Path, plt) -> Path:
     ax.set_title('Table 4: the tripod recognised at its 4th repetition')
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, plt)
 
 
 def _walks_md(w: dict) -> list[str]:
@@ -251,18 +223,17 @@ def _walks_md(w: dict) -> list[str]:
           'thesis shows photographs of the postures held while standing and walking), and turning about '
           'radii (Figures 19-20: pi/15 and pi/12 rad of yaw per 15 mm stride, i.e. radii of 72 and 57 mm, '
           'and wider ones). Body roll/pitch: the mean while walking; the radius: a circle fitted to the '
-          "body's path.", '',
-          '| body | gait | posture | roll | pitch | distance | falls | least margin |', '|---|---|---|---|---|---|---|---|']
-    for x in w['posture']:
-        md.append(f"| {x['physics']} | {x['gait']} | {x['posture']} | {x['roll']:.3f} rad | {x['pitch']:.3f} rad | "
-                  f"{x['distance_cm']:.1f} cm | {x['falls']} | {x['min_margin_mm']:.1f} mm |")
-    md += ['', '| body | gait | radius asked | radius walked | turned | distance | falls | pattern |',
-           '|---|---|---|---|---|---|---|---|']
-    for x in w['turns']:
-        md.append(f"| {x['physics']} | {x['gait']} | {_f(x['radius'] and x['radius'] * 1000, '.0f') if x['radius'] else 'straight'}"
-                  f"{' mm' if x['radius'] else ''} | {_f(x['measured_radius'] and x['measured_radius'] * 1000, '.0f')}"
-                  f"{' mm' if x['measured_radius'] else ''} | {math.degrees(x['heading']):.0f} deg | "
-                  f"{x['distance_cm']:.1f} cm | {x['falls']} | {x['pattern'] or '-'} |")
+          "body's path.", '']
+    md += md_table(['body', 'gait', 'posture', 'roll', 'pitch', 'distance', 'falls', 'least margin'],
+                   [[x['physics'], x['gait'], x['posture'], f"{x['roll']:.3f} rad", f"{x['pitch']:.3f} rad",
+                     f"{x['distance_cm']:.1f} cm", x['falls'], f"{x['min_margin_mm']:.1f} mm"] for x in w['posture']])
+    md += [''] + md_table(
+        ['body', 'gait', 'radius asked', 'radius walked', 'turned', 'distance', 'falls', 'pattern'],
+        [[x['physics'], x['gait'],
+          f"{_f(x['radius'] * 1000, '.0f')} mm" if x['radius'] else 'straight',
+          f"{_f(x['measured_radius'] * 1000, '.0f')} mm" if x['measured_radius'] else _f(x['measured_radius'], '.0f'),
+          f"{math.degrees(x['heading']):.0f} deg", f"{x['distance_cm']:.1f} cm", x['falls'], x['pattern'] or '-']
+         for x in w['turns']])
     md.append('')
     return md
 
@@ -284,9 +255,7 @@ def _walks_png(w: dict, out: Path, plt) -> list[Path]:
         ax.set_xlabel('algorithm cycle')
         ax.grid(alpha=0.3)
     axes[1].legend(fontsize=5, ncol=2)
-    fig.tight_layout()
-    fig.savefig(p1, dpi=100)
-    plt.close(fig)
+    save_figure(fig, p1, plt)
     p2 = out / 'walks_turns.png'
     fig, ax = plt.subplots(figsize=(7, 7))
     for x in w['turns']:
@@ -301,9 +270,7 @@ def _walks_png(w: dict, out: Path, plt) -> list[Path]:
     ax.set_title('Turning about radii (cf. Figures 19, 20): the body\'s path')
     ax.grid(alpha=0.3)
     ax.legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(p2, dpi=100)
-    plt.close(fig)
+    save_figure(fig, p2, plt)
     return [p1, p2]
 
 
@@ -312,22 +279,23 @@ def _priority_md(p: dict) -> list[str]:
           'The order in which the legs are checked for a swing: lru (least recently swung first, 4.5.4), '
           'fixed (legs 1..6), adaptive (most restricted first). Yielding to a more restricted neighbour '
           '(a default rule) already lets the more restricted of two candidates go first whatever the order, '
-          'so the priorities are compared without it; the default rules are the reference.', '',
-          '| priority | Table 4 median recognition per row (whole period), 0..6 legs in swing | tripod starts |'
-          ' the same turning in place | tripod starts | Table 3 mean efficiency | Spearman rho |',
-          '|---|---|---|---|---|---|---|']
+          'so the priorities are compared without it; the default rules are the reference.', '']
     t3 = p['table3']['runs']
     turning = list(p.get('table4_turning', {}).get('runs', {}).values())
+    rows = []
     for i, v in enumerate(p['table4']['runs'].values()):
         pr = v['rules']
         t3k = next((x for x in t3.values() if x['rules'] == pr), None)
         eff = sum(r['efficiency'] for r in t3k['rows']) / len(t3k['rows']) * 100 if t3k else math.nan
         tv = turning[i]['rows'] if i < len(turning) else []
-        md.append(f"| {pr} | {', '.join(_f(r['period']['median'], 'g') for r in v['rows'])} | "
-                  f"{sum(r['tripod'] for r in v['rows'])}/{sum(r['starts'] for r in v['rows'])} | "
-                  f"{', '.join(_f(r['period']['median'], 'g') for r in tv)} | "
-                  f"{sum(r['tripod'] for r in tv)}/{sum(r['starts'] for r in tv)} | {eff:.0f} % | "
-                  f"{_f(t3k['spearman_rho'] if t3k else None, '.2f')} |")
+        rows.append([pr, ', '.join(_f(r['period']['median'], 'g') for r in v['rows']),
+                     f"{sum(r['tripod'] for r in v['rows'])}/{sum(r['starts'] for r in v['rows'])}",
+                     ', '.join(_f(r['period']['median'], 'g') for r in tv),
+                     f"{sum(r['tripod'] for r in tv)}/{sum(r['starts'] for r in tv)}", f'{eff:.0f} %',
+                     _f(t3k['spearman_rho'] if t3k else None, '.2f')])
+    md += md_table(['priority', 'Table 4 median recognition per row (whole period), 0..6 legs in swing',
+                    'tripod starts', 'the same turning in place', 'tripod starts', 'Table 3 mean efficiency',
+                    'Spearman rho'], rows)
     md.append('')
     return md
 
@@ -344,10 +312,7 @@ def _priority_png(p: dict, path: Path, plt) -> Path:
     ax.set_title('Leg prioritisation: convergence (Table 4)')
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, plt)
 
 
 THESIS4 = {0: 367, 1: 213, 2: 115, 3: 177, 4: 101, 5: 147, 6: 181}
@@ -367,9 +332,8 @@ def main(what: str = 'all', output: str | None = None, physics: str = 'kinematic
     if workers < 1:
         print('tigerbug experiment: --workers must be >= 1', file=sys.stderr)
         return 2
-    out = Path(output) if output else Path(f'tigerbug-experiment-{time.strftime("%Y%m%d-%H%M%S")}')
-    if out.exists() and not out.is_dir():
-        print(f'tigerbug experiment: {out} exists and is not a directory', file=sys.stderr)
+    out = output_directory(output, 'experiment')
+    if out is None:
         return 2
     say = (lambda m: print(m, flush=True)) if progress else None
     res = run(what, bodies, quick, workers, say)

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .tables import pyplot, save_figure
+
 FRAMES = 8
 GIF_FPS = 4
 GIF_FRAMES = 24
@@ -100,9 +102,7 @@ def render(bag: str | Path, outdir: Path) -> tuple[list[str], str | None]:
             renderer.update_scene(data, camera=cam)
             return renderer.render().copy()
 
-        import matplotlib
-        matplotlib.use('Agg')
-        import matplotlib.pyplot as plt
+        plt = pyplot()
         from matplotlib.animation import FuncAnimation, PillowWriter
         times = np.linspace(t0, t1, FRAMES)
         fig, axes = plt.subplots(2, FRAMES // 2, figsize=(FRAMES // 2 * 3.2, 2 * 2.6))
@@ -111,9 +111,7 @@ def render(bag: str | Path, outdir: Path) -> tuple[list[str], str | None]:
             ax.set_title(f't = {t - t0:.1f} s', fontsize=9)
             ax.axis('off')
         fig.suptitle(f'The walk replayed (body pose: {source}; joints: joint_states)', fontsize=10)
-        fig.tight_layout()
-        fig.savefig(outdir / 'filmstrip.png', dpi=100)
-        plt.close(fig)
+        save_figure(fig, outdir / 'filmstrip.png', plt)
         n = int(min(GIF_FRAMES, max(2, (t1 - t0) * GIF_FPS)))
         gif_times = np.linspace(t0, t1, n)
         fig = plt.figure(figsize=(SIZE[0] / 100, SIZE[1] / 100), dpi=100)

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import LEG_COUNT
+from .tables import pyplot, save_figure
 
 STANCE, SWING = 0, 1
 
@@ -317,17 +318,13 @@ def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
 
 
 def plot(w: Walk, summary: dict, outdir: Path) -> list[str]:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     outdir.mkdir(parents=True, exist_ok=True)
     written = []
     conv = summary['convergence']
 
     def save(fig, name):
-        fig.tight_layout()
-        fig.savefig(outdir / name, dpi=110)
-        plt.close(fig)
+        save_figure(fig, outdir / name, plt, dpi=110)
         written.append(name)
 
     if len(w.cycle):
