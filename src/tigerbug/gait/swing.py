@@ -64,6 +64,8 @@ def swing_point(start, target, progress, foot_height, ground_z=None):
     """
     start = np.asarray(start, dtype=float)
     target = np.asarray(target, dtype=float)
+    if start.ndim <= 2 and start.shape == target.shape and start.size <= _FEW:
+        return _swing_rows(start, target, progress, foot_height, ground_z)
     e = ease(progress)
     e_col = e[..., None] if np.ndim(e) else e
     out = start + (target - start) * e_col
@@ -74,6 +76,35 @@ def swing_point(start, target, progress, foot_height, ground_z=None):
     # sin(omega * s) with omega = pi / S and s = e * S is sin(pi * e) for every S > 0 (Eq. 14).
     out[..., 2] = z_line + (z_ground - z_line) * e + h0 * (1.0 - e) + amp * np.sin(math.pi * e)
     return out
+
+
+#: Up to this many coordinates (a hexapod's legs), ``swing_point`` computes in plain floats: the
+#: same operations in the same order (so the same values to the bit), without the overhead of some
+#: twenty numpy calls on a few numbers.
+_FEW = 24
+
+
+def _swing_rows(start: np.ndarray, target: np.ndarray, progress, foot_height, ground_z) -> np.ndarray:
+    """``swing_point`` for a (3,) or (n, 3) ``start`` and ``target`` of the same shape, row by row."""
+    rows = start.reshape(-1, 3).tolist()
+    n = len(rows)
+    ends = target.reshape(-1, 3).tolist()
+
+    def per_row(v) -> list[float]:
+        a = np.broadcast_to(np.asarray(v, dtype=float), (n,)) if np.ndim(v) else None
+        return a.tolist() if a is not None else [float(v)] * n
+
+    us, heights = per_row(progress), per_row(foot_height)
+    grounds = [t[2] for t in ends] if ground_z is None else per_row(ground_z)
+    out = []
+    for (sx, sy, sz), (tx, ty, _), u, fh, zg in zip(rows, ends, us, heights, grounds):
+        e = 0.5 - 0.5 * math.cos(math.pi * min(max(u, 0.0), 1.0))     # ease
+        h0 = max(sz - zg, 0.0)
+        z_line = sz - h0
+        amp = max(fh - h0, 0.0)
+        out.append((sx + (tx - sx) * e, sy + (ty - sy) * e,
+                    z_line + (zg - z_line) * e + h0 * (1.0 - e) + amp * math.sin(math.pi * e)))
+    return np.array(out).reshape(start.shape)
 
 
 @dataclass(frozen=True)
