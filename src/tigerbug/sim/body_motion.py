@@ -172,6 +172,40 @@ class SimState:
         return self.commanded - self.joint_angles
 
 
+class KinematicState(SimState):
+    """The kinematic body's ``SimState``: its ``forces`` (the static load shares,
+    ``contact.static_normal_forces``: a least-squares solve, a third of the step) are computed
+    the first time they are read, from the pose and the contacts of the step (kept with the
+    state), so a caller that never reads them (a walk without contact sensing, the bench) does
+    not pay for them. The values are those an eager computation gives."""
+
+    @property                                   # type: ignore[override]
+    def forces(self) -> np.ndarray | None:
+        d = self.__dict__
+        f = d.get('_forces')
+        if f is None and d.get('_load') is not None:
+            f = d['_forces'] = _static_forces(self, *d.pop('_load'))
+        return f
+
+    @forces.setter
+    def forces(self, value: np.ndarray | None) -> None:
+        self.__dict__['_forces'] = value
+
+
+_WEIGHT_PER_KG = float(np.linalg.norm(GRAVITY))
+
+
+def _static_forces(state: SimState, ground: Ground, contact: np.ndarray, anchors: np.ndarray,
+                   com: np.ndarray, mass: float) -> np.ndarray:
+    """(6,) N on the feet: the static load share of the ``contact`` support points (anchored at
+    ``anchors``, those in contact only) with the body at ``state``'s pose."""
+    com_xy = ground.to_plane(ground.project_along_gravity(state.rotation @ com + state.position))
+    share = static_normal_forces(ground.to_plane(anchors), com_xy, mass * _WEIGHT_PER_KG)
+    every = np.zeros(2 * LEG_COUNT)
+    every[contact] = share
+    return every[:LEG_COUNT]
+
+
 @dataclass(frozen=True, eq=False)
 class KinematicSnapshot:
     """``VirtualBody.snapshot()``: a deep copy of the body's state (opaque)."""
@@ -255,19 +289,16 @@ class VirtualBody:
 
     def _make_state(self, v, w, margin, slip, fell, powered, feet, q) -> SimState:
         contact = self._contact
-        forces = np.zeros(LEG_COUNT)
-        if contact.any():
-            com_xy = self.ground.to_plane(self.ground.project_along_gravity(self._R @ self.com + self._t))
-            share = static_normal_forces(self.ground.to_plane(self._anchors[contact]), com_xy,
-                                         self.mass * float(np.linalg.norm(GRAVITY)))
-            every = np.zeros(2 * LEG_COUNT)
-            every[contact] = share
-            forces = every[:LEG_COUNT]
-        return SimState(self.time, self._t.copy(), self._R.copy(), v, w,
-                        contact[:LEG_COUNT].copy(), bool(contact[LEG_COUNT:].any()),
-                        margin, slip, self.slip_total.copy(), fell, self.falls, powered,
-                        feet if len(feet) else None, forces=forces, joint_angles=q.copy(),
-                        commanded=q.copy(), specific_force=self._R.T @ -GRAVITY)
+        state = KinematicState(self.time, self._t.copy(), self._R.copy(), v, w,
+                               contact[:LEG_COUNT].copy(), bool(contact[LEG_COUNT:].any()),
+                               margin, slip, self.slip_total.copy(), fell, self.falls, powered,
+                               feet if len(feet) else None, joint_angles=q.copy(),
+                               commanded=q.copy(), specific_force=self._R.T @ -GRAVITY)
+        if contact.any():           # the static load shares, when read (KinematicState.forces)
+            state.__dict__['_load'] = (self.ground, contact.copy(), self._anchors[contact], self.com, self.mass)
+        else:
+            state.forces = np.zeros(LEG_COUNT)
+        return state
 
     # ---- one step ----
     def step(self, angles, dt: float) -> SimState:
