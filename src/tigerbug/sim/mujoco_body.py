@@ -411,8 +411,15 @@ class MujocoBody:
         sadr = m.sensor_adr
         self._gyro = slice(sadr[0], sadr[0] + 3)
         self._acc = slice(sadr[1], sadr[1] + 3)
-        self._touch = np.array([sadr[2 + k] for k in range(LEG_COUNT)])
+        self._touch = _index([sadr[2 + k] for k in range(LEG_COUNT)])     # a slice: a view
         self._kp, self._kv = self.params.servo_kp, self.params.servo_kv
+        # per-step constants (read once: attribute lookups on MjModel and the params each step
+        # are a tenth of the Python around mj_step)
+        self._h = float(m.opt.timestep)
+        self._chunk_steps = max(1, int(round(FALL_WATCH_S / self._h)))
+        self._threshold = self.params.contact_threshold
+        self._slip_tolerance = self.params.slip_tolerance
+        self._fall_angle = self.params.fall_angle
         self._tilt = self._terrain.rotation
         self._normal = self._tilt[:, 2].copy()
         self._powered = np.zeros(3 * LEG_COUNT, dtype=bool)
@@ -467,19 +474,23 @@ class MujocoBody:
         if not dt > 0 or not math.isfinite(dt):
             raise ValueError(f'dt: must be a positive number of seconds, got {dt!r}')
         powered = np.isfinite(q)
-        if not np.array_equal(powered, self._powered):
-            self._set_power(powered)
         ctrl = self._ctrl
-        target = np.where(powered, q, ctrl)
+        if powered.all():                       # every servo driven: the common case
+            if not self._all_powered:
+                self._set_power(powered)
+            ctrl[:] = q
+        else:
+            if not np.array_equal(powered, self._powered):
+                self._set_power(powered)
+            ctrl[:] = np.where(powered, q, ctrl)
         self._commanded = q.copy()
-        h = self._timestep
+        h = self._h
         steps = int((dt + self._carry) / h + 1e-9)
         self._carry = dt + self._carry - steps * h
-        ctrl[:] = target
         self.time += dt
         # a long step (a starved timer) is watched in pieces of at most FALL_WATCH_S: a tip-over
         # that ends on other feet within one long step would otherwise pass unseen
-        chunk = self._chunk
+        chunk = self._chunk_steps
         if steps <= chunk:
             if steps:
                 self._advance(steps)
@@ -493,7 +504,7 @@ class MujocoBody:
             done += n
             if done >= steps:
                 break
-            watched = self._watch()                 # a chunk's falls and slip; no SimState
+            watched = self._watch(False)            # a chunk's falls and slip; no SimState
             fell |= watched[0]
             slide += watched[1]
         return self._update(n * h, fell, slide)       # the last chunk's state, the step's falls and slip
@@ -516,14 +527,6 @@ class MujocoBody:
             setattr(self, k, _copied(v))
 
     # ---- internals ----
-    @property
-    def _timestep(self) -> float:
-        return self.m.opt.timestep
-
-    @property
-    def _chunk(self) -> int:
-        return max(1, int(round(FALL_WATCH_S / self.m.opt.timestep)))
-
     def _advance(self, n: int) -> None:
         """``n`` physics steps; the sensors only in the last (the state the caller reads)."""
         m, d = self.m, self.d
@@ -552,9 +555,11 @@ class MujocoBody:
         m.dof_frictionloss[self._dadr] = np.where(powered, 0.0, p.gear_friction)
         self._legs_powered = np.asarray(self._powered.reshape(LEG_COUNT, 3).all(axis=1))
         self._any_powered = bool(self._powered.any())
+        self._all_powered = bool(self._powered.all())
 
     def _check(self) -> None:
-        if not self._warnings[_DIVERGED_IDX].any() and np.isfinite(self._qpos).all():
+        # (a sum of finite positions is finite; a NaN or inf anywhere makes it non-finite)
+        if math.isfinite(self._qpos.sum()) and not self._warnings[_DIVERGED_IDX].any():
             return
         d = self.d
         bad = [mujoco.mjtWarning(i).name for i in _DIVERGED if d.warning[i].number > 0]
@@ -589,28 +594,32 @@ class MujocoBody:
             specific_force=sensordata[self._acc].copy())
         return self.state
 
-    def _watch(self) -> tuple:
+    def _watch(self, full: bool = True) -> tuple:
         """The slip and fall bookkeeping of the state the physics is in: (fell, slide, contact,
-        belly, margin, forces, feet, rotation)."""
-        p = self.params
-        forces = self._sensordata[self._touch]           # (fancy indexing: copies)
-        contact = forces > p.contact_threshold
-        feet = self._site_xpos[self._feet]
+        belly, margin, forces, feet, rotation). ``full`` False (a chunk within a step, of which
+        only the falls and slip count): ``belly`` is looked up only where the fall check needs it
+        (else None)."""
+        forces = self._sensordata[self._touch]           # a view: read before the next mj_step
+        contact = forces > self._threshold
+        feet = self._site_xpos[self._feet]              # (fancy indexing: a copy)
         # slip: a foot in contact before and after the step that slid along the ground
         moved = feet - self._last_feet
         normal = self._normal
         moved -= (moved @ normal)[:, None] * normal[None, :]            # np.outer's arithmetic
         dist = np.sqrt(np.einsum('ij,ij->i', moved, moved))
-        slide = np.where(contact & self._last_contact & (dist > p.slip_tolerance), dist, 0.0)
+        slide = np.where(contact & self._last_contact & (dist > self._slip_tolerance), dist, 0.0)
         self.slip_total += slide
         self._last_feet, self._last_contact = feet, contact
         # static stability margin: centre of mass over the feet in contact (horizontal plane)
         com = self._subtree_com[self._base]
         margin = support_margin(feet[contact, :2], com[:2])
         rot = self._xmat[self._base].reshape(3, 3).copy()
-        belly = self._plate_touches()
         fell = False
         in_contact = int(np.count_nonzero(contact))
+        # (not full: where ``belly`` is left None the two tests below that read it are False
+        # whatever it is: feet in contact, and not a standing support)
+        belly = self._plate_touches() if full or not in_contact or (margin >= 0.0 and in_contact >= 3) \
+            else None
         if not self._any_powered or (belly and not in_contact):
             self._stood = False                      # lying or powered down: nothing to fall from
             self._support_since = math.inf
@@ -622,7 +631,7 @@ class MujocoBody:
         elif not self._stood:
             self._support_since = math.inf
         else:
-            tipped = _tilt_between(self._stable_R, rot) > p.fall_angle
+            tipped = _tilt_between(self._stable_R, rot) > self._fall_angle
             upset = rot[2, 2] < 0.5                  # tilted more than 60 deg
             fell = (tipped and margin < 0.0) or upset
         if fell and not self._falling:
@@ -684,6 +693,14 @@ def _copied(v):
     if isinstance(v, SimState):
         return copy.deepcopy(v)
     return v.copy() if isinstance(v, np.ndarray) else v
+
+
+def _index(ids) -> slice | np.ndarray:
+    """Indices as a slice where they are consecutive (a slice reads a view, no copy), else an array."""
+    ids = [int(i) for i in ids]
+    if ids == list(range(ids[0], ids[0] + len(ids))):
+        return slice(ids[0], ids[0] + len(ids))
+    return np.array(ids)
 
 
 def support_margin(points_xy: np.ndarray, p) -> float:
