@@ -172,38 +172,61 @@ class SimState:
         return self.commanded - self.joint_angles
 
 
-class KinematicState(SimState):
-    """The kinematic body's ``SimState``: its ``forces`` (the static load shares,
-    ``contact.static_normal_forces``: a least-squares solve, a third of the step) are computed
-    the first time they are read, from the pose and the contacts of the step (kept with the
-    state), so a caller that never reads them (a walk without contact sensing, the bench) does
-    not pay for them. The values are those an eager computation gives."""
+def _computed_when_read(name: str) -> property:
+    """A ``KinematicState`` field that is computed the first time it is read, from what the step
+    left in the state's ``_pending`` (a function and its arguments)."""
+    key = '_' + name
 
-    @property                                   # type: ignore[override]
-    def forces(self) -> np.ndarray | None:
+    def get(self):
         d = self.__dict__
-        f = d.get('_forces')
-        if f is None and d.get('_load') is not None:
-            f = d['_forces'] = _static_forces(self, *d.pop('_load'))
-        return f
+        value = d.get(key)
+        if value is None:
+            pending = d.get('_pending')
+            if pending and name in pending:
+                fn, args = pending.pop(name)
+                value = d[key] = fn(*args)
+        return value
 
-    @forces.setter
-    def forces(self, value: np.ndarray | None) -> None:
-        self.__dict__['_forces'] = value
+    def put(self, value) -> None:
+        self.__dict__[key] = value
+
+    return property(get, put)
+
+
+class KinematicState(SimState):
+    """The kinematic body's ``SimState``. Three fields that most callers never read (a walk
+    without contact sensing, the bench) are computed the first time they are read, from the
+    step's pose, contacts and time step kept with the state: ``forces`` (the static load shares,
+    ``contact.static_normal_forces``: a least-squares solve, a third of the step),
+    ``angular_velocity`` (the log map of the step's rotation) and ``specific_force``. The values
+    are those an eager computation gives, bit for bit."""
+    forces = _computed_when_read('forces')                      # type: ignore[assignment]
+    angular_velocity = _computed_when_read('angular_velocity')  # type: ignore[assignment]
+    specific_force = _computed_when_read('specific_force')      # type: ignore[assignment]
 
 
 _WEIGHT_PER_KG = float(np.linalg.norm(GRAVITY))
 
 
-def _static_forces(state: SimState, ground: Ground, contact: np.ndarray, anchors: np.ndarray,
-                   com: np.ndarray, mass: float) -> np.ndarray:
+def _static_forces(rotation: np.ndarray, position: np.ndarray, ground: Ground, contact: np.ndarray,
+                   anchors: np.ndarray, com: np.ndarray, mass: float) -> np.ndarray:
     """(6,) N on the feet: the static load share of the ``contact`` support points (anchored at
-    ``anchors``, those in contact only) with the body at ``state``'s pose."""
-    com_xy = ground.to_plane(ground.project_along_gravity(state.rotation @ com + state.position))
+    ``anchors``, those in contact only) with the body at ``rotation``, ``position``."""
+    com_xy = ground.to_plane(ground.project_along_gravity(rotation @ com + position))
     share = static_normal_forces(ground.to_plane(anchors), com_xy, mass * _WEIGHT_PER_KG)
     every = np.zeros(2 * LEG_COUNT)
     every[contact] = share
     return every[:LEG_COUNT]
+
+
+def _angular_velocity(r_old: np.ndarray, r: np.ndarray, dt: float) -> np.ndarray:
+    """(3,) rad/s in base_link: the rotation from ``r_old`` to ``r`` over ``dt``."""
+    return rotation_vector(r_old.T @ r) / dt if dt > 0 else np.zeros(3)
+
+
+def _specific_force(rotation: np.ndarray) -> np.ndarray:
+    """(3,) m/s^2 in base_link, quasi-static: gravity's reaction."""
+    return rotation.T @ -GRAVITY
 
 
 @dataclass(frozen=True, eq=False)
@@ -288,16 +311,24 @@ class VirtualBody:
         self.__dict__.update(copy.deepcopy(snapshot.attributes, {id(self.model): self.model}))
 
     def _make_state(self, v, w, margin, slip, fell, powered, feet, q) -> SimState:
+        """The state after a step; ``w``: the angular velocity (3,), or the step's (r_old, dt)
+        to compute it from when it is read."""
         contact = self._contact
-        state = KinematicState(self.time, self._t.copy(), self._R.copy(), v, w,
+        rotation = self._R.copy()
+        position = self._t.copy()
+        state = KinematicState(self.time, position, rotation, v, None if isinstance(w, tuple) else w,
                                contact[:LEG_COUNT].copy(), bool(contact[LEG_COUNT:].any()),
                                margin, slip, self.slip_total.copy(), fell, self.falls, powered,
-                               feet if len(feet) else None, joint_angles=q.copy(),
-                               commanded=q.copy(), specific_force=self._R.T @ -GRAVITY)
-        if contact.any():           # the static load shares, when read (KinematicState.forces)
-            state.__dict__['_load'] = (self.ground, contact.copy(), self._anchors[contact], self.com, self.mass)
+                               feet if len(feet) else None, joint_angles=q.copy(), commanded=q.copy())
+        pending: dict = {'specific_force': (_specific_force, (rotation,))}
+        if isinstance(w, tuple):
+            pending['angular_velocity'] = (_angular_velocity, (w[0], rotation, w[1]))
+        if contact.any():
+            pending['forces'] = (_static_forces, (rotation, position, self.ground, contact.copy(),
+                                                  self._anchors[contact], self.com, self.mass))
         else:
             state.forces = np.zeros(LEG_COUNT)
+        state.__dict__['_pending'] = pending
         return state
 
     # ---- one step ----
@@ -395,8 +426,7 @@ class VirtualBody:
         self._contact, self._anchors, self._R, self._t = contact, anchors, r, t
         self.time += dt
         v = (t - t_old) / dt if dt > 0 else np.zeros(3)
-        w = rotation_vector(r_old.T @ r) / dt if dt > 0 else np.zeros(3)
-        self.state = self._make_state(v, w, math.nan if margin is None else float(margin), slide,
+        self.state = self._make_state(v, (r_old, dt), math.nan if margin is None else float(margin), slide,
                                       fell, powered, world[:LEG_COUNT], q.reshape(-1))
         return self.state
 
