@@ -65,12 +65,31 @@ def rigid_fit(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = Non
         w = weights / weights.sum()
         cs, cd = w @ src, w @ dst
         h = ((src - cs) * w[:, None]).T @ (dst - cd)
-    u, _, vt = np.linalg.svd(h)
+    u, _, vt = _svd(h)
     r = vt.T @ u.T
     if _det3(r) < 0.0:                      # a reflection: flip the weakest axis
         vt[2] *= -1.0
         r = vt.T @ u.T
     return r, cd - r @ cs
+
+
+try:
+    # numpy.linalg.svd's own LAPACK gufunc, without the wrapper's type and stacking checks (two
+    # thirds of the call for a 3 x 3): the same routine, the same values
+    from numpy.linalg._umath_linalg import svd_f as _SVD_GUFUNC
+except ImportError:                     # pragma: no cover - another numpy's layout
+    _SVD_GUFUNC = None
+
+
+def _svd(h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``np.linalg.svd(h)`` of a real 3 x 3 (u, s, vt); through the checked call whenever the
+    fast one gives anything but finite numbers (a non-finite input, no convergence: its error)."""
+    if _SVD_GUFUNC is not None:
+        u, sv, vt = _SVD_GUFUNC(h, signature='d->ddd')
+        if np.isfinite(sv).all():
+            return u, sv, vt
+    u, sv, vt = np.linalg.svd(h)
+    return u, sv, vt
 
 
 def _det3(m: np.ndarray) -> float:
@@ -370,6 +389,7 @@ class VirtualBody:
                     # lowest ones (their support fails the stability check below: a fall)
                     keep &= low
             contact[idx[~keep]] = False
+        world_of: tuple = (None, None)              # the pose ``world`` was computed at
         for _ in range(self.max_settle):
             idx = np.flatnonzero(contact)
             hull = self._hull(idx, anchors)
@@ -382,6 +402,7 @@ class VirtualBody:
                     w = np.concatenate([np.ones(len(idx)), np.full(len(self._ref), 1e-4)])
                     r, t = rigid_fit(src, dst, w)
             world = pts @ r.T + t
+            world_of = (r, t)
             h = world @ n
             i = worst_lifted(h, contact, self.tol.lift)
             if i >= 0:
@@ -405,7 +426,8 @@ class VirtualBody:
         if not fell and margin is not None and margin < 0.0:
             margin = m          # it settled: report the support it settled on
         # slip: where the contacts could not stay put
-        world = pts @ r.T + t
+        if world_of[0] is not r or world_of[1] is not t:       # the pose changed after it
+            world = pts @ r.T + t
         keep = contact & self._contact & active
         res = world - anchors
         res -= (res @ n)[:, None] * n
