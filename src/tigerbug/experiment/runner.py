@@ -287,7 +287,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         fed += math.hypot(moved.dx, moved.dy)
         dr = getattr(g, 'dragged', None)
         if dr is not None:
-            dragged += int(np.sum(dr))
+            dragged += int(dr.sum())
         modes_t[i] = out.modes
         r_t[i] = out.restrictedness
         rel = r0.T @ (np.asarray(state.position) - p0)
@@ -297,7 +297,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         margin_t[i] = stability_margin(out.feet, out.modes, (walk_pose.x, walk_pose.y))
         moved_t[i] = (moved.dx, moved.dy, moved.dyaw)
         contacts_t[i] = state.contacts
-        slip_t[i] = float(np.sum(state.slip_total)) - slip0
+        slip_t[i] = float(state.slip_total.sum()) - slip0
         body_margin_t[i] = state.margin
         if angles_t is not None:
             angles_t[i] = q

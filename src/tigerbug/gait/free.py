@@ -129,6 +129,13 @@ class FreeState(LegsState):
     gave_up: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=bool))  # no foothold: in the air
     waited: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # cycles at the nominal end
 
+    def copy(self) -> FreeState:
+        """``LegsState.copy`` (the arrays copied, the rest shared) without ``dataclasses.replace``
+        and its __init__: once per cycle, a fifth of the cost."""
+        new = object.__new__(type(self))
+        new.__dict__.update({k: v.copy() if isinstance(v, np.ndarray) else v for k, v in self.__dict__.items()})
+        return new
+
 
 class FreeGait(GaitBase[FreeState]):
     """The restrictedness free gait. Built from the current ``feet`` and ``modes`` of whatever ran
