@@ -34,7 +34,7 @@ def swing_omega(distance: float) -> float:
     return math.pi / distance
 
 
-def swing_height(s, distance: float, amp: float):
+def swing_height(s, distance: float, amp: float | np.ndarray):
     """Eq. 14: the foot height (m) above the ground after ``s`` m of a ``distance`` m swing.
 
     ``s`` may be an array; outside [0, distance] the height is 0 (the foot is on the ground)."""

@@ -29,6 +29,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -76,8 +77,9 @@ def rigid_fit(src: np.ndarray, dst: np.ndarray, weights: np.ndarray | None = Non
 try:
     # numpy.linalg.svd's own LAPACK gufunc, without the wrapper's type and stacking checks (two
     # thirds of the call for a 3 x 3): the same routine, the same values
-    from numpy.linalg._umath_linalg import svd_f as _SVD_GUFUNC
-except ImportError:                     # pragma: no cover - another numpy's layout
+    from numpy.linalg import _umath_linalg
+    _SVD_GUFUNC: Any = _umath_linalg.svd_f
+except (ImportError, AttributeError):   # pragma: no cover - another numpy's layout
     _SVD_GUFUNC = None
 
 
@@ -219,9 +221,9 @@ class KinematicState(SimState):
     ``contact.static_normal_forces``: a least-squares solve, a third of the step),
     ``angular_velocity`` (the log map of the step's rotation) and ``specific_force``. The values
     are those an eager computation gives, bit for bit."""
-    forces = _computed_when_read('forces')                      # type: ignore[assignment]
-    angular_velocity = _computed_when_read('angular_velocity')  # type: ignore[assignment]
-    specific_force = _computed_when_read('specific_force')      # type: ignore[assignment]
+    forces = _computed_when_read('forces')
+    angular_velocity = _computed_when_read('angular_velocity')
+    specific_force = _computed_when_read('specific_force')
 
 
 _WEIGHT_PER_KG = float(np.linalg.norm(GRAVITY))
@@ -335,7 +337,8 @@ class VirtualBody:
         contact = self._contact
         rotation = self._R.copy()
         position = self._t.copy()
-        state = KinematicState(self.time, position, rotation, v, None if isinstance(w, tuple) else w,
+        w_now: Any = None if isinstance(w, tuple) else w
+        state = KinematicState(self.time, position, rotation, v, w_now,
                                contact[:LEG_COUNT].copy(), bool(contact[LEG_COUNT:].any()),
                                margin, slip, self.slip_total.copy(), fell, self.falls, powered,
                                feet if len(feet) else None, joint_angles=q.copy(), commanded=q.copy())
