@@ -155,3 +155,43 @@ def test_centre_of_mass_projects_along_gravity_on_a_slope():
     shift = 0.106 * math.tan(slope)
     assert body.state.margin == pytest.approx(flat.state.margin - shift * math.cos(math.radians(30)),
                                               abs=2e-3)
+
+
+def test_fields_computed_when_read_are_those_of_their_own_step():
+    """The kinematic state's forces, angular velocity and specific force are computed when first
+    read (``KinematicState``): read long after their step (the body has walked on, a copy was
+    taken, a leg went limp) they equal what was computed at once, step by step, from that step's
+    pose, contacts and time step."""
+    import copy
+    import pickle
+
+    from tigerbug.sim.body_motion import _WEIGHT_PER_KG, rotation_vector
+    from tigerbug.sim.contact import static_normal_forces
+
+    body = VirtualBody(ground=Ground(0.0, math.radians(8)))
+    home = foot_positions(STANDING_ANGLES)
+    states, eager = [], []
+    prev_r = body.state.rotation
+    for i in range(40):
+        feet = home.copy()
+        feet[::2, 2] += 0.02 * math.sin(math.pi * (i % 10) / 10)       # a tripod lifts and lands
+        feet[:, 0] += 0.002 * i
+        q = inverse_kinematics(feet).angles
+        if i == 25:
+            q[1] = np.nan                                               # a limp leg
+        s = body.step(q, 0.02)
+        g = body.ground
+        contact = body._contact                     # the feet, then the belly points
+        com_xy = g.to_plane(g.project_along_gravity(s.rotation @ body.com + s.position))
+        share = static_normal_forces(g.to_plane(body._anchors[contact]), com_xy, body.mass * _WEIGHT_PER_KG)
+        every = np.zeros(12)
+        every[contact] = share
+        eager.append((every[:6], rotation_vector(prev_r.T @ s.rotation) / 0.02, s.rotation.T @ np.array([0, 0, 9.80665])))
+        prev_r = s.rotation
+        states.append(s if i % 3 else copy.deepcopy(s) if i % 2 else pickle.loads(pickle.dumps(s)))
+    for s, (f, w, a) in zip(states, eager):
+        assert np.array_equal(s.forces, f)
+        assert np.array_equal(s.angular_velocity, w)
+        assert np.array_equal(s.specific_force, a)
+        if s.contacts.any() and not s.belly_contact:            # the feet carry the weight
+            assert s.forces.sum() == pytest.approx(body.mass * _WEIGHT_PER_KG)
