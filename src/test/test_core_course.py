@@ -80,6 +80,20 @@ def test_walk_runner_stops_at_the_finish_line_or_the_first_fall():
         run_walk(**kw, stop_distance=-1.0)
 
 
+def test_walk_runner_levels_the_body_like_posture_controller():
+    """``run_walk(level=True)``: the posture controller's levelling on the body's measured attitude
+    (in the node graph posture_controller levels every gait). On a 10 deg slope the body stands
+    parallel to the slope without it and levels with it; without it nothing levels the body (the
+    free gait with contact walked rubble pitched up to 0.26 rad)."""
+    import math
+    kw = dict(gait='tripod', command=BodyStep(0.0, 0.0, 0.0), cycles=60, physics='kinematic', terrain='slope',
+              body_options=dict(pitch=-math.radians(10.0)), hold_time=0.5)
+    tilted = run_walk(**kw)
+    level = run_walk(**kw, level=True)
+    assert abs(tilted.traces['pose'][-1, 4]) > 0.17
+    assert abs(level.traces['pose'][-1, 4]) < 0.005 and level.falls == 0
+
+
 def test_bad_arguments_are_refused(tmp_path, capsys):
     assert main(str(tmp_path / 'x'), terrains='moon', progress=False) == 2
     assert 'moon' in capsys.readouterr().err

@@ -43,7 +43,7 @@ from ..controller import ControllerConfig
 from ..gait.base import STANCE, SWING, BodyStep, GaitParams, stability_margin
 from ..kinematics import IK_METHODS, inverse_kinematics, walk_ik
 from ..model import LEG_COUNT, TIGERBUG
-from ..posture import GroundFollower, supporting
+from ..posture import GroundFollower, PostureController, supporting
 from ..workspace import STANDING_HEIGHT, home_feet, resting_feet
 
 #: bodies a walk runs on; 'none': the gait alone (no body, no IK: fast convergence sweeps; the
@@ -155,7 +155,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
              ik: str = 'closed', rehome_every: int = 0, repeats: int = 4,
              body_options: dict | None = None, traces: bool = True,
              stop_distance: float | None = None, stop_on_fall: bool = False,
-             follow_ground: bool = False, contacts: bool = False, follow_attitude: bool = False) -> WalkResult:
+             follow_ground: bool = False, contacts: bool = False, follow_attitude: bool = False,
+             level: bool = False) -> WalkResult:
     """One walk (see the module docstring).
 
     gait            a registered gait (``tigerbug.gait.gait_names``)
@@ -183,6 +184,12 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
                     posture controller's levelling takes the attitude back to level, and a walk here
                     has no levelling (followed unopposed, the tilt to the touched feet's plane made
                     the free gait with contact fall on the terrain course, even on flat ground)
+    level           the posture controller's levelling (``tigerbug.posture.PostureController``, its
+                    defaults) on the body's measured roll and pitch every cycle, ``posture`` its
+                    operator offset, as posture_controller does for gait_controller in the node
+                    graph (``follow_ground`` on top). Without it nothing here levels the body: a
+                    free gait with contact, its feet landing where they touch, walked rubble
+                    pitched up to 0.26 rad
     contacts        feed the body's foot contacts of the last step (``SimState.contacts`` and
                     ``.forces``) to the gait every cycle as its ``Footing``, as the gait controller
                     does with `foot_contacts`: a stance leg's touchdown is complete while its foot
@@ -264,14 +271,26 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
                               _CONTROLLER.foot_contacts_timeout)
         touchdown.observe(q, g.modes)
     walk_pose = pose
+    leveller = None
+    if level:                           # posture_controller's levelling on the measured attitude
+        leveller = PostureController()
+        leveller.set_command(pose)
     for i in range(n):
         footing = None
         if touchdown is not None:
             touchdown.set_contacts(state.contacts, state.forces)
             footing = touchdown.footing(i * dt)
+        base_pose = pose
+        if leveller is not None:
+            roll, pitch, _ = state.rpy
+            leveller.update_attitude(roll, pitch, dt)
+            base_pose = leveller.step(dt).pose
         if follower is not None:
             follower.update(g.feet, supporting(g.modes, footing), g.ground_z, dt)
-            walk_pose = follower.posture(pose)
+            walk_pose = follower.posture(base_pose)
+        else:
+            walk_pose = base_pose
+        if follower is not None or leveller is not None:
             g.posture = None if walk_pose == BodyPose() else walk_pose
         out = g.step(steps[min(i, len(steps) - 1)], footing=footing)
         fb = walk_pose.feet_in_body(out.feet)
