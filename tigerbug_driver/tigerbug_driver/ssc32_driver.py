@@ -43,6 +43,7 @@ from std_srvs.srv import Trigger
 from tigerbug.config import from_values, parameter
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import run_node
+from tigerbug.ros.subscriptions import subscribe_with_info
 from tigerbug.ros.params import ParameterError, ParameterSet, params_of
 from tigerbug.ssc32.calibration import CalibrationError
 from tigerbug.ssc32.driver import EXIT_ACTIONS, DriverConfig, SourceMonitor, Ssc32Driver
@@ -94,7 +95,8 @@ class Ssc32DriverNode(Node):
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._power_pub = self.create_publisher(String, 'servo_power', latched)
         self._power_sent = None
-        self.create_subscription(JointState, 'joint_targets', self._on_targets, 10)
+        # with each message's sequence number (rival publishers: _on_targets)
+        subscribe_with_info(self, JointState, 'joint_targets', self._on_targets, 10)
         self.create_service(Trigger, '~/relax', self._on_relax)
         self.create_service(Trigger, '~/enable', self._on_enable)
         self._diag = Diagnostics(self, self._report, period=prm.diagnostics_period)
@@ -125,7 +127,7 @@ class Ssc32DriverNode(Node):
         if suppressed is not None:
             self.get_logger().warn(text + (f' ({suppressed} more like it in the last 2 s)' if suppressed else ''))
 
-    def _on_targets(self, msg: JointState, info) -> None:
+    def _on_targets(self, msg: JointState, info: dict | None) -> None:
         now = time.monotonic()
         seq = info.get('publication_sequence_number') if isinstance(info, dict) else None
         rivals = self._sources.feed(seq, now)
@@ -243,7 +245,6 @@ class Ssc32DriverNode(Node):
 
 def main(args=None) -> int:
     return run_node(Ssc32DriverNode, args=args, on_shutdown=lambda node: node.shutdown(),
-                    message_info=True,     # joint_targets' sequence numbers: rival publishers
                     refused=[(CalibrationError, 'calibration refused'),
                              (ParameterError, 'parameter refused, nothing sent')], program='ssc32_driver')
 

@@ -120,21 +120,20 @@ Refusal = tuple[type[BaseException] | tuple[type[BaseException], ...], str]
 
 
 def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = False,
-             on_shutdown: Callable[[object], None] | None = None, message_info: bool = False,
+             on_shutdown: Callable[[object], None] | None = None,
              refused: Sequence[Refusal] = (), program: str = '') -> int:
     """Create the node with ``make_node()`` and spin it until Ctrl-C / SIGTERM / rclpy shutdown
     (or, under a supervisor, until the supervisor is gone).
 
     ``on_shutdown(node)`` runs once before the node is destroyed (e.g. relax the servos).
-    ``message_info``: the node has subscription callbacks taking (msg, MessageInfo), which the
-    events executor does not support: rclpy's wait-set SingleThreadedExecutor is used.
+    A subscription callback that needs each message's MessageInfo: ``tigerbug.ros.subscriptions``.
     ``refused``: (exception types, what) pairs, the first that matches wins: such an exception is
     a refusal (a bad calibration, parameter, file): after the clean-up, one line
     ``<program>: <what>: <exception>`` (``<program>: <exception>`` for an empty what) on stderr
     and exit status 1, no traceback."""
     kinds = tuple(k for ks, _ in refused for k in (ks if isinstance(ks, tuple) else (ks,)))
     try:
-        return _run_node(make_node, args, multithreaded, on_shutdown, message_info)
+        return _run_node(make_node, args, multithreaded, on_shutdown)
     except kinds as exc:
         what = next(w for ks, w in refused if isinstance(exc, ks))
         print(f'{program}: {what + ": " if what else ""}{exc}', file=sys.stderr, flush=True)
@@ -142,10 +141,10 @@ def run_node(make_node: Callable[[], object], args=None, multithreaded: bool = F
 
 
 def _run_node(make_node: Callable[[], object], args, multithreaded: bool,
-              on_shutdown: Callable[[object], None] | None, message_info: bool) -> int:
-    # The events executor unless multithreaded / message_info (or TIGERBUG_EXECUTOR=single:
+              on_shutdown: Callable[[object], None] | None) -> int:
+    # The events executor unless multithreaded (or TIGERBUG_EXECUTOR=single:
     # rclpy's wait-set SingleThreadedExecutor). Signals are always handled by _Stop's flag.
-    events = (not multithreaded and not message_info
+    events = (not multithreaded
               and os.environ.get('TIGERBUG_EXECUTOR', 'events') != 'single')
     stop = _Stop()      # from here a signal sets a flag: rclpy.init is never interrupted half way
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
