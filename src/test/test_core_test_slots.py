@@ -67,3 +67,40 @@ def test_the_slot_count_comes_from_the_environment_and_bad_values_are_refused(mo
         monkeypatch.setenv('TIGERBUG_TEST_SLOTS', bad)
         with pytest.raises(pytest.UsageError, match='TIGERBUG_TEST_SLOTS'):
             slot_count()
+
+
+INNER = '''
+import pytest
+from tigerbug_testing import slots
+seen = []
+pytestmark = pytest.mark.hold_slot
+
+def test_held_first():
+    seen.append(slots.acquired)
+
+def test_held_second():
+    seen.append(slots.acquired)
+    assert seen[0] == seen[1]                       # the same slot, never given back in between
+'''
+
+INNER_LAST = '''
+from tigerbug_testing import slots
+import test_a
+
+def test_after_the_module():
+    assert slots.acquired == test_a.seen[1] + 1     # given back after its module's last test
+
+def test_unmarked_tests_take_a_slot_each():
+    assert slots.acquired == test_a.seen[1] + 2
+'''
+
+
+def test_a_hold_slot_module_keeps_its_slot_between_its_tests(tmp_path):
+    (tmp_path / 'test_a.py').write_text(INNER)
+    (tmp_path / 'test_b.py').write_text(INNER_LAST)
+    env = {'PYTHONPATH': ':'.join([str(tmp_path), *sys.path]), 'TIGERBUG_TEST_SLOT_DIR': str(tmp_path / 'slots'),
+           'TIGERBUG_TEST_SLOTS': '1'}
+    run = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider', '-p', 'tigerbug_testing.slots',
+                          '--rootdir', str(tmp_path), '-c', '/dev/null', str(tmp_path / 'test_a.py'),
+                          str(tmp_path / 'test_b.py')], capture_output=True, text=True, env=env, timeout=120)
+    assert run.returncode == 0 and '4 passed' in run.stdout, run.stdout + run.stderr

@@ -71,15 +71,30 @@ class Slot:
 
 def pytest_configure(config) -> None:
     slot_count()                                   # a bad TIGERBUG_TEST_SLOTS: one clear usage error
+    config.addinivalue_line('markers', 'hold_slot: the module\'s tests keep one slot from the first to '
+                            'the last (module fixtures that keep processes running between them)')
+
+
+_held: Slot | None = None                          # this worker's slot, between two tests of a hold_slot module
+acquired = 0                                       # slots this worker took so far
 
 
 @pytest.hookimpl(hookwrapper=True, tryfirst=True)
 def pytest_runtest_protocol(item, nextitem):
     """Hold a machine-wide slot around a test's setup, call and teardown (outermost, so the wait
-    is not counted in the test's timeout)."""
-    slot = Slot()
-    slot.acquire()
+    is not counted in the test's timeout). In a module marked ``hold_slot`` (its module fixtures
+    keep robot graphs running between its tests) the slot is kept until its last test is done, so
+    those graphs never run while the worker waits for a slot."""
+    global _held, acquired
+    if _held is None:
+        _held = Slot()
+        _held.acquire()
+        acquired += 1
     try:
         yield
     finally:
-        slot.release()
+        keep = (item.get_closest_marker('hold_slot') is not None and nextitem is not None
+                and nextitem.module is item.module)
+        if not keep:
+            _held.release()
+            _held = None
