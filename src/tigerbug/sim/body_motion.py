@@ -459,10 +459,12 @@ class VirtualBody:
         """Support polygon of the contacts ``idx`` (cached while their anchors stay put)."""
         key = idx.tobytes()
         hull = self._hull_cache.get(key)
-        if hull is None or not np.array_equal(self._hull_src[key], anchors[idx]):
-            hull = support_polygon(self.ground.to_plane(anchors[idx])) if len(idx) else np.zeros((0, 2))
+        src = anchors[idx]                                  # (fancy indexing: a copy)
+        # (the same contacts: the same shapes; == and all() is array_equal without its checks)
+        if hull is None or not (self._hull_src[key] == src).all():
+            hull = support_polygon(self.ground.to_plane(src)) if len(idx) else np.zeros((0, 2))
             self._hull_cache[key] = hull
-            self._hull_src[key] = anchors[idx].copy()
+            self._hull_src[key] = src
         return hull
 
     def _tip(self, world, h, active, contact, anchors, hull, p, com_w, r, t):

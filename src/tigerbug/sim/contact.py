@@ -35,10 +35,8 @@ class ContactTolerances:
 
 def worst_lifted(heights: np.ndarray, contact: np.ndarray, lift: float) -> int:
     """Index of the contact point highest above the plane if it is beyond ``lift``, else -1."""
-    if not contact.any():
-        return -1
-    h = np.where(contact, heights, -np.inf)
-    i = int(np.argmax(h))
+    h = np.where(contact, heights, -np.inf)             # (no contact: all -inf, none beyond)
+    i = int(h.argmax())
     return i if h[i] > lift else -1
 
 
