@@ -33,23 +33,30 @@ def swing_arch_points(stroke: float, foot_height: float, ground_z: float, direct
                       samples: int = 9, model: RobotModel = TIGERBUG) -> np.ndarray:
     """Foot positions (n, 6, 3) of a stance stroke of length ``stroke`` centred on home and the
     Eq. 14 swing arch back over it, in ``directions`` evenly spread directions (every leg moving
-    the same way) -- the envelope a fixed gait uses at that stride."""
+    the same way) -- the envelope a fixed gait uses at that stride. (Each direction's strokes and
+    arches in one batch: the same values as point by point.)"""
     home = home_feet(model, ground_z)
-    out = []
+    us = np.linspace(0.0, 1.0, samples)
+    u_col = us[:, None, None]                                               # (samples, 1, 1)
+    progress = np.repeat(us[:, None], LEG_COUNT, axis=1)                    # (samples, 6)
+    blocks = []
+
+    def arch(start: np.ndarray, target: np.ndarray) -> np.ndarray:
+        shape = (samples, LEG_COUNT, 3)
+        return swing_point(np.broadcast_to(start, shape), np.broadcast_to(target, shape), progress,
+                           foot_height, ground_z)
+
     for i in range(directions):
         a = 2 * math.pi * i / directions
         d = np.array([math.cos(a), math.sin(a), 0.0]) * stroke / 2
-        for u in np.linspace(0.0, 1.0, samples):
-            out.append(home - d + 2 * d * u)                                    # stance stroke
-            out.append(swing_point(home + d, home - d, np.full(LEG_COUNT, u), foot_height, ground_z))
+        stance = home - d + 2 * d * u_col                                   # stance stroke
+        blocks.append(np.stack([stance, arch(home + d, home - d)], axis=1))
     # turning on the spot: every foot along its own tangent
     tangent = np.stack([-np.sin(model.leg_angles), np.cos(model.leg_angles), np.zeros(LEG_COUNT)], axis=1)
     for sign in (-1.0, 1.0):
         d = sign * tangent * stroke / 2
-        for u in np.linspace(0.0, 1.0, samples):
-            out.append(swing_point(home + d, home - d, np.full(LEG_COUNT, u), foot_height, ground_z))
-            out.append(home - d + 2 * d * u)
-    return np.array(out)
+        blocks.append(np.stack([arch(home + d, home - d), home - d + 2 * d * u_col], axis=1))
+    return np.concatenate(blocks).reshape(-1, LEG_COUNT, 3)
 
 
 def check_gait_envelope(stride_length: float, foot_height: float, standing_height: float,
@@ -57,13 +64,14 @@ def check_gait_envelope(stride_length: float, foot_height: float, standing_heigh
     """None if a fixed gait with this stride and foot height stays reachable at this standing
     height in every direction (and turning); otherwise the reason."""
     pts = swing_arch_points(stride_length, foot_height, -standing_height, model=model)
-    for feet in pts:
-        r = reachable(feet, model)
-        if not np.all(r):
-            return (f'stride_length {stride_length:.3f} m with foot_height {foot_height:.3f} m at '
-                    f'standing_height {standing_height:.3f} m leaves the reachable workspace of leg '
-                    f'{int(np.flatnonzero(~r)[0]) + 1} (the common stroke there is about '
-                    f'+-{common_stroke(0.0, -standing_height, model) * 1000:.0f} mm)')
+    ok = reachable(pts, model)                  # (n, 6): every stance of the envelope in one call
+    bad = np.flatnonzero(~ok.all(axis=1))
+    if len(bad):
+        r = ok[bad[0]]                          # the first stance that leaves the workspace
+        return (f'stride_length {stride_length:.3f} m with foot_height {foot_height:.3f} m at '
+                f'standing_height {standing_height:.3f} m leaves the reachable workspace of leg '
+                f'{int(np.flatnonzero(~r)[0]) + 1} (the common stroke there is about '
+                f'+-{common_stroke(0.0, -standing_height, model) * 1000:.0f} mm)')
     return None
 
 
