@@ -88,3 +88,21 @@ def test_trajectory_by_distance_is_the_free_gait_view():
         p = tr.at_distance(s)
         assert p[0] - 0.2 == pytest.approx(s, abs=1e-9)
         assert p[2] - GROUND == pytest.approx(swing_height(s, 0.06, 0.03), abs=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 6), st.floats(-0.2, 1.2), st.floats(0.0, 0.06), st.floats(0.0, 0.03), st.integers(0, 2**32 - 1))
+def test_a_few_legs_in_plain_floats_equal_the_vectorised_swing_bit_for_bit(n, u, amp, lifted, seed):
+    """Up to six legs are computed row by row in plain floats, larger batches vectorised: the same
+    operations in the same order, so the same positions exactly (starts on the ground and above)."""
+    rng = np.random.default_rng(seed)
+    starts = rng.uniform(-0.2, 0.2, (n, 3))
+    starts[:, 2] = GROUND + lifted * rng.integers(0, 2, n)
+    targets = rng.uniform(-0.2, 0.2, (n, 3))
+    targets[:, 2] = GROUND
+    progress = np.clip(u + rng.uniform(-0.1, 0.1, n), -0.2, 1.2)
+    few = swing_point(starts, targets, progress, amp, GROUND)
+    many = swing_point(np.tile(starts, (10, 1)), np.tile(targets, (10, 1)), np.tile(progress, 10), amp, GROUND)
+    np.testing.assert_array_equal(few, many[:n])
+    for k in range(n):
+        np.testing.assert_array_equal(swing_point(starts[k], targets[k], progress[k], amp), few[k])

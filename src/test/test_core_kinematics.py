@@ -95,14 +95,30 @@ def test_unreachable_targets_give_the_nearest_pose_inside_the_limits(offsets):
     assert np.all(result.reachable == (result.error <= 1e-6))
 
 
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, (6, 3), elements=st.floats(-0.3, 0.3)))
+def test_one_stance_ik_equals_the_batched_ik_bit_for_bit(offsets):
+    """A single stance (6, 3) is solved in plain floats, batches (..., 6, 3) vectorised: the same
+    operations in the same order, so the same angles, errors and reachability exactly."""
+    targets = foot_positions(STANDING_ANGLES) + offsets
+    one, batch = inverse_kinematics(targets), inverse_kinematics(targets[None])
+    np.testing.assert_array_equal(one.angles, batch.angles[0])
+    np.testing.assert_array_equal(one.error, batch.error[0])
+    np.testing.assert_array_equal(one.reachable, batch.reachable[0])
+
+
 def test_strict_ik_names_the_unreachable_leg_and_nan_is_refused():
     targets = foot_positions(STANDING_ANGLES)
     targets[3, 0] -= 0.5
     with pytest.raises(KinematicsError, match='leg 4'):
         inverse_kinematics(targets, strict=True)
+    with pytest.raises(KinematicsError, match='leg 4'):
+        inverse_kinematics(targets[None], strict=True)
     targets[3] = np.nan
     with pytest.raises(KinematicsError, match='not finite'):
         inverse_kinematics(targets)
+    with pytest.raises(KinematicsError, match='not finite'):
+        inverse_kinematics(targets[None])
 
 
 def test_differential_step_is_eq_8_and_stays_inside_the_limits():

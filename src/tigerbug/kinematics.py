@@ -99,6 +99,19 @@ def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
     KinematicsError when ``strict``. Non-finite targets always raise.
     """
     feet = np.asarray(feet, dtype=float)
+    if feet.shape == (LEG_COUNT, 3):
+        result = _ik_one_stance(feet, model, tol)
+    else:
+        result = _ik_batch(feet, model, tol)
+    if strict and not np.all(result.reachable):
+        legs = np.flatnonzero(~result.reachable) % LEG_COUNT
+        bad = [f'leg {k + 1} ({e * 1000:.1f} mm off)' for k, e in zip(legs, result.error[~result.reachable])]
+        raise KinematicsError('unreachable foot target: ' + ', '.join(bad))
+    return result
+
+
+def _ik_batch(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
+    """``inverse_kinematics`` of (..., 6, 3) feet, vectorised."""
     if not np.isfinite(feet).all():
         raise KinematicsError('foot target is not finite (NaN or inf)')
     rel = feet - model.hip_positions
@@ -117,12 +130,56 @@ def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
     angles = model.clamp_joints(raw)
     d = foot_positions(angles, model) - feet
     error = np.sqrt(np.einsum('...j,...j->...', d, d))
-    reachable = error <= tol
-    if strict and not np.all(reachable):
-        legs = np.flatnonzero(~reachable) % LEG_COUNT
-        bad = [f'leg {k + 1} ({e * 1000:.1f} mm off)' for k, e in zip(legs, error[~reachable])]
-        raise KinematicsError('unreachable foot target: ' + ', '.join(bad))
-    return IKResult(angles, reachable, error)
+    return IKResult(angles, error <= tol, error)
+
+
+#: Per model: the numbers ``_ik_one_stance`` reads, as plain floats (model, constants).
+_STANCE_CONSTANTS: dict[int, tuple[RobotModel, tuple]] = {}
+
+
+def _stance_constants(model: RobotModel) -> tuple:
+    cached = _STANCE_CONSTANTS.get(id(model))
+    if cached is None or cached[0] is not model:
+        cached = _STANCE_CONSTANTS[id(model)] = (model, (
+            model.hip_positions.tolist(), model.leg_angles.tolist(), model.offsets.tolist(),
+            model.lower_limits.tolist(), model.upper_limits.tolist()))
+    return cached[1]
+
+
+def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
+    """``inverse_kinematics`` of one stance (6, 3), leg by leg in plain floats: the same
+    operations in the same order as ``_ik_batch`` (so the same values to the bit), with the
+    horizontal distances from one ``np.hypot`` call; a cycle's IK without some sixty numpy calls'
+    overhead on 18 numbers."""
+    rows = feet.tolist()
+    if not all(math.isfinite(v) for row in rows for v in row):
+        raise KinematicsError('foot target is not finite (NaN or inf)')
+    hips, leg_angles, (o1, o2, o3), lo, hi = _stance_constants(model)
+    rel = [(f[0] - h[0], f[1] - h[1], f[2] - h[2]) for f, h in zip(rows, hips)]
+    rhos = np.hypot([p[0] for p in rel], [p[1] for p in rel]).tolist()
+    coxa, l2, l3 = model.coxa, model.femur, model.tibia
+    l22, l33, l23 = l2 * l2, l3 * l3, 2 * l2 * l3
+    two_pi, pi = 2 * math.pi, math.pi
+    (lo1, lo2, lo3), (hi1, hi2, hi3) = lo, hi
+    angles, miss = [], []
+    for (rx, ry, z), rho, phi, h, f in zip(rel, rhos, leg_angles, hips, rows):
+        t1 = (math.atan2(ry, rx) - phi + pi) % two_pi - pi
+        r = rho - coxa
+        c3 = (r * r + z * z - l22 - l33) / l23
+        t3 = math.acos(min(max(c3, -1.0), 1.0))
+        t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
+        q = (min(max(t1 - o1, lo1), hi1), min(max(t2 - o2, lo2), hi2), min(max(t3 - o3, lo3), hi3))
+        angles.append(q)
+        # the foot at the (clamped) angles: foot_positions, Eq. A2
+        a1, a2 = q[0] + o1, q[1] + o2
+        a23 = a2 - (q[2] + o3)
+        reach = coxa + l2 * math.cos(a2) + l3 * math.cos(a23)
+        heading = phi + a1
+        miss.append(((h[0] + reach * math.cos(heading)) - f[0], (h[1] + reach * math.sin(heading)) - f[1],
+                     (l2 * math.sin(a2) + l3 * math.sin(a23)) - f[2]))
+    d = np.array(miss)
+    error = np.sqrt(np.einsum('...j,...j->...', d, d))        # as _ik_batch sums (its order is numpy's)
+    return IKResult(np.array(angles), error <= tol, error)
 
 
 def differential_ik_step(leg: int, q, dp, model: RobotModel = TIGERBUG,
