@@ -91,8 +91,10 @@ def _swing_rows(start: np.ndarray, target: np.ndarray, progress, foot_height, gr
     ends = target.reshape(-1, 3).tolist()
 
     def per_row(v) -> list[float]:
-        a = np.broadcast_to(np.asarray(v, dtype=float), (n,)) if np.ndim(v) else None
-        return a.tolist() if a is not None else [float(v)] * n
+        if isinstance(v, (int, float)):
+            return [float(v)] * n
+        a = np.asarray(v, dtype=float)
+        return (a if a.shape == (n,) else np.broadcast_to(a, (n,))).tolist()
 
     us, heights = per_row(progress), per_row(foot_height)
     grounds = [t[2] for t in ends] if ground_z is None else per_row(ground_z)
