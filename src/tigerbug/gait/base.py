@@ -56,13 +56,17 @@ class BodyStep:
         """Where points fixed on the ground are seen after the body made this step (n, 3):
         p' = Rz(-dyaw) (p - d). Plain floats: a handful of points, where numpy's per-call cost
         would dominate."""
+        return np.array(self.ground_motion_rows(np.asarray(feet, dtype=float).tolist())).reshape(-1, 3)
+
+    def ground_motion_rows(self, rows) -> list[tuple[float, float, float]]:
+        """``ground_motion`` of a sequence of (x, y, z) points, as tuples."""
         c, s = math.cos(self.dyaw), math.sin(self.dyaw)
         dx, dy = self.dx, self.dy
         out = []
-        for x, y, z in np.asarray(feet, dtype=float).tolist():
+        for x, y, z in rows:
             px, py = x - dx, y - dy
             out.append((c * px + s * py, -s * px + c * py, z))
-        return np.array(out).reshape(-1, 3)
+        return out
 
 
 @dataclass

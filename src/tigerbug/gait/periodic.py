@@ -44,7 +44,7 @@ import numpy as np
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..workspace import home_feet
 from .base import STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state
-from .swing import swing_point
+from .swing import swing_rows
 
 _ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])     # 0-based: leg k+1
 _POSTERIOR = np.array([(k - 1) % LEG_COUNT for k in range(LEG_COUNT)])
@@ -132,6 +132,8 @@ class PeriodicGait(GaitBase[PeriodicState]):
         super().__init__(params, ground_z)
         self.home = home_feet(model, self.ground_z)
         self._offsets = np.asarray(pattern.offsets, dtype=float)
+        self._offset_list = self._offsets.tolist()
+        self._home_rows = self.home.tolist()
         feet[stance, 2] = self.ground_z                  # stance feet are on the ground
 
         target = feet.copy()                             # swing touch-down target
@@ -185,9 +187,9 @@ class PeriodicGait(GaitBase[PeriodicState]):
                  posture=None, footing: Footing | None = None) -> PeriodicState:
         """The state after one cycle from ``s0`` (pure; the posture does not matter here).
 
-        Six legs: the per-leg decisions run on Python floats and index lists, the arithmetic on
-        the (6, 3) arrays in a few numpy calls (at this size a numpy call's overhead is most of
-        its cost)."""
+        Six legs: the cycle runs on plain floats, leg by leg (at this size a numpy call's
+        overhead would be most of its cost), the horizontal distances from ``np.hypot``; the new
+        state's arrays are built at the end."""
         p = self.params
         beta = self.pattern.duty_factor
         if not body_step.is_finite():
@@ -195,28 +197,28 @@ class PeriodicGait(GaitBase[PeriodicState]):
         if commanded is None or not commanded.is_finite():
             commanded = body_step
         moving = not body_step.is_zero()
-        s = s0.copy()
-        feet, modes, start, target = s.feet, s.modes, s.start, s.target
-        progress, span, amp, last_swung = s.progress, s.span, s.amp, s.last_swung
         walking = moving or not commanded.is_zero()
-        mode_list = modes.tolist()
-        swing_legs = [k for k in range(LEG_COUNT) if mode_list[k] == SWING]
-        stance_legs = [k for k in range(LEG_COUNT) if mode_list[k] != SWING]
+        feet, modes = s0.feet.tolist(), s0.modes.tolist()
+        start, target = s0.start.tolist(), s0.target.tolist()
+        progress, span, amp, last_swung = s0.progress.tolist(), s0.span.tolist(), s0.amp.tolist(), s0.last_swung.tolist()
+        swing_legs = [k for k in range(LEG_COUNT) if modes[k] == SWING]
         any_swinging = bool(swing_legs)
         lo, hi = self.phase_bounds()
-        phi0 = s.phi
-        fresh = s.fresh
-        home = self.home
+        phi0 = s0.phi
+        fresh = s0.fresh
         ground_z = self.ground_z
-        home_motion = commanded.ground_motion(home) - home     # the ground at each home foot
+        home = self._home_rows
+        # the ground's motion at each home foot: commanded.ground_motion(home) - home
+        home_motion = [(gx - hx, gy - hy, gz - hz)
+                       for (gx, gy, gz), (hx, hy, hz) in zip(commanded.ground_motion_rows(home), home)]
         if fresh and walking:                             # now the direction is known: re-fit
-            phi0 = self._best_phase(feet, modes, home_motion)
-            last_swung, span = self._phase_state(phi0, modes)
+            phi0 = self._best_phase(s0.feet, s0.modes, np.array(home_motion))
+            last_swung, span = (a.tolist() for a in self._phase_state(phi0, s0.modes))
             fresh = False
 
         # Phase advance: by distance (a stroke is stride_length), bounded by the swing times.
         if walking:
-            travel = max(np.hypot(home_motion[:, 0], home_motion[:, 1]).tolist())
+            travel = max(np.hypot([m[0] for m in home_motion], [m[1] for m in home_motion]).tolist())
             dphi = min(max(travel * beta / max(p.stride_length, _EPS), lo), hi)
         elif any_swinging:
             dphi = lo                                     # stopping: finish the swings
@@ -226,71 +228,69 @@ class PeriodicGait(GaitBase[PeriodicState]):
         if dphi > 0.0:
             fresh = False
 
-        # Stance feet move with the ground, rigidly (the body moves over them). All rows at once:
-        # the swing feet's rows are set below (the Eq. 14 arch), whatever they held.
-        if moving and stance_legs:
-            feet = s.feet = body_step.ground_motion(feet)
-        feet[:, 2] = ground_z
+        # Stance feet move with the ground, rigidly (the body moves over them), onto the ground.
+        # All rows: the swing feet's rows are set below (the Eq. 14 arch), whatever they held.
+        if moving and len(swing_legs) < LEG_COUNT:
+            feet = body_step.ground_motion_rows(feet)
+        feet = [[x, y, ground_z] for x, y, _ in feet]
 
-        # Touch-down points: the next stance stroke centred on home (at this command and rate).
+        # Touch-down points: the next stance stroke centred on home (at this command and rate):
+        # home - 0.5 * stroke, stroke = home_motion * beta / dphi.
         if walking and dphi > 0.0:
-            aim = home - 0.5 * (home_motion * (beta / dphi))      # stroke = home_motion * beta / dphi
+            k_stroke = beta / dphi
+            aim = [[hx - 0.5 * (mx * k_stroke), hy - 0.5 * (my * k_stroke), ground_z]
+                   for (hx, hy, _), (mx, my, _) in zip(home, home_motion)]
         else:
-            aim = home.copy()
-        aim[:, 2] = ground_z
+            aim = [[hx, hy, ground_z] for hx, hy, _ in home]
 
         # Swing feet: progress on the Eq. 14 arch towards the (rate-limited) touch-down point.
         if any_swinging:
-            idx = np.array(swing_legs)
             du_lo, du_hi = 1.0 / max(p.max_swing_cycles, 1.0), 1.0 / max(p.min_swing_cycles, 1.0)
-            span_l, progress_l = span.tolist(), progress.tolist()
-            for k in swing_legs:
-                du = min(max(dphi / span_l[k], du_lo), du_hi)
-                progress_l[k] = min(progress_l[k] + du, 1.0)
-            progress[:] = progress_l
             max_move = 2.0 * max(p.step_length, 1e-4)     # a target moves smoothly, never jumps
-            delta = aim[idx] - target[idx]
-            dist = np.hypot(delta[:, 0], delta[:, 1])
-            scale = np.minimum(1.0, max_move / np.maximum(dist, _EPS))
-            target[idx, :2] += delta[:, :2] * scale[:, None]
-            target[idx, 2] = ground_z
-            feet[idx] = swing_point(start[idx], target[idx], progress[idx], amp[idx], ground_z)
-            landed = [k for k in swing_legs if progress_l[k] >= 1.0 - _EPS]
-            if landed:
-                feet[landed] = target[landed]
-                modes[landed] = STANCE
-                for k in landed:
-                    mode_list[k] = STANCE
+            deltas = [(aim[k][0] - target[k][0], aim[k][1] - target[k][1]) for k in swing_legs]
+            dists = np.hypot([d[0] for d in deltas], [d[1] for d in deltas]).tolist()
+            for k, (ddx, ddy), dist in zip(swing_legs, deltas, dists):
+                progress[k] = min(progress[k] + min(max(dphi / span[k], du_lo), du_hi), 1.0)
+                scale = min(1.0, max_move / max(dist, _EPS))
+                t = target[k]
+                target[k] = [t[0] + ddx * scale, t[1] + ddy * scale, ground_z]
+            arcs = swing_rows([start[k] for k in swing_legs], [target[k] for k in swing_legs],
+                              [progress[k] for k in swing_legs], [amp[k] for k in swing_legs],
+                              [ground_z] * len(swing_legs))
+            for k, arc in zip(swing_legs, arcs):
+                if progress[k] >= 1.0 - _EPS:             # landed
+                    feet[k] = list(target[k])
+                    modes[k] = STANCE
+                else:
+                    feet[k] = list(arc)
 
         # Lift-off: a stance leg whose swing window has come lifts if both neighbours are down:
         # in stance, and their touchdown complete (``Footing``: not just commanded, issue 18).
-        psi = phi + self._offsets
+        psi = [phi + o for o in self._offset_list]
         waiting = False
         if walking:
             down = None if footing is None else footing.down.tolist()
-            last_l = last_swung.tolist()
-            for k, psi_k in enumerate(psi.tolist()):
+            for k, psi_k in enumerate(psi):
                 frac = psi_k - math.floor(psi_k)
-                window = math.floor(psi_k - beta + _EPS)  # the same tolerance as ``frac`` below
-                if not (mode_list[k] == STANCE and frac >= beta - _EPS and last_l[k] < window):
+                window = float(math.floor(psi_k - beta + _EPS))   # the same tolerance as ``frac``
+                if not (modes[k] == STANCE and frac >= beta - _EPS and last_swung[k] < window):
                     continue                             # not due
                 ant, post = _ANTERIOR_L[k], _POSTERIOR_L[k]
-                if mode_list[ant] != STANCE or mode_list[post] != STANCE:
+                if modes[ant] != STANCE or modes[post] != STANCE:
                     continue
                 if down is not None and not (down[ant] and down[post]):
                     waiting = True                       # a neighbour's touchdown is not complete
                     continue
                 modes[k] = SWING
-                mode_list[k] = SWING
-                start[k] = feet[k]
-                target[k] = aim[k]
+                start[k] = list(feet[k])
+                target[k] = list(aim[k])
                 amp[k] = p.foot_height
                 last_swung[k] = window
                 late = frac - beta
                 if late <= dphi + _EPS:                  # on time: the swing is timed from phase beta
                     span[k] = 1.0 - beta
                     progress[k] = max(late, 0.0) / span[k]
-                    feet[k] = swing_point(start[k], target[k], progress[k], amp[k], ground_z)
+                    feet[k] = list(swing_rows([start[k]], [target[k]], [progress[k]], [amp[k]], [ground_z])[0])
                 else:                                    # late (a transition): a quicker swing
                     span[k] = max(1.0 - frac, MIN_LATE_SWING * (1.0 - beta))
                     progress[k] = 0.0
@@ -300,12 +300,13 @@ class PeriodicGait(GaitBase[PeriodicState]):
             # (at the fastest swing a wave gait would fall a little further behind at every step
             # until a leg missed its window for good).
             phi = phi0
-            psi = phi + self._offsets
-        s.last_swung, s.span = last_swung, span          # re-fitted above when fresh
-        s.phi, s.fresh, s.walking = phi, fresh, walking
-        s.phase_out = psi % 1.0                          # = pattern.leg_phases(phi)
-        s.body_moved = body_step if moving else BodyStep()
-        return s
+            psi = [phi + o for o in self._offset_list]
+        return PeriodicState(np.array(feet), np.array(modes, dtype=np.uint8),
+                             body_step if moving else BodyStep(), walking,
+                             start=np.array(start), target=np.array(target), progress=np.array(progress),
+                             span=np.array(span), amp=np.array(amp), last_swung=np.array(last_swung),
+                             phi=phi, phase_out=np.array([x % 1.0 for x in psi]),   # = pattern.leg_phases(phi)
+                             fresh=fresh)
 
     def _committed(self, s: PeriodicState) -> None:
         if self.converged_cycle == 0 and s.walking and self.in_sync():

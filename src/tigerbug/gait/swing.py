@@ -96,17 +96,25 @@ def _swing_rows(start: np.ndarray, target: np.ndarray, progress, foot_height, gr
         a = np.asarray(v, dtype=float)
         return (a if a.shape == (n,) else np.broadcast_to(a, (n,))).tolist()
 
-    us, heights = per_row(progress), per_row(foot_height)
     grounds = [t[2] for t in ends] if ground_z is None else per_row(ground_z)
+    out = swing_rows(rows, ends, per_row(progress), per_row(foot_height), grounds)
+    return np.array(out).reshape(start.shape)
+
+
+def swing_rows(starts, targets, progress, foot_heights, grounds) -> list[tuple[float, float, float]]:
+    """``swing_point`` in plain floats, one leg per row: ``starts``, ``targets`` sequences of
+    (x, y, z), ``progress``, ``foot_heights`` and ``grounds`` (the ground z) one float per leg;
+    the same operations in the same order as the vectorised ``swing_point`` (the same values to
+    the bit). For a gait that keeps its legs' state in plain floats."""
     out = []
-    for (sx, sy, sz), (tx, ty, _), u, fh, zg in zip(rows, ends, us, heights, grounds):
+    for (sx, sy, sz), (tx, ty, _), u, fh, zg in zip(starts, targets, progress, foot_heights, grounds):
         e = 0.5 - 0.5 * math.cos(math.pi * min(max(u, 0.0), 1.0))     # ease
         h0 = max(sz - zg, 0.0)
         z_line = sz - h0
         amp = max(fh - h0, 0.0)
         out.append((sx + (tx - sx) * e, sy + (ty - sy) * e,
                     z_line + (zg - z_line) * e + h0 * (1.0 - e) + amp * math.sin(math.pi * e)))
-    return np.array(out).reshape(start.shape)
+    return out
 
 
 @dataclass(frozen=True)
