@@ -80,19 +80,50 @@ def test_a_hole_is_retried_nearer_home_then_given_up_never_stood_on():
     lift_x = g.lift_points[0, 0]
     no_ground = np.ones(6, bool)
     no_ground[0] = False                                    # leg 1 never finds ground
-    lows, spans = 0, []
+    lows, spans, gave_up = 0, [], []
     for _ in range(300):
         g.step(FWD, footing=_footing(g, no_ground))
         assert g.modes[0] == SWING                          # never in stance without ground
         assert g.feet[0, 2] >= GROUND - P.search_depth - 1e-9
+        assert np.all(g.modes[[1, 5]] == STANCE)            # its neighbours stay down meanwhile
         lows += g.feet[0, 2] <= GROUND - P.search_depth + 1e-6
         spans.append(g._s.span[0])
+        gave_up.append(bool(g._s.gave_up[0]))
+        if gave_up[-1]:
+            assert g._s.tries[0] == P.foothold_retries
+            assert g.feet[0, 2] == GROUND + P.foot_height   # held up, its step given up
+            assert abs(g.feet[0, 0] - lift_x) < P.swing_distance   # the retries aimed nearer
     assert set(np.round(spans, 6)) >= {1.0 / 2 ** k for k in range(1, P.foothold_retries + 1)}
-    assert g._s.gave_up[0] and g._s.tries[0] == P.foothold_retries
-    assert g.feet[0, 2] == GROUND + P.foot_height           # held up, its step given up
-    assert abs(g.feet[0, 0] - lift_x) < P.swing_distance   # the retries aimed nearer than the first
-    assert lows >= 1 + P.foothold_retries
-    assert np.all(g.modes[[1, 5]] == STANCE)                # its neighbours stay down meanwhile
+    assert any(gave_up) and lows >= 1 + P.foothold_retries
+
+
+def test_a_given_up_step_is_tried_again_and_lands_on_ground_found_later():
+    """A leg held up over a hole tries its step again after ``search_wait`` cycles held (held for
+    good, its neighbours could never lift: the walk stalled); where ground is found then, it
+    lands there."""
+    g = _gait()
+    _walk_until_swing(g, 0)
+    no_ground = np.ones(6, bool)
+    no_ground[0] = False
+    for _ in range(300):
+        g.step(FWD, footing=_footing(g, no_ground))
+        if g._s.gave_up[0]:
+            break
+    assert g._s.gave_up[0]
+    held = 0
+    while g._s.gave_up[0]:
+        g.step(FWD, footing=_footing(g, no_ground))
+        held += 1
+        assert held <= P.search_wait + 1
+    assert g.modes[0] == SWING and g._s.tries[0] == 0       # a new swing from where it was held
+    for _ in range(60):                                     # ground under the foot from now on
+        touches = g.feet[0, 2] <= GROUND + 1e-9
+        c = np.ones(6, bool)
+        c[0] = touches
+        g.step(FWD, footing=_footing(g, c))
+        if g.modes[0] == STANCE:
+            break
+    assert g.modes[0] == STANCE and g.feet[0, 2] <= GROUND + 1e-9
 
 
 def test_a_stance_foot_that_loses_contact_is_restricted():

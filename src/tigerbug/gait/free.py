@@ -128,6 +128,7 @@ class FreeState(LegsState):
     tries: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # holes met this step
     gave_up: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=bool))  # no foothold: in the air
     waited: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # cycles at the nominal end
+    held: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # cycles held up, given up
 
     def copy(self) -> FreeState:
         """``LegsState.copy`` (the arrays copied, the rest shared) without ``dataclasses.replace``
@@ -525,6 +526,19 @@ class FreeGait(GaitBase[FreeState]):
         new[early] = feet[early]                              # where it touched
         held = swinging & s.gave_up & ~early                  # no foothold found: stays up
         new[held] = feet[held]
+        # A given-up step is tried again once the leg has been held ``search_wait`` cycles (the
+        # body and the ground under the foot may have moved; its neighbours cannot lift while it
+        # is up, so held for good it stalls the walk): a new swing from where it is held, half
+        # as long, with its retries afresh. Over a real hole it is given up again: never stood on.
+        s.held = np.where(held, s.held + 1, 0)
+        again = held & (s.held > p.search_wait)
+        if again.any():
+            s.gave_up[again] = False
+            s.held[again] = 0
+            s.tries[again] = 0
+            s.span[again] = 0.5
+            s.lift[again] = feet[again]
+            prog_new[again] = 0.0
         ended = swinging & ~early & ~s.gave_up & (prog_new >= 1.0 - 1e-12)
         # At the nominal ground the foot waits ``search_wait`` cycles for its contact (the servos
         # lag the command and a contact arrives late: descending at once overshot into the ground,
