@@ -75,7 +75,8 @@ def report_md(res: dict) -> list[str]:
           "walk of the margin of the body's centre of mass over the feet really in contact (the worst walk). "
           'Slip: the stance feet\'s slide, all six feet, per metre walked. Pattern: what the legs settled into '
           'by the 5.4.1 rule (repeated 4 times in a row at the end of the walk); none: no gait repeated 4 '
-          'times (the walk ended first, or the legs did not settle).', '']
+          'times (the walk ended first, or the legs did not settle). Every walk is levelled from the body\'s '
+          'measured attitude as posture_controller levels it in the node graph (`run_walk(level=True)`).', '']
     rows = []
     for r in res['table']:
         if not r['run']:

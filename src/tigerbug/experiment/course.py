@@ -9,7 +9,8 @@ a step of 20 and of 40 mm up and then down; rubble of 10 and 20 mm RMS (random: 
 each, 10 by default); a 60 mm gap. Gaits (``GAITS``): the fixed tripod and the fixed wave (blind:
 the thesis' control group), the free gait without contact and the free gait with foot contact.
 
-Each walk is one ``run_walk`` (MuJoCo): up from the resting pose, then straight ahead (+x) at the
+Each walk is one ``run_walk`` (MuJoCo) with the body levelled as posture_controller levels it in
+the node graph (``level=True``; every gait): up from the resting pose, then straight ahead (+x) at the
 gait's speed -- ``step_length`` a cycle, capped at what the gait's swings keep up with
 (``Gait.max_travel_per_cycle``, as the gait controller caps it) -- until the body has crossed
 ``distance`` (2 m), or it falls (the walk ends there), or ``stall_factor`` times the cycles the
@@ -93,6 +94,7 @@ class CourseGait:
     contacts: bool = False
     label: str = ''
     follow_ground: bool = True          # the body follows the plane of the supporting feet
+    level: bool = True                  # posture_controller's levelling on the measured attitude
 
 
 TERRAINS: tuple[CourseTerrain, ...] = (
@@ -164,7 +166,7 @@ def course_walks(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[C
                     gait=g.gait, params=params, command=BodyStep(speed, 0.0, 0.0), cycles=cycles,
                     physics='mujoco', terrain=t.kind, seed=seed, body_options=t.body_options(distance),
                     rate_hz=rate_hz, hold_time=HOLD_TIME, stop_distance=distance, stop_on_fall=True, traces=True,
-                    contacts=g.contacts, follow_ground=g.follow_ground,
+                    contacts=g.contacts, follow_ground=g.follow_ground, level=g.level,
                     _course=dict(terrain=t.name, gait=g.name, seed=seed, speed=speed)))
     walks.sort(key=lambda w: -int(w['cycles']))
     return walks
@@ -257,7 +259,8 @@ def run_course(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[Cou
         params={k: v for k, v in (params or default_params()).__dict__.items() if k != 'free_rules'},
         terrains=[dict(name=t.name, label=t.label, kind=t.kind, params=t.params, random=t.random)
                   for t in terrains],
-        gaits=[dict(name=g.name, gait=g.gait, contacts=g.contacts, follow_ground=g.follow_ground, label=g.label,
+        gaits=[dict(name=g.name, gait=g.gait, contacts=g.contacts, follow_ground=g.follow_ground, level=g.level,
+                    label=g.label,
                     run=g.name in AVAILABLE) for g in gaits],
         walks=records, table=summarise(records, terrains, gaits),
         convergence={g.name: convergence(records, terrains, g.name) for g in gaits
