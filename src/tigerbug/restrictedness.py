@@ -123,11 +123,19 @@ def _neighbour_vectors(r: LegReadings) -> np.ndarray:
     return v
 
 
+def _neighbour_distances(r: LegReadings) -> np.ndarray:
+    """(2, 6): the lengths of ``_neighbour_vectors``, both in one call, once per ``LegReadings``."""
+    d = r.cache.get('neighbour_distances')
+    if d is None:
+        v = _neighbour_vectors(r)
+        d = r.cache['neighbour_distances'] = np.sqrt(np.einsum('kij,kij->ki', v, v))
+    return d
+
+
 def _neighbour_distance(which: int) -> Reader:
     """Reader of the distance to the anterior (``which`` 0) or the posterior (1) neighbour."""
     def read(r: LegReadings) -> np.ndarray:
-        d = _neighbour_vectors(r)[which]
-        return np.sqrt(np.einsum('ij,ij->i', d, d))
+        return _neighbour_distances(r)[which]
     return read
 
 
@@ -153,8 +161,7 @@ def towards_scales(readings: LegReadings, tol: float = 1e-12) -> tuple[np.ndarra
     if cached is not None:
         return cached
     rate_a, rate_p = approach_rates(readings)
-    diff = rate_a - rate_p
-    s_a = np.where(diff > tol, 1.0, np.where(diff < -tol, 0.0, 0.5))
+    s_a = np.array([1.0 if d > tol else 0.0 if d < -tol else 0.5 for d in (rate_a - rate_p).tolist()])
     readings.cache['towards_scales'] = out = (s_a, 1.0 - s_a)
     return out
 
@@ -270,15 +277,24 @@ class Restrictedness:
         return self._smoothing * total
 
     def evaluate(self, readings: LegReadings) -> RestrictednessResult:
-        n = len(self.parameters)
-        values = np.empty((n, LEG_COUNT))
-        scales = np.empty((n, LEG_COUNT))
-        for i, p in enumerate(self.parameters):
-            values[i] = p.read(readings)
-            scales[i] = p.scale(readings)
+        values, scales = self._rows([p.read(readings) for p in self.parameters]), \
+            self._rows([p.scale(readings) for p in self.parameters])
         per = np.exp(self._eps * (np.abs(values - self._mid) - self._half))     # Eq. 11
         total = np.add.reduce(scales * per, axis=0)     # Eq. 13 (= np.sum, without its wrapper)
         return RestrictednessResult(total, per, scales, self.names)
+
+    def _rows(self, rows: list) -> np.ndarray:
+        """(n, 6) from one row per parameter: six legs' values, or one value for all of them."""
+        shape = (len(self.parameters), LEG_COUNT)
+        try:
+            out = np.array(rows, dtype=float)
+        except ValueError:                  # rows of different shapes
+            out = None
+        if out is None or out.shape != shape:
+            out = np.empty(shape)
+            for i, row in enumerate(rows):
+                out[i] = row
+        return out
 
     def of_feet(self, feet: np.ndarray, motion: np.ndarray | None = None,
                 modes: np.ndarray | None = None,
