@@ -529,10 +529,11 @@ class Controller:
         self._alpha = best.a_step if not step.is_zero() else 1.0
         self._height_offset = h0 + (height - h0) * best.a_pose
         self._applied_pose = best.pose.raised(-self._height_offset)
-        walking = (bool((gout.modes == SWING).any()) or not moved.is_zero() or not step.is_zero()
+        walking = (SWING in gout.modes.tolist() or not moved.is_zero() or not step.is_zero()
                    or gait.walking)
         states.state = 'walking' if walking else 'standing'
-        out = self._emit(best, gout.phase, restrictedness, footing.touching())
+        # blind, every stance foot counts as touching: the stability margin of the modes as they are
+        out = self._emit(best, gout.phase, restrictedness, None if footing.blind else footing.touching())
         if states.state == 'standing' and states.pending:
             self._start_pending()
         return out

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .body import BodyPose
+from .body import NEUTRAL, BodyPose
 from .control.limits import follow_pose
 from .gait.base import STANCE, Footing
 from .config import parameter
@@ -255,10 +255,10 @@ def follow_target(feet: np.ndarray, support: np.ndarray, ground_z: float, attitu
     # plain floats for the common case (six feet, on the nominal ground): no numpy call's overhead
     off = [abs(z - ground_z) for z, on in zip(feet[:, 2].tolist(), support.tolist()) if on]
     if not off or max(off) <= FOLLOW_DEADBAND:
-        return BodyPose()
+        return NEUTRAL
     plane = support_plane(feet, support)
     if plane is None:
-        return BodyPose()
+        return NEUTRAL
     c, a, b = plane
     norm = math.sqrt(1.0 + a * a + b * b)
     # body z axis = the plane's normal (-a, -b, 1)/norm: R = Ry(pitch) Rx(roll) has z axis
@@ -290,14 +290,14 @@ class GroundFollower:
                enabled: bool = True) -> BodyPose:
         """One cycle: move the follow pose towards the plane of ``feet[support]`` (towards
         neutral when not ``enabled``)."""
-        self.target = follow_target(feet, support, ground_z, self.attitude) if enabled else BodyPose()
+        self.target = follow_target(feet, support, ground_z, self.attitude) if enabled else NEUTRAL
         if self.pose != self.target:
             self.pose = follow_pose(self.pose, self.target, self.linear_speed * dt, self.angular_speed * dt)
         return self.pose
 
     def posture(self, posture: BodyPose) -> BodyPose:
         """``posture`` applied on top of the follow pose (itself when that is neutral)."""
-        return posture if self.pose == BodyPose() else self.pose.compose(posture)
+        return posture if self.pose == NEUTRAL else self.pose.compose(posture)
 
     def reset(self) -> None:
         self.pose = self.target = BodyPose()
