@@ -271,7 +271,7 @@ class FreeGait(GaitBase[FreeState]):
     # the controller scaled it down to keep the feet in reach -- the swings keep its pace and
     # direction.
     def _committed(self, s: FreeState) -> None:
-        if not s.walking and not np.any(s.modes == SWING):
+        if not s.walking and not (s.modes == SWING).any():
             self.detector.reset()           # standing: a walk that starts again starts afresh
         self.detector.update(s.modes)
 
@@ -379,7 +379,7 @@ class FreeGait(GaitBase[FreeState]):
             prog = s.progress
             left = 1.0 - prog
             advance = np.minimum(du / s.span, left)     # a shorter swing (span < 1) at the same pace
-            frac = np.clip(advance / np.maximum(left, _TINY), 0.0, 1.0)
+            frac = (advance / np.maximum(left, _TINY)).clip(0.0, 1.0)      # (the method: np.clip's ufunc)
             target = self._landing(s, posture, rules.landing_clamp)
             step_xy = (target[:, :2] - feet[:, :2]) * frac[:, None]
             # a re-aimed swing (the command turned) speeds up at most to twice its pace: if its
@@ -398,7 +398,7 @@ class FreeGait(GaitBase[FreeState]):
             new[:, :2] = np.where(sw3, xy, new[:, :2])
             # from the lift point's height (on an obstacle: above the ground) down to the ground
             lz = s.lift[:, 2]
-            base = lz + (self.ground_z - lz) * np.clip(prog_new, 0.0, 1.0)
+            base = lz + (self.ground_z - lz) * prog_new.clip(0.0, 1.0)
             new[:, 2] = np.where(swinging, base + height, feet[:, 2])
             landed = swinging & (prog_new >= 1.0 - 1e-12)
             if sensed:

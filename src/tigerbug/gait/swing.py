@@ -40,7 +40,7 @@ def swing_height(s, distance: float, amp: float | np.ndarray):
     ``s`` may be an array; outside [0, distance] the height is 0 (the foot is on the ground)."""
     omega = swing_omega(distance)
     s = np.asarray(s, dtype=float)
-    h = amp * np.sin(omega * np.clip(s, 0.0, distance))
+    h = amp * np.sin(omega * s.clip(0.0, distance))         # (the method: np.clip's ufunc, cheaper)
     return h if h.ndim else float(h)
 
 
