@@ -17,11 +17,11 @@ rubble height field, and the table gives:
 Targets: kinematic >= 5,000 cycles/s; MuJoCo on a height field >= 2,500 cycles/s (>= 50x real time
 at 50 Hz with a 2 ms physics step, one core). The load average is printed with the figures.
 
-``--against REV``: on a shared machine absolute rates say little, so the MuJoCo cases of revision
-REV (``git archive``) and of this tree run alternately, ``--rounds`` child processes each, on the
-same precomputed command: both see the same load. Printed: the medians, the ratio, and the ratio
-applied to the last quiet-machine figures before the issue-11 speed-ups (``BEFORE``: load 1.9,
-``--quick``).
+``--against REV``: on a shared machine absolute rates say little, so the cases (the three MuJoCo
+ones and the kinematic body on flat ground) of revision REV (``git archive``) and of this tree run
+alternately, ``--rounds`` child processes each, on the same precomputed command: both see the same
+load. Printed: the medians, the ratio, and for a revision with known quiet-machine figures
+(``QUIET``) the ratio applied to them.
 """
 import argparse
 import math
@@ -41,18 +41,22 @@ from tigerbug.sim import make_body  # noqa: E402
 
 RATE = 50.0
 CYCLES = 500
-#: cycles/s CPU of the MuJoCo cases on the quiet machine (load average 1.9, --quick) before the
-#: issue-11 speed-ups (revision 50e40c4 and earlier)
-BEFORE = {'flat': 2328, 'slope': 2929, 'rubble': 2298}
-MUJOCO_CASES = [('flat', {}), ('slope', {'pitch': math.radians(10)}), ('rubble', {'rms': 0.01, 'feature': 0.05})]
+#: cycles/s CPU of the cases on a quiet machine (``--quick``) of the revisions ``--against`` is
+#: usually run against: 50e40c4 (before the issue-11 speed-ups; load average 1.9) and 10a84f2
+#: (before the speed-ups of the gait core's hot paths, 2026-12-22, the lead's quiet-machine run)
+QUIET = {'50e40c4': {'mujoco flat': 2328, 'mujoco slope': 2929, 'mujoco rubble': 2298, 'kinematic flat': 6360},
+         '10a84f2': {'mujoco flat': 2440, 'mujoco slope': 2361, 'mujoco rubble': 1936, 'kinematic flat': 2882}}
+CASES = [('mujoco', 'flat', {}), ('mujoco', 'slope', {'pitch': math.radians(10)}),
+         ('mujoco', 'rubble', {'rms': 0.01, 'feature': 0.05}), ('kinematic', 'flat', {})]
+TARGETS = {'mujoco': 2500, 'kinematic': 5000}
 _CHILD = '''
 import math, sys, time
 import numpy as np
 from tigerbug.model import STANDING_ANGLES
 from tigerbug.sim import make_body
 angles = np.load(sys.argv[1])
-for terrain, params in eval(sys.argv[2]):
-    body = make_body('mujoco', terrain=terrain, seed=1, **params)
+for physics, terrain, params in eval(sys.argv[2]):
+    body = make_body(physics, terrain=terrain, seed=1, **params)
     for _ in range(25):
         body.step(STANDING_ANGLES, 0.02)
     c0 = time.process_time()
@@ -100,7 +104,7 @@ def run(physics, terrain, angles, **terrain_params):
 
 
 def against(rev: str, rounds: int) -> None:
-    """The MuJoCo cases of revision ``rev`` and of this tree, alternately in child processes."""
+    """The cases (``CASES``) of revision ``rev`` and of this tree, alternately in child processes."""
     import subprocess
     import tempfile
     root = Path(__file__).resolve().parents[1]
@@ -109,29 +113,33 @@ def against(rev: str, rounds: int) -> None:
                              check=True).stdout
     subprocess.run(['tar', '-x', '-C', str(tmp)], input=archive, check=True)
     np.save(tmp / 'angles.npy', np.array(tripod_angles()))
-    rates: dict[str, list[list[float]]] = {'old': [[] for _ in MUJOCO_CASES], 'new': [[] for _ in MUJOCO_CASES]}
+    rates: dict[str, list[list[float]]] = {'old': [[] for _ in CASES], 'new': [[] for _ in CASES]}
     l0 = os.getloadavg()[0]
     for _ in range(rounds):
         for which, tree in (('old', tmp / 'src'), ('new', root / 'src')):
             env = {**os.environ, 'PYTHONPATH': str(tree)}
-            res = subprocess.run([sys.executable, '-c', _CHILD, str(tmp / 'angles.npy'), repr(MUJOCO_CASES)],
+            res = subprocess.run([sys.executable, '-c', _CHILD, str(tmp / 'angles.npy'), repr(CASES)],
                                  env=env, capture_output=True, text=True, check=True)
             for k, line in enumerate(res.stdout.split()):
                 rates[which][k].append(float(line))
-    print(f'MuJoCo body, {rev} against this tree, {CYCLES} tripod cycles at {RATE:g} Hz, alternately '
+    print(f'{rev} against this tree, {CYCLES} tripod cycles at {RATE:g} Hz, alternately '
           f'({rounds} child processes each; load average {l0:.2f} -> {os.getloadavg()[0]:.2f}), cycles/s CPU:')
-    for k, (terrain, _) in enumerate(MUJOCO_CASES):
+    known = next((v for k, v in QUIET.items() if rev.startswith(k) or k.startswith(rev)), None)
+    for k, (physics, terrain, _) in enumerate(CASES):
         mo, mn = statistics.median(rates['old'][k]), statistics.median(rates['new'][k])
-        quiet = BEFORE[terrain] * mn / mo
-        print(f'  {terrain:7s} {rev}: {mo:6.0f}   now: {mn:6.0f}   ratio {mn / mo:.2f}  -> on the quiet '
-              f'machine about {quiet:,.0f} cycles/s ({quiet / RATE:.0f}x real time; before: '
-              f'{BEFORE[terrain]:,} quiet; target 2,500 on the height field)')
+        case = f'{physics} {terrain}'
+        line = f'  {case:15s} {rev}: {mo:6.0f}   now: {mn:6.0f}   ratio {mn / mo:.2f}'
+        if known is not None:
+            quiet = known[case] * mn / mo
+            line += (f'  -> on the quiet machine about {quiet:,.0f} cycles/s ({quiet / RATE:.0f}x real time; '
+                     f'{rev} there: {known[case]:,}; target {TARGETS[physics]:,})')
+        print(line)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='3 repetitions instead of 7')
-    ap.add_argument('--against', metavar='REV', help='time the MuJoCo body of git revision REV and of this '
+    ap.add_argument('--against', metavar='REV', help='time the bodies of git revision REV and of this '
                     'tree alternately (see above)')
     ap.add_argument('--rounds', type=int, default=4, help='--against: child processes per tree')
     args = ap.parse_args(argv)
