@@ -94,6 +94,17 @@ def test_walk_runner_levels_the_body_like_posture_controller():
     assert abs(level.traces['pose'][-1, 4]) < 0.005 and level.falls == 0
 
 
+def test_walk_runner_can_feed_the_contacts_late():
+    """``run_walk(contact_delay=k)``: the contacts reach the gait k cycles late (as over DDS); the
+    lift rule waits for a touchdown's contact, so late contacts slow the walk."""
+    kw = dict(gait='free', command=BodyStep(0.005, 0.0, 0.0), cycles=150, physics='kinematic', contacts=True,
+              hold_time=0.2, traces=False)
+    on_time, late = run_walk(**kw).distance, run_walk(**kw, contact_delay=3).distance
+    assert late < 0.9 * on_time
+    with pytest.raises(ValueError):
+        run_walk(**kw, contact_delay=-1)
+
+
 def test_bad_arguments_are_refused(tmp_path, capsys):
     assert main(str(tmp_path / 'x'), terrains='moon', progress=False) == 2
     assert 'moon' in capsys.readouterr().err

@@ -26,6 +26,7 @@ noise); all arguments and the result pickle, so walks run in worker processes (`
 """
 from __future__ import annotations
 
+import collections
 import hashlib
 import math
 import threading
@@ -156,7 +157,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
              body_options: dict | None = None, traces: bool = True,
              stop_distance: float | None = None, stop_on_fall: bool = False,
              follow_ground: bool = False, contacts: bool = False, follow_attitude: bool = False,
-             level: bool = False) -> WalkResult:
+             level: bool = False, contact_delay: int = 0) -> WalkResult:
     """One walk (see the module docstring).
 
     gait            a registered gait (``tigerbug.gait.gait_names``)
@@ -190,6 +191,9 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
                     graph (``follow_ground`` on top). Without it nothing here levels the body: a
                     free gait with contact, its feet landing where they touch, walked rubble
                     pitched up to 0.26 rad
+    contact_delay   with ``contacts``: the contacts reach the gait this many cycles late (as over
+                    DDS: the command's path to the servos and the contact's way back); 0: those of
+                    the body after the last cycle's command
     contacts        feed the body's foot contacts of the last step (``SimState.contacts`` and
                     ``.forces``) to the gait every cycle as its ``Footing``, as the gait controller
                     does with `foot_contacts`: a stance leg's touchdown is complete while its foot
@@ -204,6 +208,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         raise ValueError(f'ik must be one of {IK_METHODS}, got {ik!r}')
     if not (isinstance(cycles, int) and cycles >= 0):
         raise ValueError(f'cycles must be an integer >= 0, got {cycles!r}')
+    if not (isinstance(contact_delay, int) and contact_delay >= 0):
+        raise ValueError(f'contact_delay must be an integer >= 0 (cycles), got {contact_delay!r}')
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ValueError(f'rate_hz must be > 0, got {rate_hz!r}')
     if stop_distance is not None and not (math.isfinite(stop_distance) and stop_distance > 0):
@@ -270,6 +276,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         touchdown = Touchdown(rate_hz, _CONTROLLER.max_joint_speed, _CONTROLLER.touchdown_margin,
                               _CONTROLLER.foot_contacts_timeout)
         touchdown.observe(q, g.modes)
+        late: collections.deque = collections.deque(maxlen=contact_delay + 1)
     walk_pose = pose
     leveller = None
     if level:                           # posture_controller's levelling on the measured attitude
@@ -278,7 +285,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     for i in range(n):
         footing = None
         if touchdown is not None:
-            touchdown.set_contacts(state.contacts, state.forces)
+            late.append((state.contacts, state.forces))
+            touchdown.set_contacts(*late[0])    # contact_delay cycles old (the oldest kept)
             footing = touchdown.footing(i * dt)
         base_pose = pose
         if leveller is not None:
