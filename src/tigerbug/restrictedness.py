@@ -30,7 +30,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .kinematics import foot_positions, inverse_kinematics
+from .kinematics import IKResult, foot_positions, inverse_kinematics
 from .model import LEG_COUNT, STANDING_ANGLES, TIGERBUG, RobotModel
 
 #: Index of each leg's anterior (k+1) and posterior (k-1) neighbour, 0-based (4.2.3).
@@ -231,6 +231,10 @@ class RestrictednessResult:
     per_parameter: np.ndarray           # (n, 6) R_ik of Eq. 11 (unscaled)
     scales: np.ndarray                  # (n, 6) s_k,m
     names: tuple[str, ...]
+    #: ``Restrictedness.of_feet``: the closed-form IK whose angles the joint parameters read, and
+    #: the feet (base_link, a copy) it was computed for; None from ``evaluate``
+    ik: IKResult | None = field(default=None, repr=False)
+    ik_feet: np.ndarray | None = field(default=None, repr=False)
 
     def of(self, name: str) -> np.ndarray:
         return self.per_parameter[self.names.index(name)]
@@ -302,8 +306,11 @@ class Restrictedness:
                 body_feet: np.ndarray | None = None) -> RestrictednessResult:
         """Restrictedness of foot positions: the joint angles come from the inverse kinematics,
         of ``body_feet`` (the same feet in base_link under a body posture) when given."""
-        angles = inverse_kinematics(feet if body_feet is None else body_feet, self.model).angles
-        return self.evaluate(LegReadings(feet, angles, motion, modes, dict(sensors or {})))
+        target = np.asarray(feet if body_feet is None else body_feet, dtype=float)
+        ik = inverse_kinematics(target, self.model)
+        result = self.evaluate(LegReadings(feet, ik.angles, motion, modes, dict(sensors or {})))
+        result.ik, result.ik_feet = ik, target.copy()
+        return result
 
 
 def parameter_table(r: Restrictedness) -> list[tuple[str, float, float]]:

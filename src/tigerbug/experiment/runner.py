@@ -42,7 +42,8 @@ from ..gait import make_gait
 from ..control import Touchdown
 from ..controller import ControllerConfig
 from ..gait.base import STANCE, SWING, BodyStep, GaitParams, stability_margin
-from ..kinematics import IK_METHODS, inverse_kinematics, walk_ik
+from ..gait.free import FreeGait
+from ..kinematics import IK_METHODS, IKResult, inverse_kinematics, walk_ik
 from ..model import LEG_COUNT, TIGERBUG
 from ..posture import GroundFollower, PostureController, supporting
 from ..workspace import STANDING_HEIGHT, home_feet, resting_feet
@@ -303,7 +304,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         out = g.step(steps[min(i, len(steps) - 1)], footing=footing)
         fb = walk_pose.feet_in_body(out.feet)
         if not (physics == 'none' and ik == 'closed'):     # no body: the angles are not needed
-            q = walk_ik(fb, ik, q, body_feet_prev, i, rehome_every).angles
+            known = _known_ik(g, fb) if ik == 'closed' and i > 0 else None     # (cycle 0: walk_ik checks its arguments)
+            q = known.angles if known is not None else walk_ik(fb, ik, q, body_feet_prev, i, rehome_every).angles
         body_feet_prev = fb
         if touchdown is not None:
             touchdown.observe(q, out.modes)
@@ -482,6 +484,19 @@ class _NoBody:
         self.time += dt
         self.state = self._now()
         return self.state
+
+
+def _known_ik(g: Any, feet_body: np.ndarray) -> IKResult | None:
+    """The closed-form IK of ``feet_body`` when the gait computed exactly it this cycle (the free
+    gait's restrictedness reads the joint angles of its new feet, ``RestrictednessResult.ik``:
+    the same call on the same numbers, bit for bit, gives the same angles), else None."""
+    if not isinstance(g, FreeGait):
+        return None
+    known = g.result
+    if known.ik is None or known.ik_feet is None or known.ik_feet.shape != feet_body.shape \
+            or known.ik_feet.tobytes() != np.ascontiguousarray(feet_body, dtype=float).tobytes():
+        return None
+    return known.ik
 
 
 def _steps(command, rate_hz: float) -> list[BodyStep]:
