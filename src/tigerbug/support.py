@@ -19,27 +19,28 @@ import numpy as np
 Point = tuple[float, float]
 
 
-def _cross(o: Sequence[float], a: Sequence[float], b: Sequence[float]) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
 def convex_hull(points: Iterable[Sequence[float]], eps: float = 1e-9) -> list[Point]:
     """Convex hull (Andrew's monotone chain) of 2-D points, counter-clockwise, collinear and
     repeated points dropped."""
     pts = sorted({(float(p[0]), float(p[1])) for p in points})
     if len(pts) <= 2:
         return pts
-    lower: list[Point] = []
+    return _chain(pts, eps)[:-1] + _chain(pts[::-1], eps)[:-1]
+
+
+def _chain(pts: list[Point], eps: float) -> list[Point]:
+    """One half of the monotone chain: the points kept while the turn o -> a -> p is to the left
+    (the cross product (a - o) x (p - o) above ``eps``)."""
+    out: list[Point] = []
     for p in pts:
-        while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= eps:
-            lower.pop()
-        lower.append(p)
-    upper: list[Point] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= eps:
-            upper.pop()
-        upper.append(p)
-    return lower[:-1] + upper[:-1]
+        px, py = p
+        while len(out) >= 2:
+            (ox, oy), (ax, ay) = out[-2], out[-1]
+            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > eps:
+                break
+            out.pop()
+        out.append(p)
+    return out
 
 
 def support_polygon(points: np.ndarray, eps: float = 1e-9) -> np.ndarray:
@@ -57,13 +58,9 @@ def _segment_distance(p, a, b) -> float:
 
 def edge_distances(polygon, p) -> list[float]:
     """Signed distance of ``p`` to each edge line (i -> i+1) of a ccw polygon, positive inside."""
-    out = []
-    m = len(polygon)
-    for i in range(m):
-        a, b = polygon[i], polygon[(i + 1) % m]
-        ex, ey = b[0] - a[0], b[1] - a[1]
-        out.append((ex * (p[1] - a[1]) - ey * (p[0] - a[0])) / math.hypot(ex, ey))
-    return out
+    px, py = p[0], p[1]
+    return [((bx - ax) * (py - ay) - (by - ay) * (px - ax)) / math.hypot(bx - ax, by - ay)
+            for (ax, ay), (bx, by) in zip(polygon, [*polygon[1:], polygon[0]])]
 
 
 def stability_margin(polygon, p) -> float:
@@ -75,9 +72,9 @@ def stability_margin(polygon, p) -> float:
         return -math.hypot(p[0] - polygon[0][0], p[1] - polygon[0][1])
     if m == 2:
         return -_segment_distance(p, polygon[0], polygon[1])
-    d = edge_distances(polygon, p)
-    if min(d) >= 0.0:
-        return min(d)
+    d = min(edge_distances(polygon, p))
+    if d >= 0.0:
+        return d
     return -min(_segment_distance(p, polygon[i], polygon[(i + 1) % m]) for i in range(m))
 
 

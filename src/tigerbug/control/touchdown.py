@@ -49,7 +49,7 @@ class Touchdown:
         self.max_joint_speed = float(max_joint_speed)
         self.margin = float(margin)
         self.contact_timeout = float(contact_timeout)
-        self._servo: np.ndarray | None = None         # (6, 3) model servo angles
+        self._servo: list[list[float]] | None = None  # (6, 3) model servo angles (plain floats)
         self._modes = np.zeros(LEG_COUNT, dtype=np.uint8)
         self._rest = np.full(LEG_COUNT, math.inf)      # s each stance leg has been at rest (observe)
         self._contact: np.ndarray | None = None
@@ -75,15 +75,16 @@ class Touchdown:
 
     def observe(self, angles: np.ndarray, modes: np.ndarray) -> None:
         """The angles (6, 3) and modes (6,) commanded this cycle."""
-        q = np.asarray(angles, dtype=float).reshape(LEG_COUNT, 3)
+        q = np.asarray(angles, dtype=float).reshape(LEG_COUNT, 3).tolist()
         modes = np.asarray(modes).reshape(LEG_COUNT)
         dt = 1.0 / self.rate_hz
         if self._servo is None:
-            self._servo = q.copy()
-        else:
+            self._servo = q
+        else:                   # each model servo at most max_joint_speed * dt towards its command
             step = self.max_joint_speed * dt
-            self._servo = self._servo + np.minimum(np.maximum(q - self._servo, -step), step)   # = np.clip
-        arrived = (np.abs(q - self._servo) <= _ARRIVED).all(axis=1).tolist()
+            self._servo = [[s + min(max(a - s, -step), step) for a, s in zip(qa, sa)]
+                           for qa, sa in zip(q, self._servo)]
+        arrived = [all(abs(a - s) <= _ARRIVED for a, s in zip(qa, sa)) for qa, sa in zip(q, self._servo)]
         stance = [m == STANCE for m in modes.tolist()]
         # s each leg has been at rest in stance (-1: not at rest), counted from the cycle its model
         # servos arrived in stance (0)
@@ -94,7 +95,7 @@ class Touchdown:
 
     def transfer_from(self, other: 'Touchdown') -> None:
         """Carry the legs' state and the contacts over from ``other`` (a new configuration)."""
-        self._servo = None if other._servo is None else other._servo.copy()
+        self._servo = None if other._servo is None else [list(row) for row in other._servo]
         self._modes, self._rest = other._modes.copy(), other._rest.copy()
         self._touched = other._touched.copy()
         self._contact, self._force = other._contact, other._force
