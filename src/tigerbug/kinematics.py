@@ -152,7 +152,8 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     horizontal distances from one ``np.hypot`` call; a cycle's IK without some sixty numpy calls'
     overhead on 18 numbers."""
     rows = feet.tolist()
-    if not all(math.isfinite(v) for row in rows for v in row):
+    # one sum is finite when every value is (else check them one by one: a huge finite sum overflows)
+    if not math.isfinite(sum(map(sum, rows))) and not np.isfinite(feet).all():
         raise KinematicsError('foot target is not finite (NaN or inf)')
     hips, leg_angles, (o1, o2, o3), lo, hi = _stance_constants(model)
     rel = [(f[0] - h[0], f[1] - h[1], f[2] - h[2]) for f, h in zip(rows, hips)]
@@ -166,13 +167,21 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
         t1 = (math.atan2(ry, rx) - phi + pi) % two_pi - pi
         r = rho - coxa
         c3 = (r * r + z * z - l22 - l33) / l23
-        t3 = math.acos(min(max(c3, -1.0), 1.0))
+        # the clamps written out: x = min(max(x, lo), hi), without two builtin calls each
+        c3 = -1.0 if -1.0 > c3 else c3
+        t3 = math.acos(1.0 if 1.0 < c3 else c3)
         t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
-        q = (min(max(t1 - o1, lo1), hi1), min(max(t2 - o2, lo2), hi2), min(max(t3 - o3, lo3), hi3))
-        angles.append(q)
+        q1, q2, q3 = t1 - o1, t2 - o2, t3 - o3
+        q1 = lo1 if lo1 > q1 else q1
+        q1 = hi1 if hi1 < q1 else q1
+        q2 = lo2 if lo2 > q2 else q2
+        q2 = hi2 if hi2 < q2 else q2
+        q3 = lo3 if lo3 > q3 else q3
+        q3 = hi3 if hi3 < q3 else q3
+        angles.append((q1, q2, q3))
         # the foot at the (clamped) angles: foot_positions, Eq. A2
-        a1, a2 = q[0] + o1, q[1] + o2
-        a23 = a2 - (q[2] + o3)
+        a1, a2 = q1 + o1, q2 + o2
+        a23 = a2 - (q3 + o3)
         reach = coxa + l2 * math.cos(a2) + l3 * math.cos(a23)
         heading = phi + a1
         miss.append(((h[0] + reach * math.cos(heading)) - f[0], (h[1] + reach * math.sin(heading)) - f[1],
