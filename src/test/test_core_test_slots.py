@@ -104,3 +104,27 @@ def test_a_hold_slot_module_keeps_its_slot_between_its_tests(tmp_path):
                           '--rootdir', str(tmp_path), '-c', '/dev/null', str(tmp_path / 'test_a.py'),
                           str(tmp_path / 'test_b.py')], capture_output=True, text=True, env=env, timeout=120)
     assert run.returncode == 0 and '4 passed' in run.stdout, run.stdout + run.stderr
+
+
+def test_a_heavy_taker_waits_for_as_many_free_slots_as_its_weight(tmp_path):
+    holder = _holder(tmp_path, 1.5)                 # slot 0 of 2 taken
+    try:
+        heavy = Slot(tmp_path, count=2, weight=2)
+        t0 = time.monotonic()
+        heavy.acquire()
+        assert time.monotonic() - t0 >= 0.8         # both free only once the holder is done
+        light = Slot(tmp_path, count=2)
+        t1 = time.monotonic()
+        got = []
+        import threading
+        th = threading.Thread(target=lambda: got.append(light.acquire()))
+        th.start()
+        th.join(0.5)
+        assert not got                              # the heavy one holds both
+        heavy.release()
+        th.join(5)
+        assert got and time.monotonic() - t1 < 5
+        light.release()
+    finally:
+        holder.kill()
+        holder.wait(10)

@@ -33,7 +33,8 @@ from tigerbug.body import quaternion_from_rpy, rpy_from_quaternion
 from tigerbug_testing import DomainLease, netns
 
 # one worker runs the whole module (pytest-xdist --dist loadgroup): one network, one set of graphs
-pytestmark = [pytest.mark.xdist_group('network'), pytest.mark.hold_slot]   # its graphs run between its tests
+# its three robot graphs run between its tests, and load the machine like two tests
+pytestmark = [pytest.mark.xdist_group('network'), pytest.mark.hold_slot(2)]
 
 CMD_VEL_TIMEOUT = 0.5       # gait_controller's default (s)
 ROBOTS = ('bug1', 'bug2', 'bug3')

@@ -450,7 +450,7 @@ class RemoteProbe:
     ``count_publishers(topic)``, ``topic_names()``; ``call(srv_type, service, request)``.
     Types are named like 'geometry_msgs/msg/Twist'; messages travel pickled."""
 
-    def __init__(self, host: Host, name: str, env: dict, timeout: float = 60.0):
+    def __init__(self, host: Host, name: str, env: dict, timeout: float = 120.0):
         self.host = host
         self.name = name
         ctx = multiprocessing.get_context('spawn')

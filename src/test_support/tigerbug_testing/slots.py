@@ -38,18 +38,22 @@ def slot_count() -> int:
 
 
 class Slot:
-    """One held slot: ``acquire`` blocks (polling) until a slot is free."""
+    """``weight`` held slots of ``count``: ``acquire`` blocks (polling) until that many are free at
+    once (a partial set is given back before the next try, so two heavy takers never deadlock)."""
 
-    def __init__(self, directory: Path = SLOT_DIR, count: int | None = None):
+    def __init__(self, directory: Path = SLOT_DIR, count: int | None = None, weight: int = 1):
         self.directory = directory
         self.count = slot_count() if count is None else count
-        self._fd: int | None = None
-        self.waited = 0.0                          # s spent waiting for the last slot
+        self.weight = max(1, min(weight, self.count))
+        self._fds: list[int] = []
+        self.waited = 0.0                          # s spent waiting for the last slots
 
     def acquire(self, poll: float = 0.05) -> int:
+        """Take the slots; returns the index of the first one taken."""
         self.directory.mkdir(parents=True, exist_ok=True)
         start = time.monotonic()
         while True:
+            taken: list[tuple[int, int]] = []
             for i in range(self.count):
                 fd = os.open(self.directory / f'slot-{i}', os.O_RDWR | os.O_CREAT, 0o666)
                 try:
@@ -57,22 +61,28 @@ class Slot:
                 except BlockingIOError:
                     os.close(fd)
                     continue
-                self._fd = fd
-                self.waited = time.monotonic() - start
-                return i
+                taken.append((i, fd))
+                if len(taken) == self.weight:
+                    self._fds = [f for _, f in taken]
+                    self.waited = time.monotonic() - start
+                    return taken[0][0]
+            for _, fd in taken:                    # not enough free: give the partial set back
+                fcntl.flock(fd, fcntl.LOCK_UN)
+                os.close(fd)
             time.sleep(poll)
 
     def release(self) -> None:
-        if self._fd is not None:
-            fcntl.flock(self._fd, fcntl.LOCK_UN)
-            os.close(self._fd)
-            self._fd = None
+        for fd in self._fds:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
+        self._fds = []
 
 
 def pytest_configure(config) -> None:
     slot_count()                                   # a bad TIGERBUG_TEST_SLOTS: one clear usage error
-    config.addinivalue_line('markers', 'hold_slot: the module\'s tests keep one slot from the first to '
-                            'the last (module fixtures that keep processes running between them)')
+    config.addinivalue_line('markers', 'hold_slot(weight=1): the module\'s tests keep their slots from the '
+                            'first to the last (module fixtures that keep processes running between them); '
+                            'weight: how many slots (a test that loads the machine like that many)')
 
 
 _held: Slot | None = None                          # this worker's slot, between two tests of a hold_slot module
@@ -84,10 +94,11 @@ def pytest_runtest_protocol(item, nextitem):
     """Hold a machine-wide slot around a test's setup, call and teardown (outermost, so the wait
     is not counted in the test's timeout). In a module marked ``hold_slot`` (its module fixtures
     keep robot graphs running between its tests) the slot is kept until its last test is done, so
-    those graphs never run while the worker waits for a slot."""
+    those graphs never run while the worker waits for a slot; ``hold_slot(weight)`` takes that many."""
     global _held, acquired
     if _held is None:
-        _held = Slot()
+        mark = item.get_closest_marker('hold_slot')
+        _held = Slot(weight=int(mark.args[0]) if mark is not None and mark.args else 1)
         _held.acquire()
         acquired += 1
     try:
