@@ -147,7 +147,8 @@ def approach_rates(readings: LegReadings) -> tuple[np.ndarray, np.ndarray]:
         return z, z
     m = readings.motion[:, :2]
     to = _neighbour_vectors(readings)[..., :2]                  # both neighbours at once
-    rates = np.einsum('ij,kij->ki', m, to) / np.maximum(np.hypot(to[..., 0], to[..., 1]), 1e-9)
+    dot = m * to                                                # motion . to, two terms
+    rates = (dot[..., 0] + dot[..., 1]) / np.maximum(np.hypot(to[..., 0], to[..., 1]), 1e-9)
     return rates[0], rates[1]
 
 

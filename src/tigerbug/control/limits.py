@@ -62,7 +62,7 @@ def cap_step(step: BodyStep, cap: float, points) -> BodyStep:
     the ground, (n, 3): an array or nested lists) travels more than ``cap`` m in the cycle."""
     if step.is_zero():
         return step
-    pts = np.asarray(points, dtype=float).tolist()
+    pts = points if isinstance(points, list) else np.asarray(points, dtype=float).tolist()
     t = _travel(step, pts)
     for _ in range(3):          # travel is not quite linear in a scaled step (the rotation)
         if t <= cap or t <= 0.0:

@@ -97,21 +97,23 @@ PATTERNS = {p.name: p for p in (TRIPOD, RIPPLE, WAVE)}
 
 @dataclass
 class PeriodicState(LegsState):
-    """A periodic gait's state between cycles (``feet``, ``modes``... of ``LegsState``)."""
-    start: np.ndarray           # (6, 3) swing start (body frame)
-    target: np.ndarray          # (6, 3) swing touch-down target
-    progress: np.ndarray        # (6,) swing time progress 0..1
-    span: np.ndarray            # (6,) phase span each leg in the air swings over
-    amp: np.ndarray             # (6,) swing apex
-    last_swung: np.ndarray      # (6,) index of the swing window each leg last swung in
+    """A periodic gait's state between cycles (``feet``, ``modes``... of ``LegsState``). The legs'
+    swing bookkeeping, read and written only by the gait's own cycle, is kept in plain floats
+    (rows are replaced, never changed in place, so a shallow copy of a list copies the state)."""
+    start: list[list[float]]    # (6, 3) swing start (body frame)
+    target: list[list[float]]   # (6, 3) swing touch-down target
+    progress: list[float]       # (6,) swing time progress 0..1
+    span: list[float]           # (6,) phase span each leg in the air swings over
+    amp: list[float]            # (6,) swing apex
+    last_swung: list[float]     # (6,) index of the swing window each leg last swung in
     phi: float                  # gait phase (not wrapped)
     phase_out: np.ndarray       # (6,) leg phases 0..1
     fresh: bool                 # the phase is still to be fitted to the first walk's direction
 
     def copy(self) -> PeriodicState:
         return PeriodicState(self.feet.copy(), self.modes.copy(), self.body_moved, self.walking,
-                             self.start.copy(), self.target.copy(), self.progress.copy(), self.span.copy(),
-                             self.amp.copy(), self.last_swung.copy(), self.phi, self.phase_out, self.fresh)
+                             list(self.start), list(self.target), list(self.progress), list(self.span),
+                             list(self.amp), list(self.last_swung), self.phi, self.phase_out, self.fresh)
 
 
 class PeriodicGait(GaitBase[PeriodicState]):
@@ -144,9 +146,9 @@ class PeriodicGait(GaitBase[PeriodicState]):
         # their strokes once the first step shows which way the body walks (unless given).
         phi = self._best_phase(feet, modes) if phase is None else float(phase)
         last_swung, span = self._phase_state(phi, modes)
-        self._s = PeriodicState(feet, modes, BodyStep(), False, start=feet.copy(), target=target,
-                                progress=np.zeros(LEG_COUNT), span=span,
-                                amp=np.full(LEG_COUNT, self.params.foot_height), last_swung=last_swung,
+        self._s = PeriodicState(feet, modes, BodyStep(), False, start=feet.tolist(), target=target.tolist(),
+                                progress=[0.0] * LEG_COUNT, span=span.tolist(),
+                                amp=[float(self.params.foot_height)] * LEG_COUNT, last_swung=last_swung.tolist(),
                                 phi=phi, phase_out=self.pattern.leg_phases(phi), fresh=phase is None)
 
     # ---- the Gait protocol (feet, modes, body_moved, walking, set_params: GaitBase) ----
@@ -199,8 +201,8 @@ class PeriodicGait(GaitBase[PeriodicState]):
         moving = not body_step.is_zero()
         walking = moving or not commanded.is_zero()
         feet, modes = s0.feet.tolist(), s0.modes.tolist()
-        start, target = s0.start.tolist(), s0.target.tolist()
-        progress, span, amp, last_swung = s0.progress.tolist(), s0.span.tolist(), s0.amp.tolist(), s0.last_swung.tolist()
+        start, target = list(s0.start), list(s0.target)          # rows are replaced, not changed
+        progress, span, amp, last_swung = list(s0.progress), list(s0.span), list(s0.amp), list(s0.last_swung)
         swing_legs = [k for k in range(LEG_COUNT) if modes[k] == SWING]
         any_swinging = bool(swing_legs)
         lo, hi = self.phase_bounds()
@@ -284,7 +286,7 @@ class PeriodicGait(GaitBase[PeriodicState]):
                 modes[k] = SWING
                 start[k] = list(feet[k])
                 target[k] = list(aim[k])
-                amp[k] = p.foot_height
+                amp[k] = float(p.foot_height)
                 last_swung[k] = window
                 late = frac - beta
                 if late <= dphi + _EPS:                  # on time: the swing is timed from phase beta
@@ -303,8 +305,8 @@ class PeriodicGait(GaitBase[PeriodicState]):
             psi = [phi + o for o in self._offset_list]
         return PeriodicState(np.array(feet), np.array(modes, dtype=np.uint8),
                              body_step if moving else BodyStep(), walking,
-                             start=np.array(start), target=np.array(target), progress=np.array(progress),
-                             span=np.array(span), amp=np.array(amp), last_swung=np.array(last_swung),
+                             start=start, target=target, progress=progress, span=span, amp=amp,
+                             last_swung=last_swung,
                              phi=phi, phase_out=np.array([x % 1.0 for x in psi]),   # = pattern.leg_phases(phi)
                              fresh=fresh)
 
