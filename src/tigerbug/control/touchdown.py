@@ -39,11 +39,6 @@ _ARRIVED = 1e-4
 NO_CONTACT_WAIT = 0.25
 
 
-def _clamp(d: float, step: float) -> float:
-    """min(max(d, -step), step)."""
-    return -step if -step > d else (step if step < d else d)
-
-
 class Touchdown:
     """Tracks each leg's touchdown from the commanded motion and the foot contacts."""
 
@@ -87,7 +82,9 @@ class Touchdown:
             self._servo = q
         else:                   # each model servo at most max_joint_speed * dt towards its command
             step = self.max_joint_speed * dt
-            self._servo = [[s + _clamp(a - s, step) for a, s in zip(qa, sa)] for qa, sa in zip(q, self._servo)]
+            lo = -step              # s + min(max(a - s, -step), step), the clamp written out
+            self._servo = [[s + (lo if lo > (d := a - s) else (step if step < d else d)) for a, s in zip(qa, sa)]
+                           for qa, sa in zip(q, self._servo)]
         arrived = [abs(a1 - s1) <= _ARRIVED and abs(a2 - s2) <= _ARRIVED and abs(a3 - s3) <= _ARRIVED
                    for (a1, a2, a3), (s1, s2, s3) in zip(q, self._servo)]
         stance = [m == STANCE for m in modes.tolist()]
