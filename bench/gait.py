@@ -127,7 +127,9 @@ for gait, cmd, pose in [('tripod', (0.1, 0.0, 0.2), None), ('ripple', (0.06, 0.0
 def against(rev: str, rounds: int, n: int) -> None:
     """The controller cycle of revision ``rev`` and of this tree timed alternately (``rounds``
     child processes each, ``n`` cycles per case each), so that both see the same load: the
-    medians, their ratio, and the ratio applied to the quiet-machine figures before issue 16."""
+    medians, their ratio, and the ratio applied to the quiet-machine figures before issue 16 (an
+    estimate of today's quiet figure only when ``rev`` is the code those figures were measured on,
+    8488ea7^: a later ``rev`` does more work per cycle)."""
     import subprocess
     import tempfile
     root = Path(__file__).resolve().parents[1]
@@ -149,8 +151,8 @@ def against(rev: str, rounds: int, n: int) -> None:
     for k, case in enumerate(cases):
         mo, mn = float(np.median(times['old'][k])), float(np.median(times['new'][k]))
         print(f'  {case:18s} {rev}: median {mo:6.0f} us   now: {mn:6.0f} us   ratio {mn / mo:.2f}  '
-              f'-> on the quiet machine about {BEFORE_US[case] * mn / mo:.0f} us (before issue 16: '
-              f'{BEFORE_US[case]} us quiet; target 200 us)')
+              f'(x the quiet figure before issue 16, {BEFORE_US[case]} us: {BEFORE_US[case] * mn / mo:.0f} us, '
+              f'a quiet-machine estimate only when {rev} is that code, 8488ea7^; target 200 us)')
 
 
 def baseline(seconds: float, priority: int = 0) -> None:
