@@ -4,7 +4,8 @@ Angles ``q`` are servo joint angles (hip, knee, ankle), 0 = servo centre; the DH
 Table 2 are ``q + model.offsets``. Arrays of all six legs have shape (6, 3); leg k is row k-1.
 
 Three ways to get joint angles for foot positions:
-  * ``inverse_kinematics``: exact closed form for this leg, vectorised over the six legs;
+  * ``inverse_kinematics``: exact closed form for this leg: one stance leg by leg in plain floats
+    (a control cycle's call), batches of stances vectorised, the same values either way;
   * ``differential_ik_step``: the thesis' method (3.2.4), Eq. 8 dq = J^-1 dp from the current
     angles, which accumulates error over repeated motions (3.3) unless the legs are re-homed;
   * ``walk_ik``: the IK of one walk cycle, either of the two (``IK_METHODS``), the differential

@@ -12,10 +12,12 @@ Shared by the fixed gaits and the free gait. Two levels of API:
   differential step, the height follows from the distance covered).
 * ``swing_point(start, target, progress, foot_height)``: the 3-D foot position at swing progress
   ``progress`` in [0, 1] from ``start`` to ``target`` (vectorised over legs), and the
-  ``SwingTrajectory`` dataclass around it. The horizontal motion is eased (zero horizontal speed
-  at lift-off and touch-down), the height is Eq. 14 of the horizontal distance covered. A swing may
-  start in the air (a gait switched mid-swing): the start height then decays linearly to the
-  target's while the arch adds only what is missing up to ``foot_height``.
+  ``SwingTrajectory`` dataclass around it; ``swing_rows`` is the same in plain floats, leg by
+  leg, for a gait that keeps its legs' state that way (the periodic gaits). The horizontal
+  motion is eased (zero horizontal speed at lift-off and touch-down), the height is Eq. 14 of the
+  horizontal distance covered. A swing may start in the air (a gait switched mid-swing): the
+  start height then decays linearly to the target's while the arch adds only what is missing up
+  to ``foot_height``.
 
 All positions in metres, in the neutral body frame of ``tigerbug.gait.base``.
 """
