@@ -254,8 +254,9 @@ class Restrictedness:
         self.names = tuple(names)
         self._mins = np.array([p.minimum for p in self.parameters])[:, None]
         self._maxs = np.array([p.maximum for p in self.parameters])[:, None]
-        self._mid = (self._mins + self._maxs) / 2.0
-        self._half = (self._maxs - self._mins) / 2.0
+        # (n, 6): one column per leg, the arrays Eq. 11 meets (no broadcasting per cycle)
+        self._mid = np.repeat((self._mins + self._maxs) / 2.0, LEG_COUNT, axis=1)
+        self._half = np.repeat((self._maxs - self._mins) / 2.0, LEG_COUNT, axis=1)
         self.smoothing = smoothing          # validated by the setter (sets eps)
 
     @property
