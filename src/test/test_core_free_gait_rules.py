@@ -305,3 +305,17 @@ def test_restrictedness_under_a_body_posture():
                  for i, (lo, hi) in enumerate(((-1.05, 1.05), (-0.785, 0.785), (-0.785, 0.785))))
     np.testing.assert_allclose(out.restrictedness, joints + 0.1)          # distances unchanged
     assert out.restrictedness[1] > 0.6 and out.restrictedness[4] > 0.6
+
+
+def test_a_restricted_leg_moved_by_an_exception_is_never_carried_out_of_reach():
+    """Found by hypothesis: leg 2 deep in its restricted zone (R 1.35), moved because others made
+    its R fall a little (move_while_relieved), was carried 2.8 mm out of reach after a reversal.
+    Such a leg is blocked instead; with hold='body' the body waits."""
+    p = GaitParams(step_length=0.005, max_restrictedness=0.75)
+    g = start([2], params=p, hold='body', rules=R_ONLY)
+    for vx, vy in ((0.25, 0.25), (-1.0, 0.0)):
+        n = max(math.hypot(vx, vy), 1.0)
+        for _ in range(60):
+            out = g.step(BodyStep(0.005 * vx / n, 0.005 * vy / n, 0.0))
+            assert inverse_kinematics(out.feet).reachable.all(), (g.cycle, out.restrictedness)
+    assert g.cycle == 120

@@ -23,6 +23,7 @@ One ``FreeGait.step`` is one algorithm cycle:
    or in its first stance cycle after landing (5.3.1: "allowed to be moved in the direction of the
    stance mode once"), or -- a generalisation of that exception so that a leg which landed deep in
    its restricted zone cannot freeze -- while its last move made R fall. Otherwise it is blocked.
+   A restricted leg that one of these exceptions would carry out of its reach is blocked too.
    ``hold='leg'`` (default, the thesis): a blocked leg stays where it is in the body frame while
    the other stance legs carry the body on; on the robot its foot is dragged (``dragged``).
    ``hold='body'``: a blocked leg stops the body -- no stance foot moves that cycle, nothing is
@@ -363,6 +364,19 @@ class FreeGait(GaitBase[FreeState]):
             move = np.zeros(LEG_COUNT, dtype=bool)
         else:
             move = stance if self.hold == 'body' else may_move
+        # A restricted leg moved by an exception (just landed, relieved) is never carried out of
+        # its reach: it is blocked instead (with hold='body' the body waits).
+        excepted = move & (old_r >= p.max_restrictedness)
+        if excepted.any():
+            reach = inverse_kinematics(ground if posture is None else posture.feet_in_body(ground),
+                                       self.model).reachable
+            out_of_reach = excepted & ~reach
+            if out_of_reach.any():
+                blocked = blocked | out_of_reach
+                if self.hold == 'body':
+                    move = np.zeros(LEG_COUNT, dtype=bool)
+                else:
+                    move = move & ~blocked
         new = np.where(move[:, None], ground, feet)
         motion = np.where(move[:, None], delta, 0.0)
 
