@@ -27,10 +27,7 @@ def slot_count() -> int:
     cores, at least 3 (the test command's default xdist workers)."""
     raw = os.environ.get('TIGERBUG_TEST_SLOTS', '')
     if raw:
-        try:
-            n = int(raw)
-        except ValueError:
-            raise pytest.UsageError(f'TIGERBUG_TEST_SLOTS={raw!r}: expected a whole number >= 1') from None
+        n = int(raw) if raw.strip().lstrip('-').isdigit() else 0
         if n < 1:
             raise pytest.UsageError(f'TIGERBUG_TEST_SLOTS={raw!r}: expected a whole number >= 1')
         return n
@@ -46,12 +43,10 @@ class Slot:
         self.count = slot_count() if count is None else count
         self.weight = max(1, min(weight, self.count))
         self._fds: list[int] = []
-        self.waited = 0.0                          # s spent waiting for the last slots
 
     def acquire(self, poll: float = 0.05) -> int:
         """Take the slots; returns the index of the first one taken."""
         self.directory.mkdir(parents=True, exist_ok=True)
-        start = time.monotonic()
         while True:
             taken: list[tuple[int, int]] = []
             for i in range(self.count):
@@ -64,7 +59,6 @@ class Slot:
                 taken.append((i, fd))
                 if len(taken) == self.weight:
                     self._fds = [f for _, f in taken]
-                    self.waited = time.monotonic() - start
                     return taken[0][0]
             for _, fd in taken:                    # not enough free: give the partial set back
                 fcntl.flock(fd, fcntl.LOCK_UN)
