@@ -1,10 +1,14 @@
 """gait_controller subscribes foot_contacts (tigerbug_msgs/FootContacts, sensor QoS, best effort as
 virtual_tigerbug publishes it) and hands it to the core: over real rclpy topics, the published
 gait_state.stability_margin counts only the stance feet that touch; contacts that stop arriving go
-stale (blind again); use_foot_contacts:=true uses them, the default (false) ignores them; a message with a NaN force is refused
-(logged) and changes nothing."""
+stale (blind again); use_foot_contacts:=true uses them, the default (false) ignores them and does not
+even subscribe (a 50 Hz topic nobody reads costs CPU), switching it at run time subscribes or
+unsubscribes; a message with a NaN force is refused (logged) and changes nothing."""
 import time
 
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from rclpy.qos import qos_profile_sensor_data
 
 from tigerbug_msgs.msg import FootContacts
@@ -46,3 +50,38 @@ def test_use_foot_contacts_false_ignores_them(gait_controller):
     pub = node.probe.publisher(FootContacts, 'foot_contacts', qos_profile_sensor_data)
     _publish_for(node, pub, [True, True, True, False, False, False], 1.0)
     assert _margin(node) > 0.05
+
+
+def _subscribed(node, seconds=10.0):
+    """Whether gait_controller subscribes foot_contacts, once the graph agrees for 1 s."""
+    def ours():
+        infos = node.probe.node.get_subscriptions_info_by_topic('foot_contacts')
+        return any(i.node_name == 'gait_controller' for i in infos)
+    end = time.monotonic() + seconds
+    last, since = ours(), time.monotonic()
+    while time.monotonic() < end and time.monotonic() - since < 1.0:
+        node.probe.spin_for(0.1)
+        now = ours()
+        if now != last:
+            last, since = now, time.monotonic()
+    return last
+
+
+def test_foot_contacts_are_subscribed_only_while_used_and_switch_at_run_time(gait_controller):
+    node = gait_controller()                    # the default: use_foot_contacts false
+    assert not _subscribed(node)
+    pub = node.probe.publisher(FootContacts, 'foot_contacts', qos_profile_sensor_data)
+
+    def use(on):
+        req = SetParameters.Request(parameters=[ParameterMsg(name='use_foot_contacts', value=ParameterValue(
+            type=ParameterType.PARAMETER_BOOL, bool_value=on))])
+        assert node.probe.call(SetParameters, 'gait_controller/set_parameters', req, timeout=20.0).results[0].successful
+    use(True)
+    assert _subscribed(node)
+    half = [True, True, True, False, False, False]
+    _publish_for(node, pub, half, 1.0)
+    assert _margin(node) < 0.0, node.states[-1]           # heard and used
+    use(False)
+    assert not _subscribed(node)
+    _publish_for(node, pub, half, 1.0)
+    assert _margin(node) > 0.05                           # blind again

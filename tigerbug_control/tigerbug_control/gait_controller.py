@@ -177,8 +177,11 @@ class GaitController(Node):
         self._resume_sub = self.create_subscription(JointState, 'joint_states', self._on_joint_states,
                                                     _LATCHED)
         # foot contact (virtual_tigerbug's touch sensors, sensor QoS): the lift rule and the free
-        # gait use it while it is fresh; no publisher, or use_foot_contacts false: blind
-        self.create_subscription(FootContacts, 'foot_contacts', self._on_foot_contacts, qos_profile_sensor_data)
+        # gait use it while it is fresh; no publisher: blind. Subscribed only while
+        # use_foot_contacts is true: a 50 Hz topic nobody reads costs the node ~1 % of a core
+        # (bench/ros_floor.py --drop foot_contacts)
+        self._contacts_sub = None
+        self._subscribe_foot_contacts(self.params.use_foot_contacts)
         self._started_at = time.monotonic()
         self._next_rival_check = self._started_at
         self._decided = False
@@ -329,6 +332,14 @@ class GaitController(Node):
         else:
             self._cmd_sub = self.create_subscription(Twist, 'cmd_vel', self._on_twist, CMD_VEL_QOS)
 
+    def _subscribe_foot_contacts(self, use: bool) -> None:
+        if use and self._contacts_sub is None:
+            self._contacts_sub = self.create_subscription(
+                FootContacts, 'foot_contacts', self._on_foot_contacts, qos_profile_sensor_data)
+        elif not use and self._contacts_sub is not None:
+            self.destroy_subscription(self._contacts_sub)
+            self._contacts_sub = None
+
     # ---- parameters ----
     @staticmethod
     def _odometry_noise(values: dict) -> OdometryNoise:
@@ -367,6 +378,7 @@ class GaitController(Node):
         self.odometry.rate_hz = cfg.rate_hz
         self.odometry.noise = self._odometry_noise(values)
         self._subscribe_cmd_vel(bool(values['cmd_vel_stamped']))
+        self._subscribe_foot_contacts(cfg.use_foot_contacts)
         return None
 
     # ---- inputs ----
