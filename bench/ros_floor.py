@@ -9,12 +9,13 @@ process's CPU from /proc as bench/nodes.py measures the real nodes. The three ro
 sum is the floor under bench/nodes.py's total: what remains of it when the gait, posture and
 driver code cost nothing.
 
-    python bench/ros_floor.py [--seconds 20] [--rate 50] [--repeat 1] [--drop foot_contacts,gait_state]
+    python bench/ros_floor.py [--seconds 20] [--rate 50] [--repeat 1] [--add foot_contacts] [--drop gait_state]
 
 Traffic per stand-in (the real node in brackets):
   gait      [gait_controller]     timer at --rate: publish joint_targets (JointState, 18 joints)
-                                  and gait_state (GaitState); take body_pose (PoseStamped),
-                                  foot_contacts (FootContacts, sensor QoS), cmd_vel (Twist, 10 Hz)
+                                  and gait_state (GaitState); take body_pose (PoseStamped) and
+                                  cmd_vel (Twist, 10 Hz); foot_contacts (FootContacts, sensor QoS)
+                                  only with --add foot_contacts (use_foot_contacts:=true)
   posture   [posture_controller]  timer at --rate: publish body_pose; take imu (Imu, sensor QoS),
                                   gait_state
   driver    [ssc32_driver]        take joint_targets (with message info); publish joint_states
@@ -45,7 +46,7 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
-def make_node(role: str, rate: float, drop: tuple[str, ...] = ()):
+def make_node(role: str, rate: float, switches: tuple[str, ...] = ()):
     from geometry_msgs.msg import PoseStamped, Twist
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
@@ -81,7 +82,7 @@ def make_node(role: str, rate: float, drop: tuple[str, ...] = ()):
             pub_gs.publish(gs)
         node.create_timer(1.0 / rate, tick)
         node.create_subscription(PoseStamped, 'body_pose', ignore, 10)
-        if 'foot_contacts' not in drop:
+        if 'foot_contacts' in switches:                  # gait_controller with use_foot_contacts:=true
             node.create_subscription(FootContacts, 'foot_contacts', ignore, qos_profile_sensor_data)
         node.create_subscription(Twist, 'cmd_vel', ignore, 10)
     elif role == 'posture':
@@ -95,7 +96,7 @@ def make_node(role: str, rate: float, drop: tuple[str, ...] = ()):
             pub.publish(pose)
         node.create_timer(1.0 / rate, tick)
         node.create_subscription(Imu, 'imu', ignore, qos_profile_sensor_data)
-        if 'gait_state' not in drop:
+        if 'gait_state' not in switches:
             node.create_subscription(GaitState, 'gait_state', ignore, 10)
     elif role == 'driver':
         out = JointState(name=list(JOINT_NAMES))
@@ -135,19 +136,20 @@ def main() -> int:
     ap.add_argument('--seconds', type=float, default=20.0)
     ap.add_argument('--rate', type=float, default=50.0)
     ap.add_argument('--repeat', type=int, default=1)
-    ap.add_argument('--drop', default='', metavar='TOPIC[,TOPIC]',
-                    help='leave these subscriptions out (foot_contacts: gait; gait_state: posture), to see '
-                    'what taking a topic costs')
+    ap.add_argument('--drop', default='', metavar='TOPIC',
+                    help='leave this subscription out (gait_state: posture), to see what taking a topic costs')
+    ap.add_argument('--add', default='', metavar='TOPIC',
+                    help='add this subscription (foot_contacts: gait, as with use_foot_contacts:=true)')
     ap.add_argument('--role', help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.role:
         from tigerbug.ros.main import run_node
-        drop = tuple(t for t in args.drop.split(',') if t)
-        return run_node(lambda: make_node(args.role, args.rate, drop), args=[sys.argv[0]])
+        switches = tuple(t for t in (args.drop + ',' + args.add).split(',') if t)
+        return run_node(lambda: make_node(args.role, args.rate, switches), args=[sys.argv[0]])
     from tigerbug.ros.domain import DomainLease
     lease = DomainLease.acquire()
     env = lease.env()
-    without = f', without {args.drop}' if args.drop else ''
+    without = (f', without {args.drop}' if args.drop else '') + (f', with {args.add}' if args.add else '')
     print(f'message floor of the walking graph: bare rclpy stand-ins at {args.rate:g} Hz (events '
           f'executor{without}), CPU from /proc over {args.seconds:g} s; {os.cpu_count()} CPUs, '
           f'load average {os.getloadavg()[0]:.2f} at start')
@@ -155,7 +157,7 @@ def main() -> int:
     try:
         for i in range(args.repeat):
             procs = {r: subprocess.Popen([sys.executable, __file__, '--role', r, '--rate', str(args.rate),
-                                          '--drop', args.drop],
+                                          '--drop', args.drop, '--add', args.add],
                                          env=env, stdin=subprocess.DEVNULL)
                      for r in ('sim', *ROBOT_SIDE)}
             try:
