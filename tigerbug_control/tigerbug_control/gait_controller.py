@@ -179,7 +179,7 @@ class GaitController(Node):
         # foot contact (virtual_tigerbug's touch sensors, sensor QoS): the lift rule and the free
         # gait use it while it is fresh; no publisher: blind. Subscribed only while
         # use_foot_contacts is true: a 50 Hz topic nobody reads still costs the node its taking
-        # (bench/ros_floor.py --drop foot_contacts)
+        # (bench/ros_floor.py --add foot_contacts)
         self._contacts_sub = None
         self._subscribe_foot_contacts(self.params.use_foot_contacts)
         self._started_at = time.monotonic()
