@@ -400,14 +400,15 @@ class MujocoBody:
         self._foot_geoms = np.array(foot_geoms)
         self._belly_geoms = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, 'plate')]
                                      + [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f'belly{i}') for i in range(7)])
-        self._is_belly = np.zeros(m.ngeom, dtype=bool)          # geom id -> a belly geom
-        self._is_belly[self._belly_geoms] = True
         # views into MjData, made once (each attribute access builds a new array object); MjData
         # keeps its buffers for its lifetime (mj_copyData copies into them)
         d = self.d
         self._qpos, self._qvel, self._sensordata = d.qpos, d.qvel, d.sensordata
         self._site_xpos, self._xmat, self._subtree_com = d.site_xpos, d.xmat, d.subtree_com
         self._actuator_force, self._ctrl, self._warnings = d.actuator_force, d.ctrl, d.warning.number
+        self._base_xmat = d.xmat[self._base].reshape(3, 3)             # views of the base's rows
+        self._base_com = d.subtree_com[self._base]
+        self._opt = m.opt
         sadr = m.sensor_adr
         self._gyro = slice(sadr[0], sadr[0] + 3)
         self._acc = slice(sadr[1], sadr[1] + 3)
@@ -422,6 +423,8 @@ class MujocoBody:
         self._fall_angle = self.params.fall_angle
         self._tilt = self._terrain.rotation
         self._normal = self._tilt[:, 2].copy()
+        self._normal_row = self._normal[None, :]
+        self._belly_ids = frozenset(int(g) for g in self._belly_geoms)
         self._powered = np.zeros(3 * LEG_COUNT, dtype=bool)
         self._set_power(np.zeros(3 * LEG_COUNT, dtype=bool))
         self.reset()
@@ -475,7 +478,7 @@ class MujocoBody:
             raise ValueError(f'dt: must be a positive number of seconds, got {dt!r}')
         powered = np.isfinite(q)
         ctrl = self._ctrl
-        if powered.all():                       # every servo driven: the common case
+        if all(powered.tolist()):               # every servo driven: the common case
             if not self._all_powered:
                 self._set_power(powered)
             ctrl[:] = q
@@ -531,7 +534,7 @@ class MujocoBody:
         """``n`` physics steps; the sensors only in the last (the state the caller reads)."""
         m, d = self.m, self.d
         if n > 1:
-            opt = m.opt
+            opt = self._opt
             flags = opt.disableflags
             opt.disableflags = flags | _NO_SENSOR
             try:
@@ -558,8 +561,10 @@ class MujocoBody:
         self._all_powered = bool(self._powered.all())
 
     def _check(self) -> None:
-        # (a sum of finite positions is finite; a NaN or inf anywhere makes it non-finite)
-        if math.isfinite(self._qpos.sum()) and not self._warnings[_DIVERGED_IDX].any():
+        # (a sum of finite positions is finite; a NaN or inf anywhere makes it non-finite; an
+        # overflow of the sum only sends it to the exact test below. Python's sum and any on the
+        # lists: numpy's reductions cost more than the whole list for these few values)
+        if math.isfinite(sum(self._qpos.tolist())) and not any(self._warnings[_DIVERGED_IDX].tolist()):
             return
         d = self.d
         bad = [mujoco.mjtWarning(i).name for i in _DIVERGED if d.warning[i].number > 0]
@@ -572,7 +577,7 @@ class MujocoBody:
                 f'ankle_stiffness={self.params.ankle_stiffness}, backlash={self.params.backlash}')
 
     def _rotation(self) -> np.ndarray:
-        return self.d.xmat[self._base].reshape(3, 3).copy()
+        return self._base_xmat.copy()
 
     def _feet_world(self) -> np.ndarray:
         return self.d.site_xpos[self._feet].copy()
@@ -580,6 +585,7 @@ class MujocoBody:
     def _update(self, dt: float, fell_before: bool = False, slide_before: np.ndarray | None = None) -> SimState:
         """The state now; ``fell``/``slip`` include the earlier chunks' of the same step."""
         fell, slide, contact, belly, margin, forces, feet, rot = self._watch()
+        contact_l = contact.tolist()
         if slide_before is not None:
             fell = fell_before | fell
             slide_before += slide
@@ -588,9 +594,10 @@ class MujocoBody:
         self.state = SimState(
             self.time, qpos[0:3].copy(), rot, qvel[0:3].copy(), sensordata[self._gyro].copy(),
             contact, belly, margin, slide, self.slip_total.copy(), fell,
-            self.falls, self._legs_powered.copy(), feet, forces=np.where(contact, forces, 0.0),
-            joint_angles=qpos[self._qadr], commanded=self._commanded,
-            joint_velocities=qvel[self._dadr], joint_torques=self._actuator_force.copy(),
+            self.falls, self._legs_powered.copy(), feet,
+            forces=np.array([f if c else 0.0 for f, c in zip(forces.tolist(), contact_l)]),
+            joint_angles=qpos.take(self._qadr), commanded=self._commanded,
+            joint_velocities=qvel.take(self._dadr), joint_torques=self._actuator_force.copy(),
             specific_force=sensordata[self._acc].copy())
         return self.state
 
@@ -601,21 +608,28 @@ class MujocoBody:
         (else None)."""
         forces = self._sensordata[self._touch]           # a view: read before the next mj_step
         contact = forces > self._threshold
-        feet = self._site_xpos[self._feet]              # (fancy indexing: a copy)
-        # slip: a foot in contact before and after the step that slid along the ground
+        contact_l = contact.tolist()
+        feet = self._site_xpos.take(self._feet, axis=0)
+        # slip: a foot in contact before and after the step that slid along the ground (the
+        # distances on numpy as ever; the selection and the sums on the lists of six, where
+        # numpy's per-call cost is most of the time)
         moved = feet - self._last_feet
-        normal = self._normal
-        moved -= (moved @ normal)[:, None] * normal[None, :]            # np.outer's arithmetic
-        dist = np.sqrt(np.einsum('ij,ij->i', moved, moved))
-        slide = np.where(contact & self._last_contact & (dist > self._slip_tolerance), dist, 0.0)
-        self.slip_total += slide
+        moved -= (moved @ self._normal)[:, None] * self._normal_row     # np.outer's arithmetic
+        dist = np.sqrt(np.einsum('ij,ij->i', moved, moved)).tolist()
+        tol = self._slip_tolerance
+        slide_l = [x if c and c0 and x > tol else 0.0
+                   for x, c, c0 in zip(dist, contact_l, self._last_contact.tolist())]
+        slide = np.array(slide_l)
+        if any(slide_l):
+            self.slip_total += slide
         self._last_feet, self._last_contact = feet, contact
         # static stability margin: centre of mass over the feet in contact (horizontal plane)
-        com = self._subtree_com[self._base]
-        margin = support_margin(feet[contact, :2], com[:2])
-        rot = self._xmat[self._base].reshape(3, 3).copy()
+        com = self._base_com
+        margin = float(points_margin([p for p, c in zip(feet.tolist(), contact_l) if c],
+                                     (float(com[0]), float(com[1]))))
+        rot = self._base_xmat.copy()
         fell = False
-        in_contact = int(np.count_nonzero(contact))
+        in_contact = sum(contact_l)
         # (not full: where ``belly`` is left None the two tests below that read it are False
         # whatever it is: feet in contact, and not a standing support)
         belly = self._plate_touches() if full or not in_contact or (margin >= 0.0 and in_contact >= 3) \
@@ -657,10 +671,9 @@ class MujocoBody:
 
     def _plate_touches(self) -> bool:
         d = self.d
-        n = d.ncon
-        if n == 0:
+        if d.ncon == 0:
             return False
-        return bool(self._is_belly[d.contact.geom[:n]].any())
+        return not self._belly_ids.isdisjoint(d.contact.geom.reshape(-1).tolist())
 
     # ---- for tests and tools ----
     def foot_sites(self, angles) -> np.ndarray:
@@ -701,15 +714,6 @@ def _index(ids) -> slice | np.ndarray:
     if ids == list(range(ids[0], ids[0] + len(ids))):
         return slice(ids[0], ids[0] + len(ids))
     return np.array(ids)
-
-
-def support_margin(points_xy: np.ndarray, p) -> float:
-    """``stability_margin(support_polygon(points_xy), p)`` for the few feet in contact: the hull
-    and distances on Python floats (for 3-6 points a quarter of the time of numpy's broadcasting,
-    the same values)."""
-    if len(points_xy) == 0:
-        return -math.inf
-    return float(points_margin(points_xy.tolist(), (float(p[0]), float(p[1]))))
 
 
 def _tilt_between(r0: np.ndarray, r1: np.ndarray) -> float:
