@@ -111,3 +111,20 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
     assert main(str(tmp_path / 'x'), gaits='crawl', progress=False) == 2
     assert main(str(tmp_path / 'x'), seeds=0, progress=False) == 2
     assert not (tmp_path / 'x').exists()
+
+
+def test_walking_on_past_falls_keeps_the_fall_rule_figures_and_counts_tip_overs(quick):
+    # --walk-on: the walks go on past their falls to their first tip-over; the fall rule's
+    # figures are those of the walk up to its first fall, the same as the quick course's
+    _, res = quick
+    on = C.run_course([C.terrain_by_name('step20')], [C.gait_by_name('tripod')], seeds=1,
+                      distance=0.8, workers=1, walk_on=True)
+    before = next(w for w in res['walks'] if w['terrain'] == 'step20' and w['gait'] == 'tripod')
+    after = on['walks'][0]
+    for key in ('cycles', 'x', 'falls', 'success', 'stalled', 'per_cycle', 'body_margin_p5', 'min_margin',
+                'slip', 'pattern', 'support_sequence'):
+        assert after[key] == pytest.approx(before[key]), key
+    assert after['falls'] == 1 and after['cycles_walked'] > after['cycles'] and after['fall_events'] >= 1
+    assert after['tipovers'] in (0, 1) and after['x_end'] > after['x']
+    row = on['table'][0]
+    assert row['tipovers'] == after['tipovers'] and row['mean_x_end'] == after['x_end']

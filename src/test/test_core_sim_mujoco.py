@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from tigerbug.kinematics import foot_positions
+from tigerbug.kinematics import foot_positions, inverse_kinematics
 from tigerbug.model import STANDING_ANGLES, TIGERBUG
 from tigerbug.sim import Body, make_body
 from tigerbug.sim.mujoco_body import (
@@ -177,6 +177,32 @@ def test_the_mujoco_ground_is_the_terrain_described(kind, params):
         expect = float(t.elevation(x, y))
         tol = 0.004 if kind in ('rubble', 'ramp') else 1e-6      # a height field is piecewise linear
         assert z == pytest.approx(expect, abs=tol), (kind, x, y)
+
+
+def test_a_fall_the_body_stands_up_from_is_no_tip_over_one_onto_its_belly_is():
+    """Two readings of a fall (module docstring): ``falls`` counts the centre of mass leaving the feet
+    in contact with a tilt past ``fall_angle``; ``tipovers`` only a fall that ends on the belly, upset
+    or not standing on the feet again within ``tipover_s``."""
+    home = foot_positions(STANDING_ANGLES)
+    rock = home.copy()
+    rock[[0, 1, 2, 5], 2] += 0.03                  # legs 4 and 5 alone: the COM is off their edge
+    body = standing()
+    for _ in range(2):                              # a moment on two feet: it rocks, then stands
+        s = body.step(inverse_kinematics(rock).angles, DT)
+    for _ in range(30):
+        s = body.step(STAND, DT)
+    assert s.falls >= 1 and s.tipovers == 0 and s.contacts.all()
+    rocked = s.falls
+    fold = STANDING_ANGLES.copy()
+    fold[[0, 1, 2, 5], 1] = 1.2                     # four femurs folded up: it goes down on its belly
+    for _ in range(30):
+        s = body.step(fold, DT)
+    assert s.belly_contact and s.falls > rocked and s.tipovers == 1
+    for _ in range(50):                             # and stands up again: one tip-over, counted once
+        s = body.step(STAND, DT)
+    assert s.contacts.all() and not s.belly_contact and s.tipovers == 1
+    again = make_body('mujoco', tipover_s=0.0)      # the episode's time limit is a parameter
+    assert again.params.tipover_s == 0.0
 
 
 def test_a_fast_tight_turn_on_its_feet_is_no_fall():

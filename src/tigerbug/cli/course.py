@@ -33,12 +33,12 @@ def _mm(x: Any, fmt: str = '.1f') -> str:
 
 
 def run(terrains: list[str], gaits: list[str], seeds: int, distance: float, workers: int,
-        command: str) -> dict:
+        command: str, walk_on: bool = False) -> dict:
     ts = [C.terrain_by_name(t) for t in terrains]
     gs = [C.gait_by_name(g) for g in gaits]
     load0 = _load()
     t0 = time.perf_counter()
-    res = C.run_course(ts, gs, seeds=seeds, distance=distance, workers=workers)
+    res = C.run_course(ts, gs, seeds=seeds, distance=distance, workers=workers, walk_on=walk_on)
     res.update(command=command, load_before=load0, load_after=_load(),
                total_wall_time=time.perf_counter() - t0)
     return res
@@ -69,7 +69,16 @@ def report_md(res: dict) -> list[str]:
           'Each walk rises from the resting pose, stands 0.5 s, then walks at the gait\'s speed (the gait '
           'controller\'s defaults at 20 Hz: `step_length` a cycle, capped at what the gait\'s swings keep up '
           'with) until it has crossed the distance, falls (the walk ends at its first fall: `falls` counts '
-          'walks that fell) or has walked twice the cycles the crossing needs (a stall). '
+          'walks that fell) or has walked twice the cycles the crossing needs (a stall). A **fall** '
+          "(`tigerbug.sim.mujoco_body`): the centre of mass outside the feet in contact with a tilt of more "
+          "than `fall_angle` (3 deg) off the last supported attitude. "
+          + ('With `--walk-on` the walks go on past their falls and end at their first **tip-over** (a fall '
+             'after which the body plate touches the ground, the body tilts past 60 deg, or it does not '
+             'stand on its feet again within `tipover_s`, 1 s): success, falls, stalls, reached and the '
+             'columns after them are those of the walk up to its first fall, as if it had ended there (the '
+             'same figures as without `--walk-on`); the last three columns are the tip-over rule: walks '
+             'that tipped over, walks that crossed without tipping over, how far the walks got (mean). '
+             if res.get('walk_on') else '') +
           'Success: crossed without a fall. Reached: how far ahead the walks ended (mean). Per cycle: distance / cycles walked. Margin: the least static '
           'stability margin (4.2.2) of the commanded stance feet; measured: the 5th percentile over the '
           "walk of the margin of the body's centre of mass over the feet really in contact (the worst walk). "
@@ -78,16 +87,21 @@ def report_md(res: dict) -> list[str]:
           'times (the walk ended first, or the legs did not settle). Every walk is levelled from the body\'s '
           'measured attitude as posture_controller levels it in the node graph (`run_walk(level=True)`).', '']
     rows = []
+    walk_on = bool(res.get('walk_on'))
     for r in res['table']:
         if not r['run']:
-            rows.append([labels[r['terrain']], glabels[r['gait']], '-', r['note'], *[''] * 8])
+            rows.append([labels[r['terrain']], glabels[r['gait']], '-', r['note'], *[''] * (11 if walk_on else 8)])
             continue
         rows.append([labels[r['terrain']], glabels[r['gait']], r['walks'], f"{r['success'] * 100:.0f} %",
                      r['falls'], r['stalls'], f"{r['mean_x']:.2f} m", _mm(r['per_cycle'], '.2f'),
                      f"{_mm(r['min_margin'])} mm", f"{_mm(r['body_margin_p5'])} mm", _mm(r['slip_per_m'], '.0f'),
-                     ', '.join(f'{k} {v}' for k, v in r['patterns'].items())])
+                     ', '.join(f'{k} {v}' for k, v in r['patterns'].items()),
+                     *([r['tipovers'], f"{r['success_tipover'] * 100:.0f} %", f"{r['mean_x_end']:.2f} m"]
+                       if walk_on else [])])
     md += md_table(['terrain', 'gait', 'walks', 'success', 'falls', 'stalls', 'reached', 'mm / cycle',
-                    'margin, commanded', 'margin p5, measured', 'slip mm/m', 'pattern'], rows)
+                    'margin, commanded', 'margin p5, measured', 'slip mm/m', 'pattern',
+                    *(['tip-overs', 'success, tip-over rule', 'reached, tip-over rule'] if walk_on else [])],
+                   rows)
     md += [''] + convergence_md(res, labels)
     pngs = [t['name'] for t in res['terrains']
             if any(w['gait'] == 'free' and w['terrain'] == t['name'] for w in res['walks'])]
@@ -184,7 +198,7 @@ def _names(text: str | None, known: tuple[str, ...], what: str) -> list[str]:
 
 def main(output: str | None = None, workers: int | None = None, seeds: int = C.SEEDS,
          distance: float = C.DISTANCE, terrains: str | None = None, gaits: str | None = None,
-         quick: bool = False, progress: bool = True) -> int:
+         quick: bool = False, progress: bool = True, walk_on: bool = False) -> int:
     all_t = tuple(t.name for t in C.TERRAINS)
     all_g = tuple(g.name for g in C.GAITS)
     try:
@@ -207,7 +221,7 @@ def main(output: str | None = None, workers: int | None = None, seeds: int = C.S
     if progress:
         print(f'tigerbug course: {len(ts)} terrains x {len(gs)} gaits, {seeds} seed(s) where random, '
               f'{distance:g} m, {workers} workers (load average {_load()})', flush=True)
-    res = run(ts, gs, seeds, distance, workers, command)
+    res = run(ts, gs, seeds, distance, workers, command, walk_on)
     files = write(res, out)
     if progress:
         for r in res['table']:

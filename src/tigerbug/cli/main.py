@@ -9,7 +9,7 @@
     tigerbug report BAG [-o DIR]
     tigerbug demo [--short] [-o DIR]
     tigerbug experiment table3|table4|walks|priority|all [-o DIR] [--physics kinematic,mujoco]
-    tigerbug course [-o DIR] [--workers N] [--seeds 10] [--distance 2.0] [--terrains LIST] [--gaits LIST] [--quick]
+    tigerbug course [-o DIR] [--workers N] [--seeds 10] [--distance 2.0] [--terrains LIST] [--gaits LIST] [--quick] [--walk-on]
     tigerbug tune [-o DIR | --resume DIR] [--gait free|fixed] [--optimizer pso] [--scheduler tcp://HOST:8786] ...
 
 Thin: argument parsing only; the work is in tigerbug.cli.supervisor, .record, .report and .demo.
@@ -123,6 +123,8 @@ def _parser() -> argparse.ArgumentParser:
     crs.add_argument('--gaits', metavar='LIST', help='comma-separated: tripod, wave, free, free+contact, free+contact-nofollow '
                                                      '(default: all)')
     crs.add_argument('--quick', action='store_true', help='flat and step20, tripod and free, one seed, 0.8 m (seconds)')
+    crs.add_argument('--walk-on', action='store_true',
+                     help='walk on past falls to the first tip-over, and report both fall rules')
     crs.add_argument('--quiet', action='store_true', help='no progress lines')
 
     cal = sub.add_parser('calibrate', help='calibrate the servos on the real SSC-32, one at a time (interactive)',
@@ -251,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == 'course':
         from .course import main as course_main
         return course_main(args.output, args.workers, args.seeds, args.distance, args.terrains, args.gaits,
-                           args.quick, progress=not args.quiet)
+                           args.quick, progress=not args.quiet, walk_on=args.walk_on)
     if args.command == 'demo':
         from .demo import main as demo_main
         return demo_main(output=args.output, short=args.short, gait=args.gait, progress=not args.quiet)

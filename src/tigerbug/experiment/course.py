@@ -14,12 +14,21 @@ the node graph (``level=True``; every gait): up from the resting pose, then stra
 gait's speed -- ``step_length`` a cycle, capped at what the gait's swings keep up with
 (``Gait.max_travel_per_cycle``, as the gait controller caps it) -- until the body has crossed
 ``distance`` (2 m), or it falls (the walk ends there), or ``stall_factor`` times the cycles the
-crossing needs at that speed have gone by (a stall). Per terrain x gait:
+crossing needs at that speed have gone by (a stall). With ``walk_on`` a walk goes on past its falls
+and ends at its first tip-over instead, and both fall rules are counted on the same walks
+(``tigerbug.sim.mujoco_body``): a fall (margin < 0 over the feet in contact and a tilt of more than
+``fall_angle``, 3 deg, off the last supported attitude) and a tip-over (a fall after which the body
+touches the ground with its plate, tilts past 60 deg or does not stand on its feet again within
+``tipover_s``, 1 s). The columns of the fall rule are those of the walk up to its first fall
+(everything measured over it as if the walk had ended there: the same figures either way);
+per terrain x gait:
 
   success       share of the walks that crossed ``distance`` without a fall
   falls         walks that fell (each ends at its first fall)
   stalls        walks that neither crossed nor fell
   reached       how far ahead (+x) the walks ended, mean (m)
+  tip-overs     (``walk_on``) walks that tipped over; success and reached under the tip-over
+                rule: the walks that crossed without a tip-over, where the walks ended
   per cycle     mean distance per algorithm cycle (m), over the cycles walked
   min margin    least static stability margin (4.2.2) of the commanded stance feet (m), and
                 the measured one: the 5th percentile over the walk's cycles of the margin of the
@@ -47,11 +56,12 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..controller import ControllerConfig
+from ..convergence import settled_pattern
 from ..gait import make_gait
 from ..gait.base import STANCE, BodyStep, GaitParams
 from ..model import LEG_COUNT, TIGERBUG
 from ..workspace import STANDING_HEIGHT, home_feet
-from .runner import DEFAULT_RATE_HZ, WalkResult, run_walks
+from .runner import DEFAULT_RATE_HZ, WalkResult, run_walks, support_sequence_of
 
 #: m: the course's length (issue 12: "2 m crossed without a fall")
 DISTANCE = 2.0
@@ -146,7 +156,8 @@ def gait_speed(gait: str, params: GaitParams) -> float:
 
 def course_walks(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[CourseGait] = GAITS,
                  seeds: int = SEEDS, distance: float = DISTANCE, params: GaitParams | None = None,
-                 stall_factor: float = STALL_FACTOR, rate_hz: float = DEFAULT_RATE_HZ) -> list[dict]:
+                 stall_factor: float = STALL_FACTOR, rate_hz: float = DEFAULT_RATE_HZ,
+                 walk_on: bool = False) -> list[dict]:
     """The ``run_walk`` keywords of every walk of the course (with its 'terrain', 'course_gait'
     and 'seed' under '_course'), the slowest first (so the worker processes end together)."""
     if seeds < 1:
@@ -165,7 +176,8 @@ def course_walks(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[C
                 walks.append(dict(
                     gait=g.gait, params=params, command=BodyStep(speed, 0.0, 0.0), cycles=cycles,
                     physics='mujoco', terrain=t.kind, seed=seed, body_options=t.body_options(distance),
-                    rate_hz=rate_hz, hold_time=HOLD_TIME, stop_distance=distance, stop_on_fall=True, traces=True,
+                    rate_hz=rate_hz, hold_time=HOLD_TIME, stop_distance=distance, stop_on_fall=not walk_on,
+                    stop_on_tipover=walk_on, traces=True,
                     contacts=g.contacts, follow_ground=g.follow_ground, level=g.level,
                     _course=dict(terrain=t.name, gait=g.name, seed=seed, speed=speed)))
     walks.sort(key=lambda w: -int(w['cycles']))
@@ -173,21 +185,37 @@ def course_walks(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[C
 
 
 def walk_record(w: WalkResult, meta: dict, distance: float) -> dict:
-    """What the course keeps of one walk."""
+    """What the course keeps of one walk: under the fall rule the walk up to its first fall (as if
+    it had ended there), and under the tip-over rule the walk as walked."""
     tr = w.traces
-    body_margin = tr.get('body_margin', np.array([]))
-    finite = body_margin[np.isfinite(body_margin)] if len(body_margin) else body_margin
-    x = float(tr['pose'][-1, 0]) if w.cycles else 0.0
+    fell = np.flatnonzero(tr['falls'] > 0) if w.cycles else np.array([], dtype=int)
+    n = int(fell[0]) + 1 if len(fell) else w.cycles           # the cycles up to the first fall
+    body_margin = tr['body_margin'][:n]
+    finite = body_margin[np.isfinite(body_margin)]
+    pose = tr['pose'][:n]
+    x = float(pose[-1, 0]) if n else 0.0
+    dist = math.hypot(float(pose[-1, 0]), float(pose[-1, 1])) if n else 0.0
+    slip = float(tr['slip'][n - 1]) if n else 0.0
+    pat = settled_pattern(tr['modes'][:n], repeats=4) if n else None
+    falls = int(len(fell) > 0)
     crossed = x >= distance
+    x_end = float(tr['pose'][-1, 0]) if w.cycles else 0.0
+    crossed_end = x_end >= distance
     return dict(
         terrain=meta['terrain'], gait=meta['gait'], seed=meta['seed'], speed=meta['speed'],
-        cycles=w.cycles, x=x, distance=w.distance, crossed=bool(crossed), falls=w.falls,
-        success=bool(crossed and w.falls == 0), stalled=bool(not crossed and w.falls == 0),
-        per_cycle=w.distance / w.cycles if w.cycles else 0.0,
+        cycles=n, x=x, distance=dist, crossed=bool(crossed), falls=falls,
+        success=bool(crossed and falls == 0), stalled=bool(not crossed and falls == 0),
+        per_cycle=dist / n if n else 0.0,
         body_margin_p5=float(np.percentile(finite, 5)) if len(finite) else math.nan,
-        min_margin=w.min_margin, slip=w.slip, slip_per_m=w.slip / w.distance if w.distance > 0.01 else math.nan,
-        pattern=w.pattern or 'none', period_cycles=w.period_cycles, onset=w.onset,
-        support_sequence=list(w.support_sequence), modes=tr['modes'].astype(int).tolist(),
+        min_margin=float(np.min(tr['margin'][:n])) if n else math.nan, slip=slip,
+        slip_per_m=slip / dist if dist > 0.01 else math.nan,
+        pattern=pat.name if pat else 'none', period_cycles=int(pat.cycles) if pat else 0,
+        onset=pat.onset if pat else None, support_sequence=list(support_sequence_of(tr['modes'][:n])),
+        modes=tr['modes'][:n].astype(int).tolist(),
+        # the tip-over rule: the walk as walked (on past its falls)
+        cycles_walked=w.cycles, x_end=x_end, fall_events=w.falls, tipovers=int(w.tipovers > 0),
+        success_tipover=bool(crossed_end and w.tipovers == 0),
+        stalled_tipover=bool(not crossed_end and w.tipovers == 0),
         wall_time=w.wall_time)
 
 
@@ -209,6 +237,11 @@ def summarise(records: list[dict], terrains: Sequence[CourseTerrain], gaits: Seq
                 terrain=t.name, gait=g.name, run=True, walks=len(rs),
                 success=sum(r['success'] for r in rs) / len(rs),
                 falls=sum(1 for r in rs if r['falls']), stalls=sum(r['stalled'] for r in rs),
+                tipovers=sum(r['tipovers'] for r in rs),
+                success_tipover=sum(r['success_tipover'] for r in rs) / len(rs),
+                stalls_tipover=sum(r['stalled_tipover'] for r in rs),
+                mean_x_end=sum(r['x_end'] for r in rs) / len(rs),
+                fall_events=sum(r['fall_events'] for r in rs),
                 per_cycle=sum(r['distance'] for r in rs) / cyc if cyc else 0.0,
                 mean_distance=sum(r['distance'] for r in rs) / len(rs),
                 mean_x=sum(r['x'] for r in rs) / len(rs),
@@ -241,10 +274,12 @@ def convergence(records: list[dict], terrains: Sequence[CourseTerrain], gait: st
 
 def run_course(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[CourseGait] = GAITS,
                seeds: int = SEEDS, distance: float = DISTANCE, workers: int | None = None,
-               params: GaitParams | None = None, stall_factor: float = STALL_FACTOR) -> dict[str, Any]:
-    """Walk the course (``workers`` processes; None: every core) and measure it."""
+               params: GaitParams | None = None, stall_factor: float = STALL_FACTOR,
+               walk_on: bool = False) -> dict[str, Any]:
+    """Walk the course (``workers`` processes; None: every core) and measure it; ``walk_on``: the
+    walks go on past their falls to their first tip-over (the tip-over rule's columns)."""
     workers = workers if workers is not None else (os.cpu_count() or 1)
-    walks = course_walks(terrains, gaits, seeds, distance, params, stall_factor)
+    walks = course_walks(terrains, gaits, seeds, distance, params, stall_factor, walk_on=walk_on)
     metas = [w.pop('_course') for w in walks]
     t0 = time.perf_counter()
     cpu0 = _cpu()
@@ -255,7 +290,7 @@ def run_course(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[Cou
     records.sort(key=lambda r: ([t.name for t in terrains].index(r['terrain']),
                                 [g.name for g in gaits].index(r['gait']), r['seed']))
     return dict(
-        distance=distance, seeds=seeds, stall_factor=stall_factor, workers=workers,
+        distance=distance, seeds=seeds, stall_factor=stall_factor, workers=workers, walk_on=walk_on,
         params={k: v for k, v in (params or default_params()).__dict__.items() if k != 'free_rules'},
         terrains=[dict(name=t.name, label=t.label, kind=t.kind, params=t.params, random=t.random)
                   for t in terrains],

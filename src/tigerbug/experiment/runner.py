@@ -86,6 +86,8 @@ class WalkResult:
     distance: float                 # m: straight line walked in the ground plane
     fed: float                      # m: what the gait moved the body (sum of body_moved), ideal
     falls: int                      # fall events of the body during the walk
+    tipovers: int                   # ... of them tip-overs (the MuJoCo body's stricter reading,
+    #                                 ``SimState.tipovers``; a body without it: = falls)
     min_margin: float               # m: least static stability margin (4.2.2) of the commanded feet
     slip: float                     # m: the stance feet's slide on the ground, all legs (body model)
     dragged: int                    # leg-cycles a blocked stance leg was held while the body moved
@@ -102,7 +104,8 @@ class WalkResult:
     #: per-cycle traces (when ``traces=True``): modes (n, 6), restrictedness (n, 6), pose (n, 6:
     #: x, y, z, roll, pitch, yaw in the start frame), margin (n,), moved (n, 3: the BodyStep made),
     #: contacts (n, 6), slip (n,), angles (n, 6, 3), body_margin (n,: the body's static stability
-    #: margin over the feet really in contact, m; NaN on no body)
+    #: margin over the feet really in contact, m; NaN on no body), falls (n,: the walk's fall
+    #: events so far), tipovers (n,: its tip-overs so far)
 
     def efficiency(self, step_length: float) -> float:
         """distance / (cycles x step_length): the share of the nominal travel made (5.3.2)."""
@@ -156,7 +159,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
              rate_hz: float = DEFAULT_RATE_HZ, stand_time: float = 1.0, hold_time: float = 2.0,
              ik: str = 'closed', rehome_every: int = 0, repeats: int = 4,
              body_options: dict | None = None, traces: bool = True,
-             stop_distance: float | None = None, stop_on_fall: bool = False,
+             stop_distance: float | None = None, stop_on_fall: bool = False, stop_on_tipover: bool = False,
              follow_ground: bool = False, contacts: bool = False, follow_attitude: bool = False,
              level: bool = False, contact_delay: int = 0) -> WalkResult:
     """One walk (see the module docstring).
@@ -179,6 +182,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     stop_distance   end the walk (before ``cycles``) the cycle the body is this far (m) ahead of
                     where it stood, along the start frame's +x (a course's finish line)
     stop_on_fall    end the walk at its first fall (``falls`` is then 0 or 1)
+    stop_on_tipover end the walk at its first tip-over (``SimState.tipovers``: a fall the body did
+                    not stand up from; a body without that rule: its first fall)
     follow_ground   the body follows the plane of the stance feet (``posture`` on top), as the gait
                     controller's ``follow_ground`` (``tigerbug.posture.GroundFollower``, at its
                     default posture speeds); a no-op while the stance feet are at the nominal ground.
@@ -254,6 +259,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     r0 = np.array(state.rotation, dtype=float)
     yaw0 = _planar(r0)
     falls0 = int(state.falls)
+    tipovers0 = _tipovers(state)
     slip0 = float(np.sum(state.slip_total))
 
     # 2. the walk
@@ -266,6 +272,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     contacts_t = np.empty((n, LEG_COUNT), dtype=bool)
     slip_t = np.empty(n)
     body_margin_t = np.empty(n)
+    falls_t = np.empty(n, dtype=np.int64)
+    tipovers_t = np.empty(n, dtype=np.int64)
     angles_t = np.empty((n, LEG_COUNT, 3)) if traces else None
     fed = 0.0
     dragged = 0
@@ -328,14 +336,16 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         contacts_t[i] = state.contacts
         slip_t[i] = float(state.slip_total.sum()) - slip0
         body_margin_t[i] = state.margin
+        falls_t[i] = int(state.falls) - falls0
+        tipovers_t[i] = _tipovers(state) - tipovers0
         if angles_t is not None:
             angles_t[i] = q
-        if (stop_on_fall and int(state.falls) > falls0) or \
+        if (stop_on_fall and falls_t[i]) or (stop_on_tipover and tipovers_t[i]) or \
                 (stop_distance is not None and rel[0] >= stop_distance):
             n = i + 1                           # the walk ends here: keep the cycles walked
             modes_t, r_t, pose_t, margin_t = modes_t[:n], r_t[:n], pose_t[:n], margin_t[:n]
             moved_t, contacts_t, slip_t = moved_t[:n], contacts_t[:n], slip_t[:n]
-            body_margin_t = body_margin_t[:n]
+            body_margin_t, falls_t, tipovers_t = body_margin_t[:n], falls_t[:n], tipovers_t[:n]
             angles_t = angles_t[:n] if angles_t is not None else None
             break
 
@@ -353,7 +363,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         step_rec = half.detected_at if half is not None and half.name == 'tripod' else None
     result = WalkResult(
         gait=gait, cycles=n, displacement=disp, distance=math.hypot(disp[0], disp[1]), fed=fed,
-        falls=int(state.falls) - falls0, min_margin=float(np.min(margin_t)) if n else math.nan,
+        falls=int(state.falls) - falls0, tipovers=_tipovers(state) - tipovers0, min_margin=float(np.min(margin_t)) if n else math.nan,
         slip=float(slip_t[-1]) if n else 0.0, dragged=dragged,
         support_sequence=tuple(seq), support_starts=tuple(begins),
         pattern=pat.name if pat else '', pattern_unit=tuple(pat.unit) if pat else (),
@@ -364,7 +374,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         assert angles_t is not None                  # allocated when traces are kept
         result.traces = dict(modes=modes_t, restrictedness=r_t, pose=pose_t, margin=margin_t,
                              moved=moved_t, contacts=contacts_t, slip=slip_t, angles=angles_t,
-                             body_margin=body_margin_t)
+                             body_margin=body_margin_t, falls=falls_t, tipovers=tipovers_t)
     return result
 
 
@@ -499,6 +509,11 @@ def _known_ik(g: Any, feet_body: np.ndarray) -> IKResult | None:
     return known.ik
 
 
+def _tipovers(state) -> int:
+    """The body's tip-overs so far (``SimState.tipovers``); its falls where it has no such rule."""
+    return int(state.falls if state.tipovers is None else state.tipovers)
+
+
 def _steps(command, rate_hz: float) -> list[BodyStep]:
     if isinstance(command, BodyStep):
         steps = [command]
@@ -512,6 +527,11 @@ def _steps(command, rate_hz: float) -> list[BodyStep]:
         if not s.is_finite():
             raise ValueError(f'command {s} is not finite')
     return steps
+
+
+def support_sequence_of(modes: np.ndarray) -> list[int]:
+    """The support sequence (5.4.1: masks of the legs in the air) of per-cycle ``modes`` (n, 6)."""
+    return _sequence(modes)[0]
 
 
 def _sequence(modes: np.ndarray) -> tuple[list[int], list[int]]:
@@ -534,4 +554,5 @@ def is_clean_tripod(modes: Sequence[int]) -> bool:
 
 
 __all__ = ['DEFAULT_RATE_HZ', 'IK_METHODS', 'PHYSICS', 'START_READINGS', 'THESIS_RATE_HZ', 'Velocity',
-           'WalkResult', 'is_clean_tripod', 'make_body', 'run_walk', 'run_walks', 'start_state']
+           'WalkResult', 'is_clean_tripod', 'make_body', 'run_walk', 'run_walks', 'start_state',
+           'support_sequence_of']

@@ -153,6 +153,9 @@ class SimState:
     #: (3,) m/s^2 in base_link: the specific force an accelerometer at the body reads (noise-free).
     #: Kinematic body: quasi-static R^T (0, 0, g).
     specific_force: np.ndarray | None = field(repr=False, default=None)
+    #: tip-overs since reset (MuJoCo body: ``tigerbug.sim.mujoco_body``'s stricter reading of a
+    #: fall, counted beside ``falls``); None: the body has one fall rule only (kinematic: it tips)
+    tipovers: int | None = None
 
     @property
     def rpy(self) -> tuple[float, float, float]:

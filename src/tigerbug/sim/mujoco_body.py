@@ -34,7 +34,15 @@ outside the support polygon of the feet in contact (margin < 0) and the body has
 ``fall_angle`` away from its attitude the last time it stood (it tipped over: the angle between the
 two up axes, so a turn about the vertical -- a body yawing while a slipping foot flickers out of
 contact in a tight turn -- is no fall), or it is tilted
-more than 60 deg (it lies on its side or back). Rising from the belly is not a fall. A body whose servos are all relaxed
+more than 60 deg (it lies on its side or back). Rising from the belly is not a fall.
+
+Tip-overs: a stricter reading of a fall, counted beside it (``tipovers``; ``falls`` is unchanged). A
+fall as above begins an episode that ends when the body has stood on its feet again (three or more
+in contact, the centre of mass over them, the belly off the ground) for STOOD_S; it is a tip-over if
+meanwhile the body plate touches the ground, the body tilts more than 60 deg, or it has lasted
+``tipover_s`` without the body standing again. On rubble most falls of the free gait with contact
+were the body rocking 2-10 deg onto the next foot and standing again within 1-9 cycles (the
+course's walks run on past them: docs/free_gait.md). A body whose servos are all relaxed
 sinks onto its belly: that is ``powered_down``, never a fall.
 
 Determinism: no randomness inside (the IMU noise is ``tigerbug.sim.imu``'s, seeded); the same
@@ -129,6 +137,7 @@ class MujocoParams:
     # -- simulation --
     timestep: float = 0.002             # s, physics step (assumption; 2 ms is stable for these gains)
     fall_angle: float = 0.05            # rad, tilt off the last supported attitude that is a fall (assumption)
+    tipover_s: float = 1.0              # s, a fall not supported again on the feet within this is a tip-over (assumption; see the module docstring)
     cone: str = 'pyramidal'             # MuJoCo's friction cone: pyramidal (on a height field 1.6x the speed of elliptic, same walks within 2 %) or elliptic; assumption
     impratio: float = 10.0              # MuJoCo's friction-to-normal impedance ratio: the soft contacts' creep under shear (standing on 10 deg for 5 s: 25 mm at 1; at 10: 3 mm pyramidal, 1 mm elliptic); assumption
     noslip_iterations: int = 0          # MuJoCo's no-slip post-solver passes (3 stop the creep entirely, at +45 % CPU); assumption
@@ -421,6 +430,7 @@ class MujocoBody:
         self._threshold = self.params.contact_threshold
         self._slip_tolerance = self.params.slip_tolerance
         self._fall_angle = self.params.fall_angle
+        self._tipover_s = self.params.tipover_s
         self._tilt = self._terrain.rotation
         self._normal = self._tilt[:, 2].copy()
         self._normal_row = self._normal[None, :]
@@ -460,6 +470,10 @@ class MujocoBody:
         self.time = 0.0
         self.falls = 0
         self._falling = False
+        self.tipovers = 0
+        self._episode_since = math.inf          # a fall episode began (inf: none)
+        self._tipped_over = False               # the episode has been counted as a tip-over
+        self._stands_since = math.inf           # in an episode: stands on its feet since
         self.slip_total = np.zeros(LEG_COUNT)
         self._stable_R = self._rotation()
         self._stood = False
@@ -598,7 +612,7 @@ class MujocoBody:
             forces=np.array([f if c else 0.0 for f, c in zip(forces.tolist(), contact_l)]),
             joint_angles=qpos.take(self._qadr), commanded=self._commanded,
             joint_velocities=qvel.take(self._dadr), joint_torques=self._actuator_force.copy(),
-            specific_force=sensordata[self._acc].copy())
+            specific_force=sensordata[self._acc].copy(), tipovers=self.tipovers)
         return self.state
 
     def _watch(self, full: bool = True) -> tuple:
@@ -632,7 +646,8 @@ class MujocoBody:
         in_contact = sum(contact_l)
         # (not full: where ``belly`` is left None the two tests below that read it are False
         # whatever it is: feet in contact, and not a standing support)
-        belly = self._plate_touches() if full or not in_contact or (margin >= 0.0 and in_contact >= 3) \
+        episode = self._episode_since < math.inf
+        belly = self._plate_touches() if full or episode or not in_contact or (margin >= 0.0 and in_contact >= 3) \
             else None
         if not self._any_powered or (belly and not in_contact):
             self._stood = False                      # lying or powered down: nothing to fall from
@@ -650,10 +665,31 @@ class MujocoBody:
             fell = (tipped and margin < 0.0) or upset
         if fell and not self._falling:
             self.falls += 1
+        self._watch_tipover(fell, bool(belly), margin >= 0.0 and in_contact >= 3 and not belly, rot)
         if not fell and self._falling and margin >= 0.0:
             self._stable_R = rot
         self._falling = fell
         return fell, slide, contact, belly, margin, forces, feet, rot
+
+    def _watch_tipover(self, fell: bool, belly: bool, standing: bool, rot: np.ndarray) -> None:
+        """The tip-over rule (module docstring): a fall episode in which the belly touches, the
+        body is upset or that has not ended (stood STOOD_S) within ``tipover_s`` counts once in
+        ``tipovers``."""
+        if fell and self._episode_since == math.inf:
+            self._episode_since = self.time
+        if self._episode_since == math.inf:
+            return
+        if not standing:
+            self._stands_since = math.inf
+        elif self._stands_since == math.inf:
+            self._stands_since = self.time
+        if not self._any_powered or self.time - self._stands_since >= STOOD_S:
+            self._episode_since = math.inf          # it stands on its feet again (or lies powered down)
+            self._tipped_over = False
+        elif not self._tipped_over and (belly or rot[2, 2] < 0.5
+                                        or self.time - self._episode_since > self._tipover_s):
+            self.tipovers += 1
+            self._tipped_over = True
 
     def _make_state(self, slide, fell, margin) -> SimState:
         d = self.d
@@ -666,7 +702,8 @@ class MujocoBody:
             np.asarray(self._powered.reshape(LEG_COUNT, 3).all(axis=1)), self._feet_world(),
             forces=np.where(contact, forces, 0.0), joint_angles=d.qpos[self._qadr],
             commanded=self._commanded.copy(), joint_velocities=d.qvel[self._dadr],
-            joint_torques=d.actuator_force.copy(), specific_force=d.sensordata[self._acc].copy())
+            joint_torques=d.actuator_force.copy(), specific_force=d.sensordata[self._acc].copy(),
+            tipovers=self.tipovers)
         return self.state
 
     def _plate_touches(self) -> bool:
@@ -689,7 +726,8 @@ class MujocoBody:
 
 
 #: MujocoBody's attributes besides MjData that a snapshot keeps
-_BOOKKEEPING = ('_powered', '_carry', 'time', 'falls', '_falling', 'slip_total', '_stable_R', '_stood',
+_BOOKKEEPING = ('_powered', '_carry', 'time', 'falls', '_falling', 'tipovers', '_episode_since', '_tipped_over',
+                '_stands_since', 'slip_total', '_stable_R', '_stood',
                 '_support_since', '_last_contact', '_last_feet', '_commanded', 'state')
 
 
