@@ -240,6 +240,9 @@ def _terrain_xml(t: Terrain, friction: float) -> tuple[str, str, np.ndarray | No
     cx = (t.x_min + t.x_max) / 2
     asset = (f'<hfield name="terrain" nrow="{nrow}" ncol="{ncol}" '
              f'size="{_n((t.x_max - t.x_min) / 2)} {_n(half_y)} {_n(span)} {_n(lo + FLOOR_DEPTH + 0.01)}"/>\n')
+    # the catch floor under a height field meets what the height field meets (feet and belly
+    # points; the leg links pass through both): 13 capsule/cylinder-plane tests per step fewer
+    floor = floor.replace(g, g_hfield)
     body = head + (f'<geom name="ground" type="hfield" hfield="terrain" pos="{_n(cx)} 0 {_n(lo)}" {g_hfield}/>\n'
                    + floor + '</body>\n')
     return asset, body, data
