@@ -19,9 +19,11 @@ at 50 Hz with a 2 ms physics step, one core). The load average is printed with t
 
 ``--against REV``: on a shared machine absolute rates say little, so the cases (the three MuJoCo
 ones and the kinematic body on flat ground) of revision REV (``git archive``) and of this tree run
-alternately, ``--rounds`` child processes each, on the same precomputed command: both see the same
-load. Printed: the medians, the ratio, and for a revision with known quiet-machine figures
-(``QUIET``) the ratio applied to them.
+alternately (each first in every other round: the one run first was slower on a loaded machine),
+``--rounds`` child processes each, on the same precomputed command: both see the same load.
+Printed: the medians, the ratio, the best run of each and their ratio (the least disturbed by the
+load), and for a revision with known quiet-machine figures (``QUIET``) the medians' ratio applied
+to them.
 """
 import argparse
 import math
@@ -115,8 +117,9 @@ def against(rev: str, rounds: int) -> None:
     np.save(tmp / 'angles.npy', np.array(tripod_angles()))
     rates: dict[str, list[list[float]]] = {'old': [[] for _ in CASES], 'new': [[] for _ in CASES]}
     l0 = os.getloadavg()[0]
-    for _ in range(rounds):
-        for which, tree in (('old', tmp / 'src'), ('new', root / 'src')):
+    trees = [('old', tmp / 'src'), ('new', root / 'src')]
+    for r in range(rounds):
+        for which, tree in (trees if r % 2 == 0 else trees[::-1]):      # either first in turn
             env = {**os.environ, 'PYTHONPATH': str(tree)}
             res = subprocess.run([sys.executable, '-c', _CHILD, str(tmp / 'angles.npy'), repr(CASES)],
                                  env=env, capture_output=True, text=True, check=True)
@@ -127,8 +130,10 @@ def against(rev: str, rounds: int) -> None:
     known = next((v for k, v in QUIET.items() if rev.startswith(k) or k.startswith(rev)), None)
     for k, (physics, terrain, _) in enumerate(CASES):
         mo, mn = statistics.median(rates['old'][k]), statistics.median(rates['new'][k])
+        bo, bn = max(rates['old'][k]), max(rates['new'][k])
         case = f'{physics} {terrain}'
-        line = f'  {case:15s} {rev}: {mo:6.0f}   now: {mn:6.0f}   ratio {mn / mo:.2f}'
+        line = (f'  {case:15s} {rev}: {mo:6.0f}   now: {mn:6.0f}   ratio {mn / mo:.2f}   '
+                f'(best of each: {bo:6.0f} -> {bn:6.0f}, {bn / bo:.2f})')
         if known is not None:
             quiet = known[case] * mn / mo
             line += (f'  -> on the quiet machine about {quiet:,.0f} cycles/s ({quiet / RATE:.0f}x real time; '
