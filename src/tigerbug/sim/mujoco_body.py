@@ -437,6 +437,7 @@ class MujocoBody:
         self._tilt = self._terrain.rotation
         self._normal = self._tilt[:, 2].copy()
         self._normal_row = self._normal[None, :]
+        self._level = bool(np.array_equal(self._normal, (0.0, 0.0, 1.0)))      # an untilted terrain
         self._belly_ids = frozenset(int(g) for g in self._belly_geoms)
         self._powered = np.zeros(3 * LEG_COUNT, dtype=bool)
         self._set_power(np.zeros(3 * LEG_COUNT, dtype=bool))
@@ -631,7 +632,10 @@ class MujocoBody:
         # distances on numpy as ever; the selection and the sums on the lists of six, where
         # numpy's per-call cost is most of the time)
         moved = feet - self._last_feet
-        moved -= (moved @ self._normal)[:, None] * self._normal_row     # np.outer's arithmetic
+        if self._level:
+            moved[:, 2] = 0.0           # the normal is z: what the projection below gives, bit for bit
+        else:
+            moved -= (moved @ self._normal)[:, None] * self._normal_row     # np.outer's arithmetic
         dist = np.sqrt(np.einsum('ij,ij->i', moved, moved)).tolist()
         tol = self._slip_tolerance
         slide_l = [x if c and c0 and x > tol else 0.0
