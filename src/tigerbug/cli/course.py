@@ -72,9 +72,10 @@ def report_md(res: dict) -> list[str]:
           'walks that fell) or has walked twice the cycles the crossing needs (a stall). A **fall** '
           "(`tigerbug.sim.mujoco_body`): the centre of mass outside the feet in contact with a tilt of more "
           "than `fall_angle` (3 deg) off the last supported attitude. "
-          + ('With `--walk-on` the walks go on past their falls and end at their first **tip-over** (a fall '
-             'after which the body plate touches the ground, the body tilts past 60 deg, or it does not '
-             'stand on its feet again within `tipover_s`, 1 s): success, falls, stalls, reached and the '
+          + ('With `--walk-on` the walks go on past their falls to their first **tip-over** (the body, '
+             'having stood, comes down on its plate -- after a fall or striking the ground as it walks --, '
+             'tilts past 60 deg, or after a fall does not stand on three or more feet again within '
+             '`tipover_s`, 1 s; a walk ends once it has had both): success, falls, stalls, reached and the '
              'columns after them are those of the walk up to its first fall, as if it had ended there (the '
              'same figures as without `--walk-on`); the last three columns are the tip-over rule: walks '
              'that tipped over, walks that crossed without tipping over, how far the walks got (mean). '

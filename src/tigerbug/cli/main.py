@@ -124,7 +124,8 @@ def _parser() -> argparse.ArgumentParser:
                                                      '(default: all)')
     crs.add_argument('--quick', action='store_true', help='flat and step20, tripod and free, one seed, 0.8 m (seconds)')
     crs.add_argument('--walk-on', action='store_true',
-                     help='walk on past falls to the first tip-over, and report both fall rules')
+                     help='walk on past falls to the first tip-over (body down on its plate, upset, not standing again), '
+                          'and report both fall rules')
     crs.add_argument('--quiet', action='store_true', help='no progress lines')
 
     cal = sub.add_parser('calibrate', help='calibrate the servos on the real SSC-32, one at a time (interactive)',

@@ -15,11 +15,11 @@ gait's speed -- ``step_length`` a cycle, capped at what the gait's swings keep u
 (``Gait.max_travel_per_cycle``, as the gait controller caps it) -- until the body has crossed
 ``distance`` (2 m), or it falls (the walk ends there), or ``stall_factor`` times the cycles the
 crossing needs at that speed have gone by (a stall). With ``walk_on`` a walk goes on past its falls
-and ends at its first tip-over instead, and both fall rules are counted on the same walks
+and ends once it has both fallen and tipped over, and both fall rules are counted on the same walks
 (``tigerbug.sim.mujoco_body``): a fall (margin < 0 over the feet in contact and a tilt of more than
-``fall_angle``, 3 deg, off the last supported attitude) and a tip-over (a fall after which the body
-touches the ground with its plate, tilts past 60 deg or does not stand on its feet again within
-``tipover_s``, 1 s). The columns of the fall rule are those of the walk up to its first fall
+``fall_angle``, 3 deg, off the last supported attitude) and a tip-over (the body comes down on its
+plate, tilts past 60 deg, or after a fall does not stand on its feet again within ``tipover_s``,
+1 s). The columns of the fall rule are those of the walk up to its first fall
 (everything measured over it as if the walk had ended there: the same figures either way);
 per terrain x gait:
 
@@ -28,7 +28,8 @@ per terrain x gait:
   stalls        walks that neither crossed nor fell
   reached       how far ahead (+x) the walks ended, mean (m)
   tip-overs     (``walk_on``) walks that tipped over; success and reached under the tip-over
-                rule: the walks that crossed without a tip-over, where the walks ended
+                rule: the walks that crossed without a tip-over, where the walks were at their
+                first tip-over (or ended)
   per cycle     mean distance per algorithm cycle (m), over the cycles walked
   min margin    least static stability margin (4.2.2) of the commanded stance feet (m), and
                 the measured one: the 5th percentile over the walk's cycles of the margin of the
@@ -176,7 +177,7 @@ def course_walks(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[C
                 walks.append(dict(
                     gait=g.gait, params=params, command=BodyStep(speed, 0.0, 0.0), cycles=cycles,
                     physics='mujoco', terrain=t.kind, seed=seed, body_options=t.body_options(distance),
-                    rate_hz=rate_hz, hold_time=HOLD_TIME, stop_distance=distance, stop_on_fall=not walk_on,
+                    rate_hz=rate_hz, hold_time=HOLD_TIME, stop_distance=distance, stop_on_fall=True,
                     stop_on_tipover=walk_on, traces=True,
                     contacts=g.contacts, follow_ground=g.follow_ground, level=g.level,
                     _course=dict(terrain=t.name, gait=g.name, seed=seed, speed=speed)))
@@ -199,7 +200,8 @@ def walk_record(w: WalkResult, meta: dict, distance: float) -> dict:
     pat = settled_pattern(tr['modes'][:n], repeats=4) if n else None
     falls = int(len(fell) > 0)
     crossed = x >= distance
-    x_end = float(tr['pose'][-1, 0]) if w.cycles else 0.0
+    tipped = np.flatnonzero(tr['tipovers'] > 0) if w.cycles else np.array([], dtype=int)
+    x_end = float(tr['pose'][int(tipped[0]) if len(tipped) else -1, 0]) if w.cycles else 0.0
     crossed_end = x_end >= distance
     return dict(
         terrain=meta['terrain'], gait=meta['gait'], seed=meta['seed'], speed=meta['speed'],
@@ -213,9 +215,10 @@ def walk_record(w: WalkResult, meta: dict, distance: float) -> dict:
         onset=pat.onset if pat else None, support_sequence=list(support_sequence_of(tr['modes'][:n])),
         modes=tr['modes'][:n].astype(int).tolist(),
         # the tip-over rule: the walk as walked (on past its falls)
-        cycles_walked=w.cycles, x_end=x_end, fall_events=w.falls, tipovers=int(w.tipovers > 0),
-        success_tipover=bool(crossed_end and w.tipovers == 0),
-        stalled_tipover=bool(not crossed_end and w.tipovers == 0),
+        cycles_walked=int(tipped[0]) + 1 if len(tipped) else w.cycles, x_end=x_end,
+        fall_events=int(tr['falls'][int(tipped[0]) if len(tipped) else -1]) if w.cycles else 0,
+        tipovers=int(len(tipped) > 0), success_tipover=bool(crossed_end and not len(tipped)),
+        stalled_tipover=bool(not crossed_end and not len(tipped)),
         wall_time=w.wall_time)
 
 
@@ -277,7 +280,8 @@ def run_course(terrains: Sequence[CourseTerrain] = TERRAINS, gaits: Sequence[Cou
                params: GaitParams | None = None, stall_factor: float = STALL_FACTOR,
                walk_on: bool = False) -> dict[str, Any]:
     """Walk the course (``workers`` processes; None: every core) and measure it; ``walk_on``: the
-    walks go on past their falls to their first tip-over (the tip-over rule's columns)."""
+    walks go on past their falls to their first tip-over (the tip-over rule's columns; a walk ends
+    once it has had both: each rule's figures are those of the walk up to its first event)."""
     workers = workers if workers is not None else (os.cpu_count() or 1)
     walks = course_walks(terrains, gaits, seeds, distance, params, stall_factor, walk_on=walk_on)
     metas = [w.pop('_course') for w in walks]

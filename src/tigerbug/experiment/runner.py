@@ -182,8 +182,9 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     stop_distance   end the walk (before ``cycles``) the cycle the body is this far (m) ahead of
                     where it stood, along the start frame's +x (a course's finish line)
     stop_on_fall    end the walk at its first fall (``falls`` is then 0 or 1)
-    stop_on_tipover end the walk at its first tip-over (``SimState.tipovers``: a fall the body did
-                    not stand up from; a body without that rule: its first fall)
+    stop_on_tipover end the walk at its first tip-over (``SimState.tipovers``: down on its plate,
+                    upset or not standing again after a fall; a body without that rule: its first
+                    fall); with ``stop_on_fall`` too: once it has had both (each rule's first event)
     follow_ground   the body follows the plane of the stance feet (``posture`` on top), as the gait
                     controller's ``follow_ground`` (``tigerbug.posture.GroundFollower``, at its
                     default posture speeds); a no-op while the stance feet are at the nominal ground.
@@ -340,7 +341,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         tipovers_t[i] = _tipovers(state) - tipovers0
         if angles_t is not None:
             angles_t[i] = q
-        if (stop_on_fall and falls_t[i]) or (stop_on_tipover and tipovers_t[i]) or \
+        if (stop_on_fall and stop_on_tipover and falls_t[i] and tipovers_t[i]) or \
+                (stop_on_fall != stop_on_tipover and (falls_t[i] if stop_on_fall else tipovers_t[i])) or \
                 (stop_distance is not None and rel[0] >= stop_distance):
             n = i + 1                           # the walk ends here: keep the cycles walked
             modes_t, r_t, pose_t, margin_t = modes_t[:n], r_t[:n], pose_t[:n], margin_t[:n]

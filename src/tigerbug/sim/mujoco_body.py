@@ -34,16 +34,17 @@ outside the support polygon of the feet in contact (margin < 0) and the body has
 ``fall_angle`` away from its attitude the last time it stood (it tipped over: the angle between the
 two up axes, so a turn about the vertical -- a body yawing while a slipping foot flickers out of
 contact in a tight turn -- is no fall), or it is tilted
-more than 60 deg (it lies on its side or back). Rising from the belly is not a fall.
+more than 60 deg (it lies on its side or back). Rising from the belly is not a fall. A body whose
+servos are all relaxed sinks onto its belly: that is ``powered_down``, never a fall.
 
-Tip-overs: a stricter reading of a fall, counted beside it (``tipovers``; ``falls`` is unchanged). A
-fall as above begins an episode that ends when the body has stood on its feet again (three or more
-in contact, the centre of mass over them, the belly off the ground) for STOOD_S; it is a tip-over if
-meanwhile the body plate touches the ground, the body tilts more than 60 deg, or it has lasted
-``tipover_s`` without the body standing again. On rubble most falls of the free gait with contact
-were the body rocking 2-10 deg onto the next foot and standing again within 1-9 cycles (the
-course's walks run on past them: docs/free_gait.md). A body whose servos are all relaxed
-sinks onto its belly: that is ``powered_down``, never a fall.
+Tip-overs, counted beside the falls (``tipovers``; ``falls`` is unchanged): the body, powered and
+having stood, comes down on its plate (the belly touches the ground: going down after a fall, or
+striking the ground as it walks), or it is tilted more than 60 deg, or after a fall it has not
+stood on its feet (three or more in contact, the centre of mass over them, the belly off the
+ground) within ``tipover_s``. Rising from the belly is no tip-over either. Leg links striking the
+ground are not counted (a swinging tibia grazes the ground without load). On rubble most falls of
+the free gait with contact were the body rocking 2-10 deg onto the next foot and standing on
+three or more feet again 0-9 cycles later (docs/free_gait.md).
 
 Determinism: no randomness inside (the IMU noise is ``tigerbug.sim.imu``'s, seeded); the same
 terrain, parameters and angle sequence give the same trajectory bit for bit on one machine.
@@ -476,8 +477,7 @@ class MujocoBody:
         self._falling = False
         self.tipovers = 0
         self._episode_since = math.inf          # a fall episode began (inf: none)
-        self._tipped_over = False               # the episode has been counted as a tip-over
-        self._stands_since = math.inf           # in an episode: stands on its feet since
+        self._tipped_over = False               # down on the plate, upset or not recovered
         self.slip_total = np.zeros(LEG_COUNT)
         self._stable_R = self._rotation()
         self._stood = False
@@ -679,24 +679,18 @@ class MujocoBody:
         return fell, slide, contact, belly, margin, forces, feet, rot
 
     def _watch_tipover(self, fell: bool, belly: bool, standing: bool, rot: np.ndarray) -> None:
-        """The tip-over rule (module docstring): a fall episode in which the belly touches, the
-        body is upset or that has not ended (stood STOOD_S) within ``tipover_s`` counts once in
-        ``tipovers``."""
+        """The tip-over rule (module docstring): the body down on its plate after it stood, upset,
+        or a fall not followed by a moment of support within ``tipover_s``; each time the body
+        comes to be so counts once in ``tipovers``."""
         if fell and self._episode_since == math.inf:
             self._episode_since = self.time
-        if self._episode_since == math.inf:
-            return
-        if not standing:
-            self._stands_since = math.inf
-        elif self._stands_since == math.inf:
-            self._stands_since = self.time
-        if not self._any_powered or self.time - self._stands_since >= STOOD_S:
-            self._episode_since = math.inf          # it stands on its feet again (or lies powered down)
-            self._tipped_over = False
-        elif not self._tipped_over and (belly or rot[2, 2] < 0.5
-                                        or self.time - self._episode_since > self._tipover_s):
+        if standing or not self._any_powered:
+            self._episode_since = math.inf
+        tipped = self._any_powered and (rot[2, 2] < 0.5 or (belly and self._stood)
+                                        or self.time - self._episode_since > self._tipover_s)
+        if tipped and not self._tipped_over:
             self.tipovers += 1
-            self._tipped_over = True
+        self._tipped_over = tipped
 
     def _make_state(self, slide, fell, margin) -> SimState:
         d = self.d
@@ -733,8 +727,7 @@ class MujocoBody:
 
 
 #: MujocoBody's attributes besides MjData that a snapshot keeps
-_BOOKKEEPING = ('_powered', '_carry', 'time', 'falls', '_falling', 'tipovers', '_episode_since', '_tipped_over',
-                '_stands_since', 'slip_total', '_stable_R', '_stood',
+_BOOKKEEPING = ('_powered', '_carry', 'time', 'falls', '_falling', 'tipovers', '_episode_since', '_tipped_over', 'slip_total', '_stable_R', '_stood',
                 '_support_since', '_last_contact', '_last_feet', '_commanded', 'state')
 
 
