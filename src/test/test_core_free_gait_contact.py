@@ -216,3 +216,21 @@ def test_late_contacts_do_not_slow_the_free_gait_on_flat_ground():
     blind = walk(None)
     assert blind > 0.7
     assert walk(2) > 0.9 * blind
+
+
+def test_with_contact_the_stance_strokes_stay_centred_on_home():
+    # With contact a leg lifts only once its neighbours' touchdown is complete: it stands a cycle
+    # or more longer than it swung, and swings landing from their lift points walked the strokes
+    # backwards (kinematic body: stance feet 40 mm behind home on average, the support polygon
+    # behind the centre of mass). A swing's first try lands half a swing ahead of home instead.
+    from tigerbug.experiment import run_walk
+    from tigerbug.kinematics import foot_positions
+    r = run_walk('free', GaitParams(step_length=0.006), BodyStep(0.006, 0.0, 0.0), cycles=240,
+                 physics='kinematic', contacts=True, hold_time=0.5)
+    home = home_feet(ground_z=GROUND)
+    offsets = [foot_positions(q)[k, 0] - home[k, 0]
+               for q, m in zip(r.traces['angles'][80:], r.traces['modes'][80:])
+               for k in range(6) if m[k] == STANCE]
+    assert r.distance > 1.0 and r.falls == 0
+    assert abs(float(np.mean(offsets))) < 0.01
+    assert max(abs(float(np.min(offsets))), float(np.max(offsets))) < P.swing_distance

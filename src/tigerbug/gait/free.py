@@ -61,7 +61,8 @@ lifts, for a whole swing, the cycle after it has landed. From then on the other 
 air.
 
 With foot contact (a ``Footing`` with ``contact``, from the gait controller's `foot_contacts` or
-``run_walk(contacts=True)``; issue 12, docs/free_gait.md): a swing ends where its foot touches in
+``run_walk(contacts=True)``; issue 12, docs/free_gait.md): a swing's first try lands half a swing
+ahead of home (the stance strokes stay centred while legs wait for contact); it ends where its foot touches in
 the descending half (an obstacle), or searches down to ``search_depth`` below the ground at its
 nominal end; a hole is retried nearer home ``foothold_retries`` times, then the step is given up
 (the leg held up, never put in stance without ground); a stance foot that lost contact gets
@@ -394,7 +395,7 @@ class FreeGait(GaitBase[FreeState]):
             left = 1.0 - prog
             advance = np.minimum(du / s.span, left)     # a shorter swing (span < 1) at the same pace
             frac = (advance / np.maximum(left, _TINY)).clip(0.0, 1.0)      # (the method: np.clip's ufunc)
-            target = self._landing(s, posture, rules.landing_clamp)
+            target = self._landing(s, posture, rules.landing_clamp, centred=sensed)
             step_xy = (target[:, :2] - feet[:, :2]) * frac[:, None]
             # a re-aimed swing (the command turned) speeds up at most to twice its pace: if its
             # new landing point is further, the foot lands short of it
@@ -588,11 +589,23 @@ class FreeGait(GaitBase[FreeState]):
         rank = {k: i for i, k in enumerate(s.lru)}
         return sorted(range(LEG_COUNT), key=lambda k: (-r[k], rank[k]))
 
-    def _landing(self, s: FreeState, posture, clamp: bool = True) -> np.ndarray:
+    def _landing(self, s: FreeState, posture, clamp: bool = True, centred: bool = False) -> np.ndarray:
         """Touch-down point of each leg's swing: ``swing_distance`` (times the foot's share of the
         fastest foot's speed) from its lift point along its direction of travel (4.5.3), pulled
-        back to within ``reach`` of home (``clamp``, the landing clamp rule)."""
-        target = s.lift + s.direction * (self.params.swing_distance * s.share * s.span)[:, None]
+        back to within ``reach`` of home (``clamp``, the landing clamp rule).
+
+        ``centred`` (with foot contact): a swing's first try lands half that ahead of home
+        instead, so the stance stroke stays centred on home. Blind, a leg lifts as its neighbours
+        land and its stance stroke is as long as its swing; with contact it waits (the lift rule,
+        the search) while the body walks on, every stroke grows longer than its swing, and landing
+        from the lift point walked the strokes backwards: on flat MuJoCo ground they ended 25-80
+        mm behind home, the support polygon behind the centre of mass (rocking on two feet)."""
+        length = self.params.swing_distance * s.share * s.span
+        target = s.lift + s.direction * length[:, None]
+        if centred:
+            first = s.tries == 0
+            half = self.params.swing_distance * s.share * np.where(s.span < 1.0, s.span, 0.5)
+            target[first] = (self.home + s.direction * half[:, None])[first]
         if not clamp:
             target[:, 2] = self.ground_z
             return target
