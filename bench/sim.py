@@ -44,10 +44,12 @@ from tigerbug.sim import make_body  # noqa: E402
 RATE = 50.0
 CYCLES = 500
 #: cycles/s CPU of the cases on a quiet machine (``--quick``) of the revisions ``--against`` is
-#: usually run against: 50e40c4 (before the issue-11 speed-ups; load average 1.9) and 10a84f2
-#: (before the speed-ups of the gait core's hot paths, 2026-12-22, the lead's quiet-machine run)
+#: usually run against: 50e40c4 (before the issue-11 speed-ups; load average 1.9), 10a84f2
+#: (before the speed-ups of the gait core's hot paths, 2026-12-22, the lead's quiet-machine run) and
+#: a3f9054 (the same bodies as 7e8af63, before the MuJoCo body's list bookkeeping; 2026-12-22, load 1.1)
 QUIET = {'50e40c4': {'mujoco flat': 2328, 'mujoco slope': 2929, 'mujoco rubble': 2298, 'kinematic flat': 6360},
-         '10a84f2': {'mujoco flat': 2440, 'mujoco slope': 2361, 'mujoco rubble': 1936, 'kinematic flat': 2882}}
+         '10a84f2': {'mujoco flat': 2440, 'mujoco slope': 2361, 'mujoco rubble': 1936, 'kinematic flat': 2882},
+         'a3f9054': {'mujoco flat': 2971, 'mujoco slope': 2975, 'mujoco rubble': 2282, 'kinematic flat': 5300}}
 CASES = [('mujoco', 'flat', {}), ('mujoco', 'slope', {'pitch': math.radians(10)}),
          ('mujoco', 'rubble', {'rms': 0.01, 'feature': 0.05}), ('kinematic', 'flat', {})]
 TARGETS = {'mujoco': 2500, 'kinematic': 5000}
