@@ -455,12 +455,15 @@ def _frozen(v: Any) -> Any:
 
 
 def run_walks(walks: Sequence[dict], workers: int = 1) -> list[WalkResult]:
-    """Several walks (each a dict of ``run_walk`` keywords), in ``workers`` processes (1: here)."""
+    """Several walks (each a dict of ``run_walk`` keywords), in ``workers`` processes (1: here),
+    the results in the order of ``walks``. Each worker takes the next walk when it is done with
+    one (walks differ up to tenfold in length: in chunks, one worker could be left with the long
+    ones while the others wait)."""
     if workers <= 1 or len(walks) <= 1:
         return [run_walk(**w) for w in walks]
     from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(max_workers=workers) as ex:
-        return list(ex.map(_run_kw, walks, chunksize=max(1, len(walks) // (4 * workers))))
+        return list(ex.map(_run_kw, walks, chunksize=1))
 
 
 def _run_kw(kw: dict) -> WalkResult:
