@@ -83,8 +83,12 @@ class BodyPose:
         """``as_tuple`` as a (6,) array."""
         return np.array(self.as_tuple())
 
+    # The pose arithmetic returns the pose itself where nothing changes (a frozen dataclass is
+    # built field by field, a few of them per control cycle).
     def blend(self, other: 'BodyPose', w: float) -> 'BodyPose':
         """The pose a fraction ``w`` of the way from this one to ``other``, componentwise."""
+        if other == self:
+            return self
         return BodyPose(self.x + (other.x - self.x) * w, self.y + (other.y - self.y) * w,
                         self.z + (other.z - self.z) * w, self.roll + (other.roll - self.roll) * w,
                         self.pitch + (other.pitch - self.pitch) * w, self.yaw + (other.yaw - self.yaw) * w)
@@ -95,6 +99,8 @@ class BodyPose:
 
     def raised(self, dz: float) -> 'BodyPose':
         """The same pose ``dz`` m higher."""
+        if dz == 0.0:
+            return self
         return BodyPose(self.x, self.y, self.z + dz, self.roll, self.pitch, self.yaw)
 
     def compose(self, delta: 'BodyPose') -> 'BodyPose':
@@ -106,7 +112,10 @@ class BodyPose:
         return BodyPose(float(t[0]), float(t[1]), float(t[2]), roll, pitch, yaw)
 
     def feet_in_body(self, feet_neutral: np.ndarray) -> np.ndarray:
-        """Feet fixed in the neutral frame (6, 3) as seen from the posed body: R^T (p - t)."""
+        """Feet fixed in the neutral frame (6, 3) as seen from the posed body: R^T (p - t) (for the
+        neutral pose, R = I and t = 0: the feet as they are, a copy)."""
+        if self == NEUTRAL:
+            return np.array(feet_neutral, dtype=float)
         return (np.asarray(feet_neutral) - self.translation) @ self.rotation
 
     def feet_in_neutral(self, feet_body: np.ndarray) -> np.ndarray:

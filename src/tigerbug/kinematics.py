@@ -163,7 +163,8 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     l22, l33, l23 = l2 * l2, l3 * l3, 2 * l2 * l3
     two_pi, pi = 2 * math.pi, math.pi
     (lo1, lo2, lo3), (hi1, hi2, hi3) = lo, hi
-    angles, miss = [], []
+    angles: list[float] = []            # flat, leg by leg (one array of them at the end)
+    miss: list[float] = []
     for (rx, ry, z), rho, phi, h, f in zip(rel, rhos, leg_angles, hips, rows):
         t1 = (math.atan2(ry, rx) - phi + pi) % two_pi - pi
         r = rho - coxa
@@ -179,17 +180,17 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
         q2 = hi2 if hi2 < q2 else q2
         q3 = lo3 if lo3 > q3 else q3
         q3 = hi3 if hi3 < q3 else q3
-        angles.append((q1, q2, q3))
+        angles += q1, q2, q3
         # the foot at the (clamped) angles: foot_positions, Eq. A2
         a1, a2 = q1 + o1, q2 + o2
         a23 = a2 - (q3 + o3)
         reach = coxa + l2 * math.cos(a2) + l3 * math.cos(a23)
         heading = phi + a1
-        miss.append(((h[0] + reach * math.cos(heading)) - f[0], (h[1] + reach * math.sin(heading)) - f[1],
-                     (l2 * math.sin(a2) + l3 * math.sin(a23)) - f[2]))
-    d = np.array(miss)
-    error = np.sqrt(np.einsum('...j,...j->...', d, d))        # as _ik_batch sums (its order is numpy's)
-    return IKResult(np.array(angles), error <= tol, error)
+        miss += ((h[0] + reach * math.cos(heading)) - f[0], (h[1] + reach * math.sin(heading)) - f[1],
+                 (l2 * math.sin(a2) + l3 * math.sin(a23)) - f[2])
+    d = np.array(miss).reshape(LEG_COUNT, 3)
+    error = np.sqrt(np.einsum('ij,ij->i', d, d))        # as _ik_batch sums (its order is numpy's)
+    return IKResult(np.array(angles).reshape(LEG_COUNT, 3), error <= tol, error)
 
 
 def differential_ik_step(leg: int, q, dp, model: RobotModel = TIGERBUG,

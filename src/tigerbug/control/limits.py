@@ -90,6 +90,8 @@ class JointSpeedLimit:
 def follow_pose(current: BodyPose, target: BodyPose, linear_step: float, angular_step: float) -> BodyPose:
     """``current`` moved towards ``target`` by at most ``linear_step`` m (translation, as a
     vector) and ``angular_step`` rad (roll, pitch, yaw as a vector)."""
+    if target == current:
+        return current                  # there already (no new pose)
     c, t = current.as_tuple(), target.as_tuple()
     d = [b - a for a, b in zip(c, t)]
     n = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])

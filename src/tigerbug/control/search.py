@@ -19,9 +19,10 @@ from ..kinematics import IKResult
 from ..workspace import largest_fraction
 
 
-@dataclass(frozen=True)
+@dataclass
 class Attempt:
-    """One candidate of a cycle."""
+    """One candidate of a cycle (a record, not changed once made; not frozen: a frozen dataclass
+    is built field by field, and a cycle makes at least one)."""
     feet: np.ndarray                    # (6, 3) neutral body frame
     modes: np.ndarray                   # (6,) STANCE / SWING
     pose: BodyPose                      # the posture applied (base_link in the neutral frame)

@@ -49,14 +49,15 @@ class Touchdown:
         self.max_joint_speed = float(max_joint_speed)
         self.margin = float(margin)
         self.contact_timeout = float(contact_timeout)
-        self._servo: list[list[float]] | None = None  # (6, 3) model servo angles (plain floats)
-        self._modes = np.zeros(LEG_COUNT, dtype=np.uint8)
-        self._rest = np.full(LEG_COUNT, math.inf)      # s each stance leg has been at rest (observe)
+        # the legs' state, plain floats and bools per leg (six values: no numpy call's overhead)
+        self._servo: list[list[float]] | None = None  # (6, 3) model servo angles
+        self._stance = [True] * LEG_COUNT               # commanded in stance in the last cycle observed
+        self._rest = [math.inf] * LEG_COUNT             # s each stance leg has been at rest (observe)
         self._contact: np.ndarray | None = None
         self._force: np.ndarray | None = None
         self._contact_time = -math.inf
         self._contact_new = False
-        self._touched = np.zeros(LEG_COUNT, dtype=bool)  # contact seen since the commanded touchdown
+        self._touched = [False] * LEG_COUNT             # contact seen since the commanded touchdown
 
     # ---- inputs ----
     def set_contacts(self, contact: Sequence[bool], force: Sequence[float] | None = None) -> None:
@@ -90,16 +91,15 @@ class Touchdown:
         stance = [m == STANCE for m in modes.tolist()]
         # s each leg has been at rest in stance (-1: not at rest), counted from the cycle its model
         # servos arrived in stance (0)
-        self._rest = np.array([(r + dt if r >= 0.0 else 0.0) if st and ok else -1.0
-                               for r, st, ok in zip(self._rest.tolist(), stance, arrived)])
-        self._touched &= stance
-        self._modes = modes.astype(np.uint8)
+        self._rest = [(r + dt if r >= 0.0 else 0.0) if st and ok else -1.0
+                      for r, st, ok in zip(self._rest, stance, arrived)]
+        self._touched = [t and st for t, st in zip(self._touched, stance)]
+        self._stance = stance
 
     def transfer_from(self, other: 'Touchdown') -> None:
         """Carry the legs' state and the contacts over from ``other`` (a new configuration)."""
         self._servo = None if other._servo is None else [list(row) for row in other._servo]
-        self._modes, self._rest = other._modes.copy(), other._rest.copy()
-        self._touched = other._touched.copy()
+        self._stance, self._rest, self._touched = list(other._stance), list(other._rest), list(other._touched)
         self._contact, self._force = other._contact, other._force
         self._contact_time, self._contact_new = other._contact_time, other._contact_new
 
@@ -112,15 +112,15 @@ class Touchdown:
         if self._contact_new:
             self._contact_time = now
             self._contact_new = False
-        stance = self._modes == STANCE
-        settled = self._rest >= self.margin - 1e-9
+        stance, rest = self._stance, self._rest
         if use_contacts and self.contacts_fresh(now):
             assert self._contact is not None
-            self._touched |= stance & self._contact
-            waited = self._rest >= self.margin + NO_CONTACT_WAIT - 1e-9
-            return Footing(stance & (self._touched | waited), self._contact.copy(),
-                           None if self._force is None else self._force.copy())
-        return Footing(stance & settled)
+            self._touched = touched = [t or (st and c) for t, st, c in zip(self._touched, stance, self._contact.tolist())]
+            waited = self.margin + NO_CONTACT_WAIT - 1e-9
+            return Footing(np.array([st and (t or r >= waited) for st, t, r in zip(stance, touched, rest)]),
+                           self._contact.copy(), None if self._force is None else self._force.copy())
+        settled = self.margin - 1e-9
+        return Footing(np.array([st and r >= settled for st, r in zip(stance, rest)]))
 
 
 __all__ = ['Touchdown']
