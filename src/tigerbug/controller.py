@@ -499,7 +499,7 @@ class Controller:
         # The gait's transition gets each attempt's pose: the same pose the IK below uses, so a
         # gait's restrictedness (the free gait's) is that of the angles commanded.
         def attempt(a_step: float, a_pose: float, commanded: BodyStep = step, slow: bool = False) -> Attempt:
-            bs = BodyStep(step.dx * a_step, step.dy * a_step, step.dyaw * a_step)
+            bs = step if a_step == 1.0 else BodyStep(step.dx * a_step, step.dy * a_step, step.dyaw * a_step)
             pose = applied.blend(posture, a_pose).raised(h0 + (height - h0) * a_pose)
             trial = gait.transition(bs, commanded, None if pose == NEUTRAL else pose, footing)  # None: cheaper
             out = trial.output

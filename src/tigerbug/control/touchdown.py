@@ -49,8 +49,8 @@ class Touchdown:
         self.max_joint_speed = float(max_joint_speed)
         self.margin = float(margin)
         self.contact_timeout = float(contact_timeout)
-        # the legs' state, plain floats and bools per leg (six values: no numpy call's overhead)
-        self._servo: list[list[float]] | None = None  # (6, 3) model servo angles
+        # the legs' state; per leg, plain floats and bools (six values: no numpy call's overhead)
+        self._servo: np.ndarray | None = None         # (6, 3) model servo angles
         self._stance = [True] * LEG_COUNT               # commanded in stance in the last cycle observed
         self._rest = [math.inf] * LEG_COUNT             # s each stance leg has been at rest (observe)
         self._contact: np.ndarray | None = None
@@ -76,18 +76,15 @@ class Touchdown:
 
     def observe(self, angles: np.ndarray, modes: np.ndarray) -> None:
         """The angles (6, 3) and modes (6,) commanded this cycle."""
-        q = np.asarray(angles, dtype=float).reshape(LEG_COUNT, 3).tolist()
+        q = np.asarray(angles, dtype=float).reshape(LEG_COUNT, 3)
         modes = np.asarray(modes).reshape(LEG_COUNT)
         dt = 1.0 / self.rate_hz
         if self._servo is None:
-            self._servo = q
+            self._servo = q.copy()
         else:                   # each model servo at most max_joint_speed * dt towards its command
             step = self.max_joint_speed * dt
-            lo = -step              # s + min(max(a - s, -step), step), the clamp written out
-            self._servo = [[s + (lo if lo > (d := a - s) else (step if step < d else d)) for a, s in zip(qa, sa)]
-                           for qa, sa in zip(q, self._servo)]
-        arrived = [abs(a1 - s1) <= _ARRIVED and abs(a2 - s2) <= _ARRIVED and abs(a3 - s3) <= _ARRIVED
-                   for (a1, a2, a3), (s1, s2, s3) in zip(q, self._servo)]
+            self._servo = self._servo + np.minimum(np.maximum(q - self._servo, -step), step)
+        arrived = (np.abs(q - self._servo) <= _ARRIVED).all(axis=1).tolist()
         stance = [m == STANCE for m in modes.tolist()]
         # s each leg has been at rest in stance (-1: not at rest), counted from the cycle its model
         # servos arrived in stance (0)
@@ -98,7 +95,7 @@ class Touchdown:
 
     def transfer_from(self, other: 'Touchdown') -> None:
         """Carry the legs' state and the contacts over from ``other`` (a new configuration)."""
-        self._servo = None if other._servo is None else [list(row) for row in other._servo]
+        self._servo = None if other._servo is None else other._servo.copy()
         self._stance, self._rest, self._touched = list(other._stance), list(other._rest), list(other._touched)
         self._contact, self._force = other._contact, other._force
         self._contact_time, self._contact_new = other._contact_time, other._contact_new
