@@ -124,7 +124,12 @@ def test_levels_on_a_10_degree_slope_standing_and_walking(chain):
 
     # leveling off: back to the slope
     set_leveling(probe, False)
+    n = len(odom)
     assert probe.wait_for(lambda: tilt_deg(odom[-1]) > 9.5, 30), tilt_deg(odom[-1])
+    # settled back on the slope as above: the last second all past 9.5 deg (the first crossing
+    # may still be on the way: under load (CI) one sample of the way back read 9.48 deg)
+    assert probe.wait_for(lambda: len(odom) > n + 50 and min(tilt_deg(m) for m in odom[-50:]) > 9.5, 30), \
+        min(tilt_deg(m) for m in odom[-50:])
     n = len(odom)
     hold(probe, 1.0)
     assert min(tilt_deg(m) for m in odom[n:]) > 9.5
