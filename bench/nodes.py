@@ -10,7 +10,12 @@ threads) over ``--seconds`` (20 s) and prints its share of one core, the sum of 
 robot-side nodes (the virtual robot stands in for the hardware and is shown apart), and the load
 average. Target: gait_controller + posture_controller + ssc32_driver at most 15 % of one core.
 
-    python bench/nodes.py [--seconds 20] [--repeat 1] [--gait tripod] [--physics kinematic]
+    python bench/nodes.py [--seconds 20] [--repeat 1] [--gait tripod] [--physics kinematic] [--one-process]
+
+``--one-process``: the three robot-side nodes as three nodes of one process on one events executor
+(what composing them would give: one DDS participant, one interpreter), beside the virtual
+TigerBug in its own process; the process's share is printed (its threads with ``--threads``). An
+experiment for the figure only: `tigerbug up` runs each node in its own process.
 
 ``--physics`` is passed to virtual_tigerbug as its ``physics`` parameter where it has one (the
 kinematic body is the one measured here by default). Run inside the workspace environment
@@ -86,12 +91,15 @@ def node_pids(supervisor: int) -> dict[str, int]:
 def measure(args, lease, probe, env, states: list) -> dict[str, float]:
     from geometry_msgs.msg import Twist
     tmp = tempfile.mkdtemp(prefix='tb-bench-nodes-')
-    cmd = [sys.executable, '-m', 'tigerbug.cli', 'up', '--sim', '--gait', args.gait,
-           '--log', os.path.join(tmp, 'log.txt'),
-           '-p', f'gait_controller:rate_hz:={args.rate}',
-           '-p', f'virtual_tigerbug:physics:={args.physics}']
-    sup = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
+    if args.one_process:
+        procs = start_one_process(args, env, tmp)
+    else:
+        cmd = [sys.executable, '-m', 'tigerbug.cli', 'up', '--sim', '--gait', args.gait,
+               '--log', os.path.join(tmp, 'log.txt'),
+               '-p', f'gait_controller:rate_hz:={args.rate}',
+               '-p', f'virtual_tigerbug:physics:={args.physics}']
+        procs = {'tigerbug up': subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
+                                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)}
     del states[:]
     pub = probe.publisher(Twist, 'cmd_vel')
     cmd_vel = Twist()
@@ -112,8 +120,12 @@ def measure(args, lease, probe, env, states: list) -> dict[str, float]:
         drive(3.0)
         if states[-1].state != 'walking':
             raise SystemExit(f'not walking after 3 s of cmd_vel: {states[-1].state}')
-        pids = node_pids(sup.pid)
-        missing = [n for n in ROBOT_SIDE if n not in pids]
+        if args.one_process:
+            pids = {n: p.pid for n, p in procs.items()}
+            missing = []
+        else:
+            pids = node_pids(procs['tigerbug up'].pid)
+            missing = [n for n in ROBOT_SIDE if n not in pids]
         if missing:
             raise SystemExit(f'node processes not found: {missing}')
         n0 = len(states)
@@ -136,11 +148,61 @@ def measure(args, lease, probe, env, states: list) -> dict[str, float]:
         share['_load'] = (load0[0] + os.getloadavg()[0]) / 2
         return share
     finally:
-        sup.send_signal(2)
-        try:
-            sup.wait(30)
-        except subprocess.TimeoutExpired:
-            sup.kill()
+        for p in procs.values():
+            p.send_signal(2)
+        for p in procs.values():
+            try:
+                p.wait(30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def robot_process(params_file: str) -> int:
+    """``--robot-process``: gait_controller, posture_controller and ssc32_driver in this process, on
+    one events executor, until SIGINT (parameters from ``params_file``)."""
+    import signal
+
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from tigerbug_control.gait_controller import GaitController
+    from tigerbug_control.posture_controller import PostureControllerNode
+    from tigerbug_driver.ssc32_driver import Ssc32DriverNode
+    rclpy.init(args=[sys.argv[0], '--ros-args', '--params-file', params_file])
+    stop: list[int] = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    nodes = [Ssc32DriverNode(), PostureControllerNode(), GaitController()]
+    executor = EventsExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    while not stop:
+        executor.spin_once(timeout_sec=0.1)
+    nodes[0].shutdown()
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+def start_one_process(args, env, tmp: str) -> dict[str, subprocess.Popen]:
+    """virtual_tigerbug in its own process, the robot-side nodes together in another."""
+    link = os.path.join(tmp, 'ssc32')
+    params = os.path.join(tmp, 'params.yaml')
+    with open(params, 'w') as f:
+        f.write(f'ssc32_driver:\n  ros__parameters:\n    port: {link}\n'
+                f'gait_controller:\n  ros__parameters:\n    rate_hz: {args.rate}\n    gait: {args.gait}\n')
+    log = open(os.path.join(tmp, 'log.txt'), 'w')
+    sim = subprocess.Popen([sys.executable, '-m', 'tigerbug.cli', 'run', 'tigerbug_driver', 'virtual_tigerbug',
+                            '--ros-args', '-p', f'port_link:={link}', '-p', f'physics:={args.physics}'],
+                           env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+    end = time.monotonic() + 60
+    while not os.path.exists(link):
+        if time.monotonic() > end or sim.poll() is not None:
+            sim.kill()
+            raise SystemExit(f'virtual_tigerbug did not make its port (log: {tmp}/log.txt)')
+        time.sleep(0.1)
+    robot = subprocess.Popen([sys.executable, __file__, '--robot-process', params], env=env,
+                             stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+    return {'robot-side nodes (one process)': robot, 'virtual_tigerbug': sim}
 
 
 def main() -> int:
@@ -154,7 +216,12 @@ def main() -> int:
                     '(TIGERBUG_PROFILE: DIR/<node>.<pid>.prof at its shutdown, start-up included; '
                     'the figures then include the profiler\'s cost)')
     ap.add_argument('--threads', action='store_true', help='also print each node\'s busiest threads')
+    ap.add_argument('--one-process', action='store_true', help='the robot-side nodes in one process '
+                    '(one events executor): what composition would give')
+    ap.add_argument('--robot-process', metavar='PARAMS', help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.robot_process:
+        return robot_process(args.robot_process)
     lease = DomainLease.acquire()
     env = lease.env()
     if args.profile:
@@ -169,15 +236,16 @@ def main() -> int:
     try:
         for i in range(args.repeat):
             s = measure(args, lease, probe, env, states)
-            total = sum(s[n] for n in ROBOT_SIDE)
+            side = ('robot-side nodes (one process)',) if args.one_process else ROBOT_SIDE
+            total = sum(s[n] for n in side)
             totals.append(total)
-            parts = '  '.join(f'{n} {100 * s[n]:5.1f} %' for n in ROBOT_SIDE)
+            parts = '  '.join(f'{n} {100 * s[n]:5.1f} %' for n in side)
             other = '  '.join(f'{n} {100 * s[n]:5.1f} %' for n in OTHERS if n in s)
             print(f'run {i + 1}: {parts}  = {100 * total:5.1f} % of one core (target <= 15 %);  '
                   f'[{other}]  gait_state {s["_gait_state_hz"]:.1f}/s, walking {100 * s["_walking"]:.0f} % '
                   f'of cycles, load average {s["_load"]:.2f}')
             if args.threads:
-                for n in ROBOT_SIDE:
+                for n in side:
                     busy = ', '.join(f'{k} {100 * v:.1f} %' for k, v in s['_threads'][n][:5] if v > 0)
                     print(f'    {n} threads: {busy}')
     finally:

@@ -131,6 +131,27 @@ def make_node(role: str, rate: float, switches: tuple[str, ...] = ()):
     return node
 
 
+def spin_together(makers) -> int:
+    """The nodes of ``makers`` in one process, on one events executor, until SIGINT."""
+    import signal
+
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    rclpy.init(args=[sys.argv[0]])
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    nodes = [make() for make in makers]
+    executor = EventsExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    while not stop:
+        executor.spin_once(timeout_sec=0.1)
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--seconds', type=float, default=20.0)
@@ -140,11 +161,16 @@ def main() -> int:
                     help='leave this subscription out (gait_state: posture), to see what taking a topic costs')
     ap.add_argument('--add', default='', metavar='TOPIC',
                     help='add this subscription (foot_contacts: gait, as with use_foot_contacts:=true)')
+    ap.add_argument('--one-process', action='store_true',
+                    help='the three robot-side stand-ins as three nodes of one process on one events '
+                         'executor (what composition would cost), the sim stand-in apart')
     ap.add_argument('--role', help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.role:
-        from tigerbug.ros.main import run_node
         switches = tuple(t for t in (args.drop + ',' + args.add).split(',') if t)
+        if args.role == 'robot':
+            return spin_together([lambda r=r: make_node(r, args.rate, switches) for r in ROBOT_SIDE])
+        from tigerbug.ros.main import run_node
         return run_node(lambda: make_node(args.role, args.rate, switches), args=[sys.argv[0]])
     from tigerbug.ros.domain import DomainLease
     lease = DomainLease.acquire()
@@ -159,7 +185,7 @@ def main() -> int:
             procs = {r: subprocess.Popen([sys.executable, __file__, '--role', r, '--rate', str(args.rate),
                                           '--drop', args.drop, '--add', args.add],
                                          env=env, stdin=subprocess.DEVNULL)
-                     for r in ('sim', *ROBOT_SIDE)}
+                     for r in ('sim', *(('robot',) if args.one_process else ROBOT_SIDE))}
             try:
                 time.sleep(5.0)                  # start-up and discovery, outside the window
                 c0 = {r: cpu_seconds(p.pid) for r, p in procs.items()}
@@ -176,9 +202,10 @@ def main() -> int:
                         p.wait(20)
                     except subprocess.TimeoutExpired:
                         p.kill()
-            total = sum(share[r] for r in ROBOT_SIDE)
+            side = ('robot',) if args.one_process else ROBOT_SIDE
+            total = sum(share[r] for r in side)
             totals.append(total)
-            parts = '  '.join(f'{r} {100 * share[r]:5.1f} %' for r in ROBOT_SIDE)
+            parts = '  '.join(f'{r} {100 * share[r]:5.1f} %' for r in side)
             print(f'run {i + 1}: {parts}  = {100 * total:5.1f} % of one core;  [sim {100 * share["sim"]:5.1f} %]  '
                   f'load average {(load0 + os.getloadavg()[0]) / 2:.2f}')
     finally:
