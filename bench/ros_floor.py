@@ -10,6 +10,10 @@ sum is the floor under bench/nodes.py's total: what remains of it when the gait,
 driver code cost nothing.
 
     python bench/ros_floor.py [--seconds 20] [--rate 50] [--repeat 1] [--add foot_contacts] [--drop gait_state]
+                              [--one-process]
+
+``--one-process``: the three robot-side stand-ins as three nodes of one process on one events
+executor (what composition would cost), the sim stand-in apart.
 
 Traffic per stand-in (the real node in brackets):
   gait      [gait_controller]     timer at --rate: publish joint_targets (JointState, 18 joints)
