@@ -15,7 +15,7 @@ Three ways to get joint angles for foot positions:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -80,11 +80,33 @@ def jacobians(q: np.ndarray, model: RobotModel = TIGERBUG) -> np.ndarray:
     return np.stack([jacobian(k + 1, q[k], model) for k in range(LEG_COUNT)])
 
 
-@dataclass
 class IKResult:
-    angles: np.ndarray          # (6, 3) servo angles, always inside the Table 1 limits
-    reachable: np.ndarray       # (6,) bool: the exact target was reached within the limits
-    error: np.ndarray           # (6,) m: distance from the target to the foot at ``angles``
+    """The joint angles for a stance and how well they reach it.
+
+    ``angles`` (6, 3) servo angles, always inside the Table 1 limits; ``reachable`` (6,) bool: the
+    exact target was reached within the limits; ``error`` (6,) m: distance from the target to the
+    foot at ``angles``. ``error`` may be given as ``error_of``, a function computing it on first
+    use (a control cycle whose IK clamped nothing knows every leg reachable without it)."""
+    __slots__ = ('angles', 'reachable', '_error', '_error_of')
+
+    def __init__(self, angles: np.ndarray, reachable: np.ndarray, error: np.ndarray | None = None,
+                 error_of: Callable[[], np.ndarray] | None = None):
+        if (error is None) == (error_of is None):
+            raise ValueError('IKResult needs error or error_of (one of them)')
+        self.angles = angles
+        self.reachable = reachable
+        self._error = error
+        self._error_of = error_of
+
+    @property
+    def error(self) -> np.ndarray:
+        if self._error is None:
+            assert self._error_of is not None
+            self._error, self._error_of = self._error_of(), None
+        return self._error
+
+    def __repr__(self) -> str:
+        return f'IKResult(angles={self.angles!r}, reachable={self.reachable!r}, error={self.error!r})'
 
 
 def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
@@ -151,7 +173,9 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     """``inverse_kinematics`` of one stance (6, 3), leg by leg in plain floats: the same
     operations in the same order as ``_ik_batch`` (so the same values to the bit), with the
     horizontal distances from one ``np.hypot`` call; a cycle's IK without some sixty numpy calls'
-    overhead on 18 numbers."""
+    overhead on 18 numbers. Where no clamp acted (no leg out of reach, no joint at a limit) the
+    angles are the exact solution, every leg is reachable (the feet at them are within rounding,
+    ~1e-16 m, of the targets) and the error is computed only if asked for."""
     rows = feet.tolist()
     # one sum is finite when every value is (else check them one by one: a huge finite sum overflows)
     if not math.isfinite(sum(map(sum, rows))) and not np.isfinite(feet).all():
@@ -164,24 +188,46 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     two_pi, pi = 2 * math.pi, math.pi
     (lo1, lo2, lo3), (hi1, hi2, hi3) = lo, hi
     angles: list[float] = []            # flat, leg by leg (one array of them at the end)
-    miss: list[float] = []
-    for (rx, ry, z), rho, phi, h, f in zip(rel, rhos, leg_angles, hips, rows):
+    clamped = False
+    for (rx, ry, z), rho, phi in zip(rel, rhos, leg_angles):
         t1 = (math.atan2(ry, rx) - phi + pi) % two_pi - pi
         r = rho - coxa
         c3 = (r * r + z * z - l22 - l33) / l23
         # the clamps written out: x = min(max(x, lo), hi), without two builtin calls each
-        c3 = -1.0 if -1.0 > c3 else c3
-        t3 = math.acos(1.0 if 1.0 < c3 else c3)
+        if not -1.0 <= c3 <= 1.0:
+            clamped = True
+            c3 = -1.0 if -1.0 > c3 else 1.0
+        t3 = math.acos(c3)
         t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
         q1, q2, q3 = t1 - o1, t2 - o2, t3 - o3
-        q1 = lo1 if lo1 > q1 else q1
-        q1 = hi1 if hi1 < q1 else q1
-        q2 = lo2 if lo2 > q2 else q2
-        q2 = hi2 if hi2 < q2 else q2
-        q3 = lo3 if lo3 > q3 else q3
-        q3 = hi3 if hi3 < q3 else q3
+        if not (lo1 <= q1 <= hi1 and lo2 <= q2 <= hi2 and lo3 <= q3 <= hi3):
+            clamped = True
+            q1 = lo1 if lo1 > q1 else q1
+            q1 = hi1 if hi1 < q1 else q1
+            q2 = lo2 if lo2 > q2 else q2
+            q2 = hi2 if hi2 < q2 else q2
+            q3 = lo3 if lo3 > q3 else q3
+            q3 = hi3 if hi3 < q3 else q3
         angles += q1, q2, q3
-        # the foot at the (clamped) angles: foot_positions, Eq. A2
+    angles_array = np.array(angles).reshape(LEG_COUNT, 3)
+
+    def error() -> np.ndarray:
+        return _one_stance_error(angles, rows, model)
+
+    if clamped:
+        e = error()
+        return IKResult(angles_array, e <= tol, e)
+    return IKResult(angles_array, np.ones(LEG_COUNT, dtype=bool), error_of=error)
+
+
+def _one_stance_error(angles: list[float], rows: list[list[float]], model: RobotModel) -> np.ndarray:
+    """(6,) m: the distance from each target foot (``rows``) to the foot at the servo ``angles``
+    (flat, leg by leg): ``foot_positions`` (Eq. A2) in plain floats, as ``_ik_one_stance`` needs it."""
+    hips, leg_angles, (o1, o2, o3), _, _ = _stance_constants(model)
+    coxa, l2, l3 = model.coxa, model.femur, model.tibia
+    miss: list[float] = []
+    for k, (phi, h, f) in enumerate(zip(leg_angles, hips, rows)):
+        q1, q2, q3 = angles[3 * k:3 * k + 3]
         a1, a2 = q1 + o1, q2 + o2
         a23 = a2 - (q3 + o3)
         reach = coxa + l2 * math.cos(a2) + l3 * math.cos(a23)
@@ -189,8 +235,7 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
         miss += ((h[0] + reach * math.cos(heading)) - f[0], (h[1] + reach * math.sin(heading)) - f[1],
                  (l2 * math.sin(a2) + l3 * math.sin(a23)) - f[2])
     d = np.array(miss).reshape(LEG_COUNT, 3)
-    error = np.sqrt(np.einsum('ij,ij->i', d, d))        # as _ik_batch sums (its order is numpy's)
-    return IKResult(np.array(angles).reshape(LEG_COUNT, 3), error <= tol, error)
+    return np.sqrt(np.einsum('ij,ij->i', d, d))        # as _ik_batch sums (its order is numpy's)
 
 
 def differential_ik_step(leg: int, q, dp, model: RobotModel = TIGERBUG,

@@ -145,11 +145,21 @@ def approach_rates(readings: LegReadings) -> tuple[np.ndarray, np.ndarray]:
     if readings.motion is None:
         z = np.zeros(LEG_COUNT)
         return z, z
-    m = readings.motion[:, :2]
-    to = _neighbour_vectors(readings)[..., :2]                  # both neighbours at once
-    dot = m * to                                                # motion . to, two terms
-    rates = (dot[..., 0] + dot[..., 1]) / np.maximum(np.hypot(to[..., 0], to[..., 1]), 1e-9)
+    rates = _approach_rates(readings.motion, _neighbour_vectors(readings))
     return rates[0], rates[1]
+
+
+def _approach_rates(motion: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """(2, 6): ``approach_rates`` from the motion (6, 3) and the ``_neighbour_vectors`` (2, 6, 3)."""
+    m = motion[:, :2]
+    to = vectors[..., :2]                                       # both neighbours at once
+    dot = m * to                                                # motion . to, two terms
+    return (dot[..., 0] + dot[..., 1]) / np.maximum(np.hypot(to[..., 0], to[..., 1]), 1e-9)
+
+
+def _towards_anterior(rate_a: np.ndarray, rate_p: np.ndarray, tol: float) -> list[float]:
+    """s_k,m of the anterior distance, leg by leg (``towards_scales``)."""
+    return [1.0 if d > tol else 0.0 if d < -tol else 0.5 for d in (rate_a - rate_p).tolist()]
 
 
 def towards_scales(readings: LegReadings, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
@@ -162,7 +172,7 @@ def towards_scales(readings: LegReadings, tol: float = 1e-12) -> tuple[np.ndarra
     if cached is not None:
         return cached
     rate_a, rate_p = approach_rates(readings)
-    s_a = np.array([1.0 if d > tol else 0.0 if d < -tol else 0.5 for d in (rate_a - rate_p).tolist()])
+    s_a = np.array(_towards_anterior(rate_a, rate_p, tol))
     readings.cache['towards_scales'] = out = (s_a, 1.0 - s_a)
     return out
 
@@ -216,6 +226,7 @@ def _lost_contact(r: LegReadings) -> np.ndarray:
 
 _ZEROS = np.zeros(LEG_COUNT)
 _ZEROS.flags.writeable = False
+_THREE_ONES = [1.0] * (3 * LEG_COUNT)        # the joints' scales (s = 1), leg by leg
 
 
 def contact_parameter() -> RestrictednessParameter:
@@ -248,6 +259,8 @@ class Restrictedness:
                  smoothing: float = DEFAULT_SMOOTHING, model: RobotModel = TIGERBUG):
         self.model = model
         self.parameters = tuple(parameters) if parameters is not None else tigerbug_parameters(model)
+        #: the thesis' table as built here: ``evaluate`` reads its five rows at once
+        self._thesis_table = parameters is None
         names = [p.name for p in self.parameters]
         if len(set(names)) != len(names):
             raise ValueError(f'duplicate restrictedness parameter names: {names}')
@@ -283,11 +296,26 @@ class Restrictedness:
         return self._smoothing * total
 
     def evaluate(self, readings: LegReadings) -> RestrictednessResult:
-        values, scales = self._rows([p.read(readings) for p in self.parameters]), \
-            self._rows([p.scale(readings) for p in self.parameters])
+        motion = readings.motion
+        if self._thesis_table and motion is not None:
+            values, scales = self._thesis_rows(readings, motion)
+        else:
+            values, scales = self._rows([p.read(readings) for p in self.parameters]), \
+                self._rows([p.scale(readings) for p in self.parameters])
         per = np.exp(self._eps * (np.abs(values - self._mid) - self._half))     # Eq. 11
         total = np.add.reduce(scales * per, axis=0)     # Eq. 13 (= np.sum, without its wrapper)
         return RestrictednessResult(total, per, scales, self.names)
+
+    def _thesis_rows(self, r: LegReadings, motion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The values and scales (5, 6) of the thesis' table (hip, knee, ankle, anterior,
+        posterior), what its readers and scales give, in a handful of numpy calls."""
+        vectors = r.feet[_NEIGHBOURS] - r.feet                          # _neighbour_vectors
+        distances = np.sqrt(np.einsum('kij,kij->ki', vectors, vectors))  # _neighbour_distances
+        rates = _approach_rates(motion, vectors)
+        s_a = _towards_anterior(rates[0], rates[1], 1e-12)
+        values = np.concatenate((np.asarray(r.angles, dtype=float).T, distances))
+        scales = np.array(_THREE_ONES + s_a + [1.0 - s for s in s_a]).reshape(5, LEG_COUNT)
+        return values, scales
 
     def _rows(self, rows: list) -> np.ndarray:
         """(n, 6) from one row per parameter: six legs' values, or one value for all of them."""
