@@ -136,6 +136,8 @@ class PeriodicGait(GaitBase[PeriodicState]):
         self._offsets = np.asarray(pattern.offsets, dtype=float)
         self._offset_list = self._offsets.tolist()
         self._home_rows = self.home.tolist()
+        self._motion_cache: tuple | None = None           # (step, home motion, travel): _home_motion
+        self._aim_cache: tuple | None = None              # (home motion, dphi, aim): _aim
         feet[stance, 2] = self.ground_z                  # stance feet are on the ground
 
         target = feet.copy()                             # swing touch-down target
@@ -210,9 +212,9 @@ class PeriodicGait(GaitBase[PeriodicState]):
         fresh = s0.fresh
         ground_z = self.ground_z
         home = self._home_rows
-        # the ground's motion at each home foot: commanded.ground_motion(home) - home
-        home_motion = [(gx - hx, gy - hy, gz - hz)
-                       for (gx, gy, gz), (hx, hy, hz) in zip(commanded.ground_motion_rows(home), home)]
+        # the ground's motion at each home foot (commanded.ground_motion(home) - home) and the
+        # farthest of them: the same as in the last cycle while the command stays
+        home_motion, travel = self._home_motion(commanded)
         if fresh and walking:                             # now the direction is known: re-fit
             phi0 = self._best_phase(s0.feet, s0.modes, np.array(home_motion))
             last_swung, span = (a.tolist() for a in self._phase_state(phi0, s0.modes))
@@ -220,7 +222,6 @@ class PeriodicGait(GaitBase[PeriodicState]):
 
         # Phase advance: by distance (a stroke is stride_length), bounded by the swing times.
         if walking:
-            travel = max(np.hypot([m[0] for m in home_motion], [m[1] for m in home_motion]).tolist())
             dphi = min(max(travel * beta / max(p.stride_length, _EPS), lo), hi)
         elif any_swinging:
             dphi = lo                                     # stopping: finish the swings
@@ -238,12 +239,7 @@ class PeriodicGait(GaitBase[PeriodicState]):
 
         # Touch-down points: the next stance stroke centred on home (at this command and rate):
         # home - 0.5 * stroke, stroke = home_motion * beta / dphi.
-        if walking and dphi > 0.0:
-            k_stroke = beta / dphi
-            aim = [[hx - 0.5 * (mx * k_stroke), hy - 0.5 * (my * k_stroke), ground_z]
-                   for (hx, hy, _), (mx, my, _) in zip(home, home_motion)]
-        else:
-            aim = [[hx, hy, ground_z] for hx, hy, _ in home]
+        aim = self._aim(home_motion, dphi if walking else 0.0)
 
         # Swing feet: progress on the Eq. 14 arch towards the (rate-limited) touch-down point.
         if any_swinging:
@@ -273,9 +269,11 @@ class PeriodicGait(GaitBase[PeriodicState]):
         if walking:
             down = None if footing is None else footing.down.tolist()
             for k, psi_k in enumerate(psi):
+                if modes[k] != STANCE:
+                    continue                             # in the air
                 frac = psi_k - math.floor(psi_k)
                 window = float(math.floor(psi_k - beta + _EPS))   # the same tolerance as ``frac``
-                if not (modes[k] == STANCE and frac >= beta - _EPS and last_swung[k] < window):
+                if not (frac >= beta - _EPS and last_swung[k] < window):
                     continue                             # not due
                 ant, post = _ANTERIOR_L[k], _POSTERIOR_L[k]
                 if modes[ant] != STANCE or modes[post] != STANCE:
@@ -309,6 +307,39 @@ class PeriodicGait(GaitBase[PeriodicState]):
                              last_swung=last_swung,
                              phi=phi, phase_out=np.array([x % 1.0 for x in psi]),   # = pattern.leg_phases(phi)
                              fresh=fresh)
+
+    def _home_motion(self, commanded: BodyStep) -> tuple[list[tuple[float, float, float]], float]:
+        """The ground's motion at each home foot in the commanded step, (6,) rows, and the largest
+        horizontal one (m); kept for the next cycle (a command held is the same step)."""
+        dx, dy, dyaw = commanded.dx, commanded.dy, commanded.dyaw
+        # with the zeros' signs: a -0.0 step may round a coordinate's zero differently
+        key = (dx, dy, dyaw, math.copysign(1.0, dx), math.copysign(1.0, dy), math.copysign(1.0, dyaw))
+        cached = self._motion_cache
+        if cached is not None and cached[0] == key:
+            return cached[1], cached[2]
+        home = self._home_rows
+        motion = [(gx - hx, gy - hy, gz - hz)
+                  for (gx, gy, gz), (hx, hy, hz) in zip(commanded.ground_motion_rows(home), home)]
+        travel = max(np.hypot([m[0] for m in motion], [m[1] for m in motion]).tolist())
+        self._motion_cache = (key, motion, travel)
+        return motion, travel
+
+    def _aim(self, home_motion: list[tuple[float, float, float]], dphi: float) -> list[list[float]]:
+        """The touch-down points: the next stance stroke centred on home (at this command and
+        rate), home - 0.5 * stroke with stroke = home_motion * beta / dphi; home while not walking
+        (``dphi`` 0). Kept for the next cycle (rows are copied, never changed)."""
+        cached = self._aim_cache
+        if cached is not None and cached[0] is home_motion and cached[1] == dphi:
+            return cached[2]
+        home, ground_z = self._home_rows, self.ground_z
+        if dphi > 0.0:
+            k_stroke = self.pattern.duty_factor / dphi
+            aim = [[hx - 0.5 * (mx * k_stroke), hy - 0.5 * (my * k_stroke), ground_z]
+                   for (hx, hy, _), (mx, my, _) in zip(home, home_motion)]
+        else:
+            aim = [[hx, hy, ground_z] for hx, hy, _ in home]
+        self._aim_cache = (home_motion, dphi, aim)
+        return aim
 
     def _committed(self, s: PeriodicState) -> None:
         if self.converged_cycle == 0 and s.walking and self.in_sync():
