@@ -92,7 +92,7 @@ from ..workspace import home_feet
 from .base import (STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state,
                    lift_allowed)
 from .free_rules import FreeRules
-from .swing import swing_height
+from .swing import swing_omega
 
 HOLDS = ('leg', 'body')
 DEFAULT_NEAR_BAND = FreeRules().near_band   # "near the maximum" (4.4.3): within this much R below it
@@ -100,6 +100,9 @@ DEFAULT_REACH = 0.055           # m: a landing point stays this close to home (I
 _TINY = 1e-12
 _YIELD_TOL = 1e-9
 _NAN6 = np.full(LEG_COUNT, np.nan)
+_ALL_LEGS = np.ones(LEG_COUNT, dtype=bool)
+_ALL_LEGS.flags.writeable = False
+_STILL = (0.0, 0.0, 0.0)           # the motion of a foot that stays where it is
 _LANDING_BISECTIONS = 6         # a landing pulled back into reach: to 1/64 of its offset from home
 
 
@@ -134,10 +137,30 @@ class FreeState(LegsState):
 
     def copy(self) -> FreeState:
         """``LegsState.copy`` (the arrays copied, the rest shared) without ``dataclasses.replace``
-        and its __init__: once per cycle, a fifth of the cost."""
+        and its __init__."""
         new = object.__new__(type(self))
         new.__dict__.update({k: v.copy() if isinstance(v, np.ndarray) else v for k, v in self.__dict__.items()})
         return new
+
+    def for_cycle(self) -> FreeState:
+        """The state a cycle advances (``FreeGait._advance``): a copy of the arrays the cycle
+        changes in place (``_CHANGED_IN_PLACE``); the others it replaces whole, so they are shared."""
+        new = object.__new__(type(self))
+        d = new.__dict__
+        d.update(self.__dict__)
+        for k in _CHANGED_IN_PLACE:
+            d[k] = d[k].copy()
+        return new
+
+
+#: The ``FreeState`` arrays a cycle changes in place (the others it only replaces).
+_CHANGED_IN_PLACE = ('modes', 'progress', 'lift', 'lift_unknown', 'rising', 'falling', 'just_landed', 'span',
+                     'tries', 'gave_up')
+
+
+def _some(mask: np.ndarray) -> bool:
+    """``mask.any()`` of a bool array, without the method's Python wrapper."""
+    return bool(np.count_nonzero(mask))
 
 
 class FreeGait(GaitBase[FreeState]):
@@ -279,40 +302,47 @@ class FreeGait(GaitBase[FreeState]):
 
     def _advance(self, s0: FreeState, body_step: BodyStep, commanded: BodyStep | None = None,
                  posture=None, footing: Footing | None = None) -> FreeState:
-        """The state after one cycle from ``s0`` under body ``posture`` (pure)."""
+        """The state after one cycle from ``s0`` under body ``posture`` (pure). The feet's
+        geometry goes leg by leg in plain floats (a handful of numbers, where numpy's per-call
+        cost would dominate; +, -, *, / and comparisons give the same values), numpy's hypot and
+        sin on the legs at once."""
         p = self.params
+        rules = self.rules
         if not isinstance(body_step, BodyStep) or not body_step.is_finite():
             body_step = BodyStep()
         pace = commanded if isinstance(commanded, BodyStep) and commanded.is_finite() else body_step
-        s = s0.copy()
+        s = s0.for_cycle()
         s.walking = not body_step.is_zero()
         feet, modes = s.feet, s.modes
         old_r = s.r
 
         # The ground under each foot this cycle; the opposite of its motion is where swings aim.
-        ground = body_step.ground_motion(feet)
-        delta = ground - feet
-        delta[:, 2] = 0.0
-        aim = delta if pace is body_step else pace.ground_motion(feet) - feet
-        speed = np.hypot(aim[:, 0], aim[:, 1])
-        fastest_foot = float(speed.max())
-        moving = speed > _TINY
-        if moving.any():
-            s.direction[moving, :2] = -aim[moving, :2] / speed[moving, None]
+        rows = feet.tolist()
+        ground = body_step.ground_motion_rows(rows)
+        delta = [(g[0] - f[0], g[1] - f[1], 0.0) for g, f in zip(ground, rows)]
+        aim = delta if pace is body_step else \
+            [(g[0] - f[0], g[1] - f[1], 0.0) for g, f in zip(pace.ground_motion_rows(rows), rows)]
+        speed = np.hypot([a[0] for a in aim], [a[1] for a in aim])
+        fastest_foot = max(speed.tolist())
+        if fastest_foot > _TINY:                    # some foot moves: its direction of travel
+            direction = s.direction.tolist()
+            for row, a, v in zip(direction, aim, speed.tolist()):
+                if v > _TINY:
+                    row[0], row[1] = -a[0] / v, -a[1] / v
+            s.direction = np.array(direction)
             s.share = speed / fastest_foot
         may_lift = lift_allowed(footing)         # the lift rule (Footing, issue 18)
         # Foot contact (issue 12): ``touching`` are the feet that carry (a stance foot whose
         # touchdown is not complete yet counts as touching: it has had no chance to report).
         sensed = footing is not None and not footing.blind
-        touching = footing.touching() if footing is not None else np.ones(LEG_COUNT, dtype=bool)
-        starting = self.rules.start_in_step and self._start_in_step(s, old_r, may_lift)
-        if s.lift_unknown.any():            # a swing taken over began ``progress`` behind the foot
+        touching = footing.touching() if footing is not None and sensed else _ALL_LEGS
+        starting = rules.start_in_step and self._start_in_step(s, old_r, may_lift)
+        if _some(s.lift_unknown):           # a swing taken over began ``progress`` behind the foot
             k = s.lift_unknown
             back = s.progress[k] * p.swing_distance * s.share[k] * s.span[k]
             s.lift[k, :2] = feet[k, :2] - s.direction[k, :2] * back[:, None]
-            s.lift_unknown = k & ~moving
+            s.lift_unknown = k & ~(speed > _TINY)
 
-        rules = self.rules
         # 1. stance -> swing, in the order of ``rules.priority`` (4.4.3, 4.5.1, 4.5.4, 6.3.4).
         stance = modes == STANCE
         wants = stance & (old_r >= p.max_restrictedness - rules.near_band) & (s.rising | s.blocked)
@@ -324,8 +354,8 @@ class FreeGait(GaitBase[FreeState]):
             wants = wants | (stance & landed_next & ~s.just_landed & (old_r >= rules.follow_floor))
         # a leg lifts only while its neighbours' touchdown is complete
         wants &= may_lift
-        if wants.any():
-            air = [bool(m) for m in modes]
+        if _some(wants):
+            air = (modes != STANCE).tolist()
             want = wants.tolist()
             rr = old_r.tolist()
             switched = []
@@ -360,80 +390,42 @@ class FreeGait(GaitBase[FreeState]):
         may_move = stance & ((old_r < p.max_restrictedness) | s.just_landed | relieved)
         blocked = stance & ~may_move
         swinging = ~stance
-        unsafe = rules.wait_unsupported and bool((swinging & swinging[ANTERIOR]).any())
-        if unsafe or (self.hold == 'body' and blocked.any()):
+        unsafe = rules.wait_unsupported and _some(swinging & swinging[ANTERIOR])
+        if unsafe or (self.hold == 'body' and _some(blocked)):
             move = np.zeros(LEG_COUNT, dtype=bool)
         else:
             move = stance if self.hold == 'body' else may_move
         # A restricted leg moved by an exception (just landed, relieved) is never carried out of
         # its reach: it is blocked instead (with hold='body' the body waits).
         excepted = move & (old_r >= p.max_restrictedness)
-        if excepted.any():
-            reach = inverse_kinematics(ground if posture is None else posture.feet_in_body(ground),
+        if _some(excepted):
+            moved_feet = np.array(ground)
+            reach = inverse_kinematics(moved_feet if posture is None else posture.feet_in_body(moved_feet),
                                        self.model).reachable
             out_of_reach = excepted & ~reach
-            if out_of_reach.any():
+            if _some(out_of_reach):
                 blocked = blocked | out_of_reach
                 if self.hold == 'body':
                     move = np.zeros(LEG_COUNT, dtype=bool)
                 else:
                     move = move & ~blocked
-        new = np.where(move[:, None], ground, feet)
-        motion = np.where(move[:, None], delta, 0.0)
+        moves = move.tolist()
+        new = [g if m else f for g, f, m in zip(ground, rows, moves)]
+        motion = [d if m else _STILL for d, m in zip(delta, moves)]
 
         # 3. swing (4.5.3, Eq. 14).
+        swing_legs = np.flatnonzero(swinging).tolist()
         landed = np.zeros(LEG_COUNT, dtype=bool)
-        if swinging.any():
-            d = p.swing_distance
-            # The fastest foot's swing covers d at the stance feet's pace, within the swing-time
-            # bounds; every swing advances by the same fraction (a slower foot, on the inside of
-            # an arc, swings proportionally less far: all stance strokes then take equally long).
-            fastest = d / max(p.min_swing_cycles, 1.0)
-            slowest = d / max(p.max_swing_cycles, 1.0)
-            du = min(max(rules.swing_pace * fastest_foot, slowest), fastest) / d
-            prog = s.progress
-            left = 1.0 - prog
-            advance = np.minimum(du / s.span, left)     # a shorter swing (span < 1) at the same pace
-            frac = (advance / np.maximum(left, _TINY)).clip(0.0, 1.0)      # (the method: np.clip's ufunc)
-            target = self._landing(s, posture, rules.landing_clamp, centred=sensed)
-            step_xy = (target[:, :2] - feet[:, :2]) * frac[:, None]
-            # a re-aimed swing (the command turned) speeds up at most to twice its pace: if its
-            # new landing point is further, the foot lands short of it
-            cap = 2.0 * du * d
-            n = np.hypot(step_xy[:, 0], step_xy[:, 1])
-            over = n > cap
-            if over.any():
-                step_xy[over] *= (cap / n[over])[:, None]
-            xy = feet[:, :2] + step_xy
-            prog_new = prog + advance
-            # Eq. 14 over the swing's own length; a shorter swing lifts proportionally less high
-            height = swing_height(prog_new * d, d, p.foot_height * s.span)
-            sw3 = swinging[:, None]
-            motion[:, :2] = np.where(sw3, xy - feet[:, :2], motion[:, :2])
-            new[:, :2] = np.where(sw3, xy, new[:, :2])
-            # from the lift point's height (on an obstacle: above the ground) down to the ground
-            lz = s.lift[:, 2]
-            base = lz + (self.ground_z - lz) * prog_new.clip(0.0, 1.0)
-            new[:, 2] = np.where(swinging, base + height, feet[:, 2])
-            landed = swinging & (prog_new >= 1.0 - 1e-12)
-            if sensed:
-                assert footing is not None and footing.contact is not None
-                landed = self._touchdown(s, feet, new, prog, prog_new, swinging, footing.contact)
-            s.progress = np.where(swinging & ~landed, np.minimum(prog_new, 1.0), 0.0)
-            s.span[landed] = 1.0
-            if landed.any():                              # back on the ground: stance (4.4.3)
-                if not sensed:
-                    new[landed, 2] = self.ground_z
-                modes[landed] = STANCE
-                s.tries[landed] = 0
-        else:
-            new[:, 2] = feet[:, 2]
+        if swing_legs:
+            landed = self._swing(s, swing_legs, rows, new, motion, fastest_foot, rules, posture, sensed, footing)
+        new_feet = np.array(new)
 
         # Restrictedness of the new pose (Eq. 13) and its trend (4.5.1).
-        body_feet = None if posture is None else posture.feet_in_body(new)
+        body_feet = None if posture is None else posture.feet_in_body(new_feet)
         # R(contact): a stance foot that lost its contact (its touchdown was complete) is restricted
         sensors = {'contact': touching} if sensed else None
-        result = self.restrictedness.of_feet(new, motion, modes, sensors=sensors, body_feet=body_feet)
+        result = self.restrictedness.of_feet(new_feet, np.array(motion), modes, sensors=sensors,
+                                             body_feet=body_feet)
         r = result.total
         diff = r - old_r
         up = move & (diff > _TINY)
@@ -442,16 +434,93 @@ class FreeGait(GaitBase[FreeState]):
         s.falling = np.where(move, down, s.falling) & ~landed
         s.just_landed = (s.just_landed & ~move) | landed
         s.blocked = blocked & ~swinging
-        if unsafe or not move.any():
+        if unsafe or not _some(move):
             s.body_moved = BodyStep()
             s.dragged = np.zeros(LEG_COUNT, dtype=bool)
         else:
             s.body_moved = body_step
             s.dragged = stance & ~move if not body_step.is_zero() else np.zeros(LEG_COUNT, dtype=bool)
-        s.feet = new
+        s.feet = new_feet
         s.r = r.copy()
         s.result = result
         return s
+
+    def _swing(self, s: FreeState, legs: list, rows: list, new: list, motion: list, fastest_foot: float,
+               rules: FreeRules, posture, sensed: bool, footing: Footing | None) -> np.ndarray:
+        """Step 3 of the cycle (4.5.3, Eq. 14), in place on ``s``, ``new`` and ``motion`` (rows
+        of the feet, lists): the swings of ``legs`` advance from ``rows``, the feet at the
+        cycle's start. Returns the legs that land."""
+        p = self.params
+        d = p.swing_distance
+        # The fastest foot's swing covers d at the stance feet's pace, within the swing-time
+        # bounds; every swing advances by the same fraction (a slower foot, on the inside of
+        # an arc, swings proportionally less far: all stance strokes then take equally long).
+        fastest = d / max(p.min_swing_cycles, 1.0)
+        slowest = d / max(p.max_swing_cycles, 1.0)
+        du = min(max(rules.swing_pace * fastest_foot, slowest), fastest) / d
+        target = self._landing(s, posture, rules.landing_clamp, centred=sensed)
+        prog, span = s.progress.tolist(), s.span.tolist()
+        advance, step_x, step_y = [], [], []
+        for k in legs:
+            left = 1.0 - prog[k]
+            a = min(du / span[k], left)             # a shorter swing (span < 1) at the same pace
+            frac = a / max(left, _TINY)
+            frac = 0.0 if 0.0 > frac else 1.0 if 1.0 < frac else frac
+            advance.append(a)
+            step_x.append((target[k][0] - rows[k][0]) * frac)
+            step_y.append((target[k][1] - rows[k][1]) * frac)
+        # a re-aimed swing (the command turned) speeds up at most to twice its pace: if its new
+        # landing point is further, the foot lands short of it
+        cap = 2.0 * du * d
+        length = np.hypot(step_x, step_y).tolist()
+        # Eq. 14 over the swing's own length (a shorter swing lifts proportionally less high)
+        omega = swing_omega(d)
+        prog_new = list(prog)
+        phase = [0.0] * LEG_COUNT
+        for i, k in enumerate(legs):
+            pn = prog_new[k] = prog[k] + advance[i]
+            phase[k] = omega * (0.0 if 0.0 > pn * d else d if d < pn * d else pn * d)
+        sine = np.sin(phase).tolist()
+        gz = self.ground_z
+        lift = s.lift.tolist()
+        for i, k in enumerate(legs):
+            sx, sy = step_x[i], step_y[i]
+            if length[i] > cap:
+                c = cap / length[i]
+                sx, sy = sx * c, sy * c
+            fx, fy, _ = rows[k]
+            x, y = fx + sx, fy + sy
+            pn = prog_new[k]
+            height = p.foot_height * span[k] * sine[k]
+            # from the lift point's height (on an obstacle: above the ground) down to the ground
+            lz = lift[k][2]
+            new[k] = (x, y, lz + (gz - lz) * (0.0 if 0.0 > pn else 1.0 if 1.0 < pn else pn) + height)
+            motion[k] = (x - fx, y - fy, 0.0)
+        swinging = np.zeros(LEG_COUNT, dtype=bool)
+        swinging[legs] = True
+        if sensed:
+            assert footing is not None and footing.contact is not None
+            feet_new = np.array(new)
+            progress = np.array(prog_new)
+            landed = self._touchdown(s, s.feet, feet_new, s.progress, progress, swinging, footing.contact)
+            new[:] = feet_new.tolist()
+            s.progress = np.where(swinging & ~landed, np.minimum(progress, 1.0), 0.0)
+        else:
+            landing = [k for k in legs if prog_new[k] >= 1.0 - 1e-12]
+            landed = np.zeros(LEG_COUNT, dtype=bool)
+            landed[landing] = True
+            progress = [0.0] * LEG_COUNT
+            for k in legs:
+                if not landed[k]:
+                    progress[k] = min(prog_new[k], 1.0)
+            s.progress = np.array(progress)
+            for k in landing:                       # back on the ground
+                new[k] = (new[k][0], new[k][1], gz)
+        s.span[landed] = 1.0
+        if _some(landed):                           # stance (4.4.3)
+            s.modes[landed] = STANCE
+            s.tries[landed] = 0
+        return landed
 
     def _start_in_step(self, s: FreeState, r: np.ndarray, may_lift: np.ndarray) -> bool:
         """``start_in_step`` (in place): a walk from standing begins in the tripod's phase. Returns
@@ -589,10 +658,10 @@ class FreeGait(GaitBase[FreeState]):
         rank = {k: i for i, k in enumerate(s.lru)}
         return sorted(range(LEG_COUNT), key=lambda k: (-r[k], rank[k]))
 
-    def _landing(self, s: FreeState, posture, clamp: bool = True, centred: bool = False) -> np.ndarray:
-        """Touch-down point of each leg's swing: ``swing_distance`` (times the foot's share of the
-        fastest foot's speed) from its lift point along its direction of travel (4.5.3), pulled
-        back to within ``reach`` of home (``clamp``, the landing clamp rule).
+    def _landing(self, s: FreeState, posture, clamp: bool = True, centred: bool = False) -> list:
+        """Touch-down point (x, y; on the ground) of each leg's swing: ``swing_distance`` (times
+        the foot's share of the fastest foot's speed) from its lift point along its direction of
+        travel (4.5.3), pulled back to within ``reach`` of home (``clamp``, the landing clamp rule).
 
         ``centred`` (with foot contact): a swing's first try lands half that ahead of home
         instead, so the stance stroke stays centred on home. Blind, a leg lifts as its neighbours
@@ -600,23 +669,29 @@ class FreeGait(GaitBase[FreeState]):
         the search) while the body walks on, every stroke grows longer than its swing, and landing
         from the lift point walked the strokes backwards: on flat MuJoCo ground they ended 25-80
         mm behind home, the support polygon behind the centre of mass (rocking on two feet)."""
-        length = self.params.swing_distance * s.share * s.span
-        target = s.lift + s.direction * length[:, None]
-        if centred:
-            first = s.tries == 0
-            half = self.params.swing_distance * s.share * np.where(s.span < 1.0, s.span, 0.5)
-            target[first] = (self.home + s.direction * half[:, None])[first]
+        d = self.params.swing_distance
+        home = self.home.tolist()
+        target = []
+        for (lx, ly, _), (ux, uy, _), (hx, hy, _), share, span, tries in zip(
+                s.lift.tolist(), s.direction.tolist(), home, s.share.tolist(), s.span.tolist(), s.tries.tolist()):
+            if centred and tries == 0:
+                half = d * share * (span if span < 1.0 else 0.5)
+                target.append((hx + ux * half, hy + uy * half))
+            else:
+                length = d * share * span
+                target.append((lx + ux * length, ly + uy * length))
         if not clamp:
-            target[:, 2] = self.ground_z
             return target
-        off = target[:, :2] - self.home[:, :2]
-        dist = np.hypot(off[:, 0], off[:, 1])
-        far = dist > self.reach
-        if far.any():
-            target[far, :2] = self.home[far, :2] + off[far] * (self.reach / dist[far])[:, None]
-        target[:, 2] = self.ground_z
+        off = [(x - h[0], y - h[1]) for (x, y), h in zip(target, home)]
+        dist = np.hypot([o[0] for o in off], [o[1] for o in off]).tolist()
+        for k, ((ox, oy), dk) in enumerate(zip(off, dist)):
+            if dk > self.reach:
+                f = self.reach / dk
+                target[k] = (home[k][0] + ox * f, home[k][1] + oy * f)
         if posture is not None:
-            self._reachable_under_posture(target, s.modes == SWING, posture)
+            feet = np.array([(x, y, self.ground_z) for x, y in target])
+            self._reachable_under_posture(feet, s.modes == SWING, posture)
+            target = [(x, y) for x, y, _ in feet.tolist()]
         return target
 
     def _reachable_under_posture(self, target: np.ndarray, legs: np.ndarray, posture) -> None:
