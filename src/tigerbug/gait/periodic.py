@@ -211,7 +211,6 @@ class PeriodicGait(GaitBase[PeriodicState]):
         phi0 = s0.phi
         fresh = s0.fresh
         ground_z = self.ground_z
-        home = self._home_rows
         # the ground's motion at each home foot (commanded.ground_motion(home) - home) and the
         # farthest of them: the same as in the last cycle while the command stays
         home_motion, travel = self._home_motion(commanded)
