@@ -4,6 +4,8 @@ import textwrap
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tigerbug.model import JOINT_NAMES, TIGERBUG
 from tigerbug.ssc32.calibration import Calibration, CalibrationError
@@ -230,3 +232,51 @@ def test_constructor_refuses_unsafe_values_too(cal):
         cal.with_joint('leg2_hip', pwm_per_rad=1e-300)
     assert cal.with_joint('leg2_hip', lower_rad=-0.5, upper_rad=0.5).to_pulse('leg2_hip', 1.0) == \
         math.floor(1470 + 286.48 * 0.5)
+
+
+def _same(x: float, y: float) -> bool:
+    """Equal bit for bit as floats (NaN with NaN, the sign of a zero)."""
+    return (math.isnan(x) and math.isnan(y)) or (x == y and math.copysign(1.0, x) == math.copysign(1.0, y))
+
+
+_angle = st.one_of(st.floats(-4.0, 4.0), st.sampled_from([0.0, -0.0, 0.785, -0.785, 1.5708, -1.5708, 1e-12]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(trims=st.lists(st.tuples(st.integers(0, 17), st.floats(-40.0, 40.0), st.sampled_from([1, -1]),
+                                st.floats(250.0, 330.0)), max_size=6),
+       angles=st.lists(_angle, min_size=18, max_size=18),
+       widths=st.lists(st.one_of(st.integers(0, 2600), st.just(65535)), min_size=18, max_size=18))
+def test_the_pulse_table_is_eq_b1_joint_by_joint_bit_for_bit(trims, angles, widths):
+    """PulseTable (the driver's Eq. B1 for a whole group) gives exactly what JointCalibration gives
+    joint by joint: pulses and the inverse, for re-trimmed calibrations."""
+    cal = Calibration.default()
+    for i, offset, direction, slope in trims:
+        try:
+            cal = cal.with_joint(JOINT_NAMES[i], offset_us=offset, direction=direction, pwm_per_rad=slope)
+        except CalibrationError:
+            continue                        # a trim the calibration refuses: not a calibration to test
+    joints = [cal.joint(n) for n in JOINT_NAMES]
+    table = cal.table
+    assert table.to_pulses(angles).tolist() == [j.to_pulse(a) for j, a in zip(joints, angles)]
+    assert cal.pulses(angles).tolist() == [j.to_pulse(a) for j, a in zip(joints, angles)]
+    ints = np.array(widths, dtype=np.int64)
+    for got, j, w in zip(table.to_angles(ints).tolist(), joints, ints):
+        assert _same(got, float(j.to_angle(w)))
+    for got, j, w in zip(table.to_angles(ints.astype(float)).tolist(), joints, ints.astype(float)):
+        assert _same(got, j.to_angle(w))
+
+
+def test_the_pulse_table_refuses_a_non_finite_angle(cal):
+    with pytest.raises(ValueError, match='finite'):
+        cal.table.to_pulses([0.0] * 17 + [math.nan])
+    with pytest.raises(ValueError, match='finite'):
+        cal.pulses([math.inf] + [0.0] * 17)
+
+
+def test_angles_from_widths_is_to_angle_of_each_joints_channel(cal):
+    widths = np.random.default_rng(3).uniform(900.0, 2100.0, 32)
+    widths[[0, 17]] = 0, 65535                    # off and held high: NaN
+    q = cal.angles_from_widths(widths)
+    for k, name in enumerate(JOINT_NAMES):
+        assert _same(float(q[k]), cal.to_angle(name, widths[cal.channel(name)]))

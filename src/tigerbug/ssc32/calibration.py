@@ -99,6 +99,49 @@ class JointCalibration:
         return (not self.lower_rad <= angle <= self.upper_rad) or not self.min_us <= exact <= self.max_us
 
 
+@dataclass(frozen=True, eq=False)
+class PulseTable:
+    """Eq. B1 and its inverse for many joints at once: arrays in one joint order (the driver's
+    18 joints each group move). The same arithmetic in the same order as ``JointCalibration``'s
+    ``to_pulse`` and ``to_angle`` joint by joint, so the results equal theirs bit for
+    bit (tested); only the per-joint Python calls are gone."""
+    lower_rad: np.ndarray
+    upper_rad: np.ndarray
+    centre_us: np.ndarray       # int
+    offset_us: np.ndarray
+    base_us: np.ndarray         # centre_us + offset_us
+    slope: np.ndarray           # direction * pwm_per_rad, us/rad
+    lo: np.ndarray              # pulse_range(), int
+    hi: np.ndarray
+
+    @classmethod
+    def of(cls, joints: Iterable[JointCalibration]) -> 'PulseTable':
+        js = list(joints)
+
+        def col(f, dtype=float):
+            return np.array([f(j) for j in js], dtype=dtype)
+        return cls(col(lambda j: j.lower_rad), col(lambda j: j.upper_rad),
+                   col(lambda j: j.centre_us, np.int64), col(lambda j: j.offset_us),
+                   col(lambda j: j.centre_us + j.offset_us), col(lambda j: j.direction * j.pwm_per_rad),
+                   col(lambda j: j.pulse_range()[0], np.int64), col(lambda j: j.pulse_range()[1], np.int64))
+
+    def to_pulses(self, angles) -> np.ndarray:
+        """Finite angles (one per joint) -> integer pulse widths (``JointCalibration.to_pulse``);
+        a ValueError for a NaN or infinite angle."""
+        a = np.asarray(angles, dtype=float)
+        if not np.isfinite(a).all():
+            raise ValueError(f'angles must be finite to become pulse widths, got {a.tolist()}')
+        a = np.minimum(np.maximum(a, self.lower_rad), self.upper_rad)
+        pw = np.floor(self.base_us + self.slope * a + 0.5)                # Eq. B1, half up
+        return np.minimum(np.maximum(pw, self.lo), self.hi).astype(np.int64)
+
+    def to_angles(self, pulses) -> np.ndarray:
+        """Pulse widths -> angles, NaN for 0 = off or held high (``JointCalibration.to_angle``)."""
+        pw = np.asarray(pulses)
+        off = (pw == PULSE_OFF) | (pw >= PULSE_HIGH) | ~np.isfinite(pw)
+        return np.where(off, math.nan, (pw - self.centre_us - self.offset_us) / self.slope)   # Eq. B1 inverted
+
+
 # ----------------------------------------------------------------------------------------------
 # validation shared by the YAML loader (which adds line numbers) and the constructor
 
@@ -239,6 +282,7 @@ class Calibration:
         self._index = {n: i for i, n in enumerate(JOINT_NAMES)}
         self.channels = tuple(self._joints[n].channel for n in JOINT_NAMES)   # JOINT_NAMES order
         self._joint_of_channel = {j.channel: j for j in self._joints.values()}
+        self.table = PulseTable.of(self._joints.values())                  # JOINT_NAMES order
 
     # ---- construction ----
     @classmethod
@@ -306,14 +350,14 @@ class Calibration:
 
     def pulses(self, angles: Iterable[float]) -> np.ndarray:
         """(18,) angles in JOINT_NAMES order -> (18,) integer pulse widths."""
-        return np.array([j.to_pulse(a) for j, a in zip(self._joints.values(), angles)], dtype=int)
+        return self.table.to_pulses(list(angles))
 
     def angles_from_widths(self, widths) -> np.ndarray:
         """(32,) pulse widths per channel (0 = off) -> (18,) angles in JOINT_NAMES order (NaN = off)."""
         w = np.asarray(widths, dtype=float)
         if w.shape != (CHANNELS,):
             raise ValueError(f'expected {CHANNELS} channel widths, got shape {w.shape}')
-        return np.array([j.to_angle(w[j.channel]) for j in self._joints.values()])
+        return self.table.to_angles(w[list(self.channels)])
 
     def with_joint(self, name: str, **changes) -> 'Calibration':
         """A copy with one joint's fields changed (e.g. ``offset_us=12``), validated."""

@@ -167,6 +167,7 @@ class Ssc32Driver:
         self._rb_covered = np.zeros(len(calibration.names), dtype=bool)
         self._channels = np.array(calibration.channels)
         self._joints = [calibration.joint(n) for n in calibration.names]
+        self._table = calibration.table                 # the same, as arrays (Eq. B1 per group)
         self._byte_log: collections.deque = collections.deque(maxlen=1024)   # (time, bytes) written
         self._thread: threading.Thread | None = None
 
@@ -416,7 +417,7 @@ class Ssc32Driver:
             seq = self._target_seq
             move_time = self.config.move_time_ms
         want = np.isfinite(target)
-        pulses = np.array([j.to_pulse(a) if w else 0 for j, a, w in zip(self._joints, target, want)])
+        pulses = np.where(want, self._table.to_pulses(np.where(want, target, 0.0)), 0)     # Eq. B1
         changed = want & (pulses != self._sent)
         if changed.any():
             fresh = changed & (self._sent == 0)          # powered from off: no S/T (ssc32.md §2.3)
@@ -481,7 +482,7 @@ class Ssc32Driver:
             return
         driven = np.nonzero(self._sent)[0]
         names = [self.cal.names[i] for i in driven]
-        angles = [self._joints[i].to_angle(self._sent[i]) for i in driven]
+        angles = self._table.to_angles(self._sent)[driven].tolist()
         try:
             self.on_command(names, angles)
         except Exception as exc:  # noqa: BLE001
