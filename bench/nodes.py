@@ -148,13 +148,18 @@ def measure(args, lease, probe, env, states: list) -> dict[str, float]:
         share['_load'] = (load0[0] + os.getloadavg()[0]) / 2
         return share
     finally:
-        for p in procs.values():
-            p.send_signal(2)
-        for p in procs.values():
-            try:
-                p.wait(30)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop(procs.values(), 30.0)
+
+
+def stop(procs, timeout: float) -> None:
+    """SIGINT to every process, then wait for each (killed after ``timeout`` s)."""
+    for p in procs:
+        p.send_signal(2)
+    for p in procs:
+        try:
+            p.wait(timeout)
+        except subprocess.TimeoutExpired:
+            p.kill()
 
 
 def robot_process(params_file: str) -> int:
@@ -251,11 +256,16 @@ def main() -> int:
     finally:
         probe.close()
         lease.release()
+    print_summary('robot-side total', totals)
+    return 0
+
+
+def print_summary(what: str, totals: list[float]) -> None:
+    """The runs' min/median/max share of one core (more than one run), and the load after."""
     if len(totals) > 1:
-        print(f'robot-side total over {len(totals)} runs: min {100 * min(totals):.1f} %, '
+        print(f'{what} over {len(totals)} runs: min {100 * min(totals):.1f} %, '
               f'median {100 * sorted(totals)[len(totals) // 2]:.1f} %, max {100 * max(totals):.1f} %')
     print(f'load average {os.getloadavg()[0]:.2f} after')
-    return 0
 
 
 if __name__ == '__main__':

@@ -40,14 +40,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT / 'src')]
 
+from nodes import cpu_seconds, print_summary, stop  # noqa: E402  (bench/nodes.py: the same /proc figures)
+
 ROBOT_SIDE = ('gait', 'posture', 'driver')
-TICK = os.sysconf('SC_CLK_TCK')
-
-
-def cpu_seconds(pid: int) -> float:
-    with open(f'/proc/{pid}/stat') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICK
 
 
 def make_node(role: str, rate: float, switches: tuple[str, ...] = ()):
@@ -199,13 +194,7 @@ def main() -> int:
                 wall = time.monotonic() - t0
                 share = {r: (cpu_seconds(p.pid) - c0[r]) / wall for r, p in procs.items()}
             finally:
-                for p in procs.values():
-                    p.send_signal(2)
-                for p in procs.values():
-                    try:
-                        p.wait(20)
-                    except subprocess.TimeoutExpired:
-                        p.kill()
+                stop(procs.values(), 20.0)
             side = ('robot',) if args.one_process else ROBOT_SIDE
             total = sum(share[r] for r in side)
             totals.append(total)
@@ -214,10 +203,7 @@ def main() -> int:
                   f'load average {(load0 + os.getloadavg()[0]) / 2:.2f}')
     finally:
         lease.release()
-    if len(totals) > 1:
-        print(f'robot-side stand-ins over {len(totals)} runs: min {100 * min(totals):.1f} %, '
-              f'median {100 * sorted(totals)[len(totals) // 2]:.1f} %, max {100 * max(totals):.1f} %')
-    print(f'load average {os.getloadavg()[0]:.2f} after')
+    print_summary('robot-side stand-ins', totals)
     return 0
 
 
