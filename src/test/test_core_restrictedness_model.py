@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from tigerbug.kinematics import inverse_kinematics
 from tigerbug.model import TIGERBUG
-from tigerbug.restrictedness import (ANTERIOR, POSTERIOR, LegReadings, Restrictedness,
+from tigerbug.restrictedness import (ANTERIOR, POSTERIOR, LegReadings, Restrictedness, contact_parameter,
                                      RestrictednessParameter, parameter_restrictedness,
                                      standing_foot_distance, tigerbug_parameters, towards_scales)
 from tigerbug.workspace import home_feet
@@ -167,3 +167,22 @@ def test_smoothing_is_configurable_and_validated():
     for bad in (0.0, 1.0, -0.1, float('nan'), 'x'):
         with pytest.raises(ValueError):
             r.smoothing = bad
+
+
+def test_the_thesis_table_with_contact_read_at_once_is_the_table_read_entry_by_entry():
+    """The free gait's table (the thesis' and R(contact), ``with_parameter(contact_parameter())``)
+    read in one pass gives, bit for bit, what its readers and scales give one by one."""
+    at_once = Restrictedness(smoothing=0.2).with_parameter(contact_parameter())
+    by_entry = Restrictedness(tigerbug_parameters() + (contact_parameter(),), smoothing=0.2)
+    assert at_once._contact_row and not by_entry._thesis_table
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        feet = HOME + rng.normal(0.0, 0.02, (6, 3))
+        motion = rng.normal(0.0, 0.003, (6, 3))
+        modes = rng.integers(0, 2, 6).astype(np.uint8)
+        sensors = {'contact': rng.random(6) < 0.5} if rng.random() < 0.5 else None
+        a = at_once.of_feet(feet, motion, modes, sensors=sensors)
+        b = by_entry.of_feet(feet, motion, modes, sensors=sensors)
+        assert a.names == b.names
+        for x, y in ((a.total, b.total), (a.per_parameter, b.per_parameter), (a.scales, b.scales)):
+            assert x.shape == y.shape and np.array_equal(x, y)

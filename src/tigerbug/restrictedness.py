@@ -227,6 +227,7 @@ def _lost_contact(r: LegReadings) -> np.ndarray:
 _ZEROS = np.zeros(LEG_COUNT)
 _ZEROS.flags.writeable = False
 _THREE_ONES = [1.0] * (3 * LEG_COUNT)        # the joints' scales (s = 1), leg by leg
+_ONE_ROW = _ONES.reshape(1, LEG_COUNT)          # R(contact)'s value row (1 each)
 
 
 def contact_parameter() -> RestrictednessParameter:
@@ -234,7 +235,7 @@ def contact_parameter() -> RestrictednessParameter:
     (``LegReadings.sensors['contact']``, False) is a slipping or unsupported leg, at its limit:
     R = 1 (Eq. 11 at the maximum) added to its total with s = 1; touching, swinging or blind, s = 0
     (the total is then the thesis' table's)."""
-    return RestrictednessParameter('contact', 0.0, 1.0, lambda r: _ONES, _lost_contact)
+    return RestrictednessParameter('contact', 0.0, 1.0, _ones, _lost_contact)
 
 
 @dataclass
@@ -261,6 +262,8 @@ class Restrictedness:
         self.parameters = tuple(parameters) if parameters is not None else tigerbug_parameters(model)
         #: the thesis' table as built here: ``evaluate`` reads its five rows at once
         self._thesis_table = parameters is None
+        #: ... with R(contact) after it (``with_parameter(contact_parameter())``, the free gait's)
+        self._contact_row = False
         names = [p.name for p in self.parameters]
         if len(set(names)) != len(names):
             raise ValueError(f'duplicate restrictedness parameter names: {names}')
@@ -285,7 +288,11 @@ class Restrictedness:
 
     def with_parameter(self, parameter: RestrictednessParameter) -> 'Restrictedness':
         """A copy with one more table entry (e.g. a foot force sensor)."""
-        return Restrictedness(self.parameters + (parameter,), self._smoothing, self.model)
+        out = Restrictedness(self.parameters + (parameter,), self._smoothing, self.model)
+        if self._thesis_table and not self._contact_row and parameter.read is _ones \
+                and parameter.scale is _lost_contact:           # R(contact): still read at once
+            out._thesis_table = out._contact_row = True
+        return out
 
     def minimum_total(self) -> float:
         """The least total R a leg can have: the smoothing times its scale factors summed, as they
@@ -308,14 +315,19 @@ class Restrictedness:
 
     def _thesis_rows(self, r: LegReadings, motion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The values and scales (5, 6) of the thesis' table (hip, knee, ankle, anterior,
-        posterior), what its readers and scales give, in a handful of numpy calls."""
+        posterior), what its readers and scales give, in a handful of numpy calls; (6, 6) with
+        R(contact) after it."""
         vectors = r.feet[_NEIGHBOURS] - r.feet                          # _neighbour_vectors
         distances = np.sqrt(np.einsum('kij,kij->ki', vectors, vectors))  # _neighbour_distances
         rates = _approach_rates(motion, vectors)
         s_a = _towards_anterior(rates[0], rates[1], 1e-12)
-        values = np.concatenate((np.asarray(r.angles, dtype=float).T, distances))
-        scales = np.array(_THREE_ONES + s_a + [1.0 - s for s in s_a]).reshape(5, LEG_COUNT)
-        return values, scales
+        scales = _THREE_ONES + s_a + [1.0 - s for s in s_a]
+        if self._contact_row:
+            values = np.concatenate((np.asarray(r.angles, dtype=float).T, distances, _ONE_ROW))
+            scales += _lost_contact(r).tolist()
+        else:
+            values = np.concatenate((np.asarray(r.angles, dtype=float).T, distances))
+        return values, np.array(scales).reshape(len(self.parameters), LEG_COUNT)
 
     def _rows(self, rows: list) -> np.ndarray:
         """(n, 6) from one row per parameter: six legs' values, or one value for all of them."""

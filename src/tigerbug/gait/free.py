@@ -86,7 +86,7 @@ import numpy as np
 from ..convergence import TRIPOD_GROUPS, ConvergenceDetector
 from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
-from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness, contact_parameter, tigerbug_parameters
+from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness, contact_parameter
 from ..support import points_margin
 from ..workspace import home_feet
 from .base import (STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state,
@@ -191,7 +191,7 @@ class FreeGait(GaitBase[FreeState]):
         self.model = model
         # the thesis' table (4.4.2) and R(contact) (6.2.2 #3: 0 while blind or touching)
         self.restrictedness = restrictedness or Restrictedness(
-            tigerbug_parameters(model) + (contact_parameter(),), smoothing=self.params.smoothing, model=model)
+            smoothing=self.params.smoothing, model=model).with_parameter(contact_parameter())
         self.hold = hold
         self.reach = float(reach)
         stance = modes == STANCE
