@@ -63,6 +63,7 @@ from .config import parameter
 from .control import (STATES, Attempt, HomingPlan, JointSpeedLimit, StateMachine, Touchdown, cap_step, follow_pose,
                       largest_acceptable, ramp_velocity, recovery_rate, search_walk)
 from .control.homing import off_home
+from .control.limits import FixedPoints
 from .gait import gait_names, make_gait
 from .gait.base import SWING, BodyStep, Footing, Gait, GaitParams, stability_margin
 from .kinematics import IK_METHODS, foot_positions, inverse_kinematics, walk_ik
@@ -77,6 +78,7 @@ _ZERO3 = (0.0, 0.0, 0.0)
 _ZEROS = np.zeros(LEG_COUNT)
 _NANS = np.full(LEG_COUNT, np.nan)
 _ALL_STANCE = np.zeros(LEG_COUNT, dtype=np.uint8)
+_NUMBER = (int, float)
 
 
 @dataclass
@@ -214,7 +216,7 @@ class Controller:
         self._angles = inverse_kinematics(self._rest_feet, model).angles
         self._last_out: ControlOutput | None = None
         self._home0 = home_feet(model, 0.0)
-        self._home0_list = self._home0.tolist()     # for the step cap (plain floats)
+        self._home0_fixed = FixedPoints(self._home0)  # for the step cap
         self._joints = JointSpeedLimit(self.config.max_joint_speed, self.config.rate_hz)
         # Eq. 13 for gaits that report no restrictedness (the fixed gaits): the free gait's table
         self._restrictedness = Restrictedness(smoothing=self.config.gait_params.smoothing, model=model)
@@ -250,9 +252,9 @@ class Controller:
         """A velocity command (m/s, m/s, rad/s, base_link) received at ``now`` (s, monotonic).
         Returns None if accepted, else why it was ignored (non-finite values ignore it whole).
         Values beyond the maxima are clamped (the linear speed as a vector, keeping direction)."""
-        vals = (vx, vy, wz)
-        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals):
-            return f'cmd_vel with non-finite values {vals} ignored'
+        if not (isinstance(vx, _NUMBER) and math.isfinite(vx) and isinstance(vy, _NUMBER) and math.isfinite(vy)
+                and isinstance(wz, _NUMBER) and math.isfinite(wz)):
+            return f'cmd_vel with non-finite values {(vx, vy, wz)} ignored'
         cfg = self.config
         speed = math.hypot(vx, vy)
         if speed > cfg.max_linear_speed:
@@ -619,7 +621,7 @@ class Controller:
         if step.is_zero():
             return step
         cap = min(self.config.gait_params.step_length, gait.max_travel_per_cycle())
-        return cap_step(step, cap, self._home0_list + gait.feet.tolist())
+        return cap_step(step, cap, gait.feet.tolist(), self._home0_fixed)
 
     def _commanded_restrictedness(self, feet: np.ndarray, modes: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """Each leg's total R (Eq. 13, the free gait's table and smoothing) of the joint angles

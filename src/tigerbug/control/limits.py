@@ -57,20 +57,44 @@ def _travel(step: BodyStep, points: list[list[float]]) -> float:
     return max(np.hypot(mx, my).tolist())
 
 
-def cap_step(step: BodyStep, cap: float, points) -> BodyStep:
+def cap_step(step: BodyStep, cap: float, points, fixed: FixedPoints | None = None) -> BodyStep:
     """The step scaled (as a whole: the turning radius stays) so that none of ``points`` (feet on
-    the ground, (n, 3): an array or nested lists) travels more than ``cap`` m in the cycle."""
+    the ground, (n, 3): an array or nested lists), nor of the ``fixed`` ones, travels more than
+    ``cap`` m in the cycle."""
     if step.is_zero():
         return step
     pts = points if isinstance(points, list) else np.asarray(points, dtype=float).tolist()
-    t = _travel(step, pts)
+
+    def travel(step: BodyStep) -> float:
+        t = _travel(step, pts)
+        if fixed is None:
+            return t
+        t_fixed = fixed.travel(step)
+        return t_fixed if t_fixed >= t else t         # max(): the farthest of all the points
+    t = travel(step)
     for _ in range(3):          # travel is not quite linear in a scaled step (the rotation)
         if t <= cap or t <= 0.0:
             break
         k = cap / t * (1.0 - 1e-12)
         step = BodyStep(step.dx * k, step.dy * k, step.dyaw * k)
-        t = _travel(step, pts)
+        t = travel(step)
     return step
+
+
+class FixedPoints:
+    """Points that do not change between cycles (the home feet) for ``cap_step``: their farthest
+    travel in a step is kept for the next cycle (a command held is the same step)."""
+
+    def __init__(self, points):
+        self.rows = np.asarray(points, dtype=float).tolist()
+        self._last: tuple[tuple[float, float, float], float] | None = None
+
+    def travel(self, step: BodyStep) -> float:
+        key = (step.dx, step.dy, step.dyaw)       # a zero's sign does not change a distance
+        last = self._last
+        if last is None or last[0] != key:
+            last = self._last = (key, _travel(step, self.rows))
+        return last[1]
 
 
 class JointSpeedLimit:
@@ -82,9 +106,9 @@ class JointSpeedLimit:
 
     def acceptable(self, ik: IKResult, last_angles: np.ndarray) -> bool:
         """Every foot reached exactly, no joint faster than the limit."""
-        if not ik.reachable.all():
+        if not np.logical_and.reduce(ik.reachable, axis=None):             # reachable.all()
             return False
-        return bool(np.abs(ik.angles - last_angles).max() <= self.max_step)
+        return bool(np.maximum.reduce(np.abs(ik.angles - last_angles), axis=None) <= self.max_step)   # .max()
 
 
 def follow_pose(current: BodyPose, target: BodyPose, linear_step: float, angular_step: float) -> BodyPose:
@@ -105,4 +129,4 @@ def follow_pose(current: BodyPose, target: BodyPose, linear_step: float, angular
     return BodyPose(*(a + b for a, b in zip(c, d)))
 
 
-__all__ = ['Velocity', 'JointSpeedLimit', 'cap_step', 'follow_pose', 'ramp_velocity', 'recovery_rate']
+__all__ = ['Velocity', 'FixedPoints', 'JointSpeedLimit', 'cap_step', 'follow_pose', 'ramp_velocity', 'recovery_rate']

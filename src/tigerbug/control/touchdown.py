@@ -58,6 +58,7 @@ class Touchdown:
         self._contact_time = -math.inf
         self._contact_new = False
         self._touched = [False] * LEG_COUNT             # contact seen since the commanded touchdown
+        self._blind: tuple[list[bool], Footing] | None = None   # the last blind footing (down, Footing)
 
     # ---- inputs ----
     def set_contacts(self, contact: Sequence[bool], force: Sequence[float] | None = None) -> None:
@@ -84,7 +85,7 @@ class Touchdown:
         else:                   # each model servo at most max_joint_speed * dt towards its command
             step = self.max_joint_speed * dt
             self._servo = self._servo + np.minimum(np.maximum(q - self._servo, -step), step)
-        arrived = (np.abs(q - self._servo) <= _ARRIVED).all(axis=1).tolist()
+        arrived = np.logical_and.reduce(np.abs(q - self._servo) <= _ARRIVED, axis=1).tolist()   # .all(axis=1)
         stance = [m == STANCE for m in modes.tolist()]
         # s each leg has been at rest in stance (-1: not at rest), counted from the cycle its model
         # servos arrived in stance (0)
@@ -117,7 +118,13 @@ class Touchdown:
             return Footing(np.array([st and (t or r >= waited) for st, t, r in zip(stance, touched, rest)]),
                            self._contact.copy(), None if self._force is None else self._force.copy())
         settled = self.margin - 1e-9
-        return Footing(np.array([st and r >= settled for st, r in zip(stance, rest)]))
+        down = [st and r >= settled for st, r in zip(stance, rest)]
+        last = self._blind
+        if last is None or last[0] != down:         # else the last cycle's (the legs' state held)
+            a = np.array(down)
+            a.flags.writeable = False
+            last = self._blind = (down, Footing(a))
+        return last[1]
 
 
 __all__ = ['Touchdown']

@@ -178,11 +178,12 @@ class LegsState:
 S = TypeVar('S', bound=LegsState)
 
 
-@dataclass(frozen=True)
+@dataclass
 class GaitTransition(Generic[S]):
     """One algorithm cycle computed but not yet taken: the gait's next ``state`` and its
     ``output``. ``Gait.commit`` takes it; until then the gait is unchanged (so a caller may try
-    several steps and keep one)."""
+    several steps and keep one). A record, not changed once made (not frozen: a frozen dataclass
+    is built field by field, and every cycle makes one)."""
     gait: object                            # the gait it was computed by
     before: LegsState                       # the state it starts from
     state: S                                # the state after the cycle

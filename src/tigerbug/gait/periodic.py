@@ -247,8 +247,14 @@ class PeriodicGait(GaitBase[PeriodicState]):
             deltas = [(aim[k][0] - target[k][0], aim[k][1] - target[k][1]) for k in swing_legs]
             dists = np.hypot([d[0] for d in deltas], [d[1] for d in deltas]).tolist()
             for k, (ddx, ddy), dist in zip(swing_legs, deltas, dists):
-                progress[k] = min(progress[k] + min(max(dphi / span[k], du_lo), du_hi), 1.0)
-                scale = min(1.0, max_move / max(dist, _EPS))
+                # min(progress + min(max(du, du_lo), du_hi), 1) and min(1, max_move / max(dist, eps))
+                # written out, without a builtin call each
+                du = dphi / span[k]
+                du = du_lo if du_lo > du else du
+                u = progress[k] + (du_hi if du_hi < du else du)
+                progress[k] = 1.0 if 1.0 < u else u
+                scale = max_move / (_EPS if _EPS > dist else dist)
+                scale = scale if scale < 1.0 else 1.0
                 t = target[k]
                 target[k] = [t[0] + ddx * scale, t[1] + ddy * scale, ground_z]
             arcs = swing_rows([start[k] for k in swing_legs], [target[k] for k in swing_legs],

@@ -109,13 +109,18 @@ def swing_rows(starts, targets, progress, foot_heights, grounds) -> list[tuple[f
     the same operations in the same order as the vectorised ``swing_point`` (the same values to
     the bit). For a gait that keeps its legs' state in plain floats."""
     out = []
+    pi = math.pi
     for (sx, sy, sz), (tx, ty, _), u, fh, zg in zip(starts, targets, progress, foot_heights, grounds):
-        e = 0.5 - 0.5 * math.cos(math.pi * min(max(u, 0.0), 1.0))     # ease
-        h0 = max(sz - zg, 0.0)
+        # the clamps written out (min(max(u, 0), 1), max(x, 0)), without a builtin call each
+        u = 0.0 if 0.0 > u else u
+        e = 0.5 - 0.5 * math.cos(pi * (1.0 if 1.0 < u else u))     # ease
+        h0 = sz - zg
+        h0 = 0.0 if 0.0 > h0 else h0
         z_line = sz - h0
-        amp = max(fh - h0, 0.0)
+        amp = fh - h0
+        amp = 0.0 if 0.0 > amp else amp
         out.append((sx + (tx - sx) * e, sy + (ty - sy) * e,
-                    z_line + (zg - z_line) * e + h0 * (1.0 - e) + amp * math.sin(math.pi * e)))
+                    z_line + (zg - z_line) * e + h0 * (1.0 - e) + amp * math.sin(pi * e)))
     return out
 
 
