@@ -19,8 +19,9 @@ that servo limp: no torque, only gear friction. Gear play (2.3) is an optional f
 ``ankle_stiffness`` N m/rad in the foot link at the ankle.
 
 Contacts: the feet are spheres of ``foot_radius`` whose lowest point is the foot tip when the foot
-link is vertical (the standing pose); the femur, foot link and body plate collide with the ground
-too; the legs do not collide with each other. Coulomb friction ``friction`` (carpet by default).
+link is vertical (the standing pose); the femur, foot link and body plate collide with a plane or
+box ground too (on a height field the feet and seven belly spheres under the plate do, see
+``_terrain_xml``); the legs do not collide with each other. Coulomb friction ``friction`` (carpet by default).
 Each foot has a touch sensor: the normal force (N) on it; it is in contact above
 ``contact_threshold`` N.
 
@@ -262,7 +263,11 @@ def mjcf(params: MujocoParams = MujocoParams(), terrain: Terrain = Terrain(),
     r = model.body_radius
     plate_half = 0.01
     plate_z = -p.belly_height + plate_half
-    robot = 'contype="1" conaffinity="0" condim="3"'          # leg links (see _terrain_xml's bits)
+    asset, ground, data = _terrain_xml(terrain, p.friction)
+    # leg links and plate: bit 1 (see _terrain_xml's bits). A height field and its catch floor meet
+    # bit 2 only, so there they can meet nothing: no collision bits at all, and the femurs' bodies
+    # drop out of the broad phase (its pairs and sweep; the contacts the same, bit for bit)
+    robot = 'contype="1" conaffinity="0" condim="3"' if data is None else 'contype="0" conaffinity="0" condim="3"'
     foot = 'contype="3" conaffinity="0" condim="3"'           # feet: every ground
     fr = f'friction="{_n(p.friction)} 0.005 0.0001"'
     # body: plate + electronics (a uniform cylinder about ``com``) and the six hip servos (point
@@ -285,7 +290,6 @@ def mjcf(params: MujocoParams = MujocoParams(), terrain: Terrain = Terrain(),
            # prunes geom pairs, and with 1-9 geoms per body testing them all is cheaper (-3 to -6 %)
            '<flag island="disable" midphase="disable"/>\n</option>\n',
            '<visual><global offwidth="640" offheight="480"/></visual>\n']
-    asset, ground, data = _terrain_xml(terrain, p.friction)
     out.append('<asset>\n' + asset + '</asset>\n' if asset else '')
     out.append('<worldbody>\n<light pos="0 0 3" dir="0 0 -1" directional="true"/>\n')
     out.append(ground)
