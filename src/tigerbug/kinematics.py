@@ -217,7 +217,10 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     if clamped:
         e = error()
         return IKResult(angles_array, e <= tol, e)
-    return IKResult(angles_array, np.ones(LEG_COUNT, dtype=bool), error_of=error)
+    return IKResult(angles_array, _ALL_REACHABLE.copy(), error_of=error)
+
+
+_ALL_REACHABLE = np.ones(LEG_COUNT, dtype=bool)
 
 
 def _one_stance_error(angles: list[float], rows: list[list[float]], model: RobotModel) -> np.ndarray:

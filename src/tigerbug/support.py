@@ -22,7 +22,11 @@ Point = tuple[float, float]
 def convex_hull(points: Iterable[Sequence[float]], eps: float = 1e-9) -> list[Point]:
     """Convex hull (Andrew's monotone chain) of 2-D points, counter-clockwise, collinear and
     repeated points dropped."""
-    pts = sorted({(float(p[0]), float(p[1])) for p in points})
+    return _hull(sorted({(float(p[0]), float(p[1])) for p in points}), eps)
+
+
+def _hull(pts: list[Point], eps: float) -> list[Point]:
+    """``convex_hull`` of sorted distinct points."""
     if len(pts) <= 2:
         return pts
     return _chain(pts, eps)[:-1] + _chain(pts[::-1], eps)[:-1]
@@ -81,6 +85,11 @@ def stability_margin(polygon, p) -> float:
 def points_margin(points: Iterable[Sequence[float]], p) -> float:
     """``stability_margin`` of ``p`` over the support polygon of ``points``."""
     return stability_margin(convex_hull(points), (float(p[0]), float(p[1])))
+
+
+def float_points_margin(points: set[Point], p) -> float:
+    """``points_margin`` of a set of (x, y) tuples of floats (no conversion needed)."""
+    return stability_margin(_hull(sorted(points), 1e-9), (float(p[0]), float(p[1])))
 
 
 __all__ = ['convex_hull', 'edge_distances', 'points_margin', 'stability_margin', 'support_polygon']

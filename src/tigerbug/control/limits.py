@@ -47,6 +47,11 @@ def recovery_rate(v: Velocity, max_linear_accel: float, max_angular_accel: float
 def _travel(step: BodyStep, points: list[list[float]]) -> float:
     """The farthest any of ``points`` (x, y, ...) moves horizontally in the step: the x-y part of
     ``step.ground_motion(points) - points``, in plain floats (one numpy call, the hypot)."""
+    return max(_travels(step, points))
+
+
+def _travels(step: BodyStep, points: list[list[float]]) -> list[float]:
+    """How far each of ``points`` moves horizontally in the step (``_travel``)."""
     c, s = math.cos(step.dyaw), math.sin(step.dyaw)
     dx, dy = step.dx, step.dy
     mx, my = [], []
@@ -54,7 +59,7 @@ def _travel(step: BodyStep, points: list[list[float]]) -> float:
         px, py = p[0] - dx, p[1] - dy
         mx.append((c * px + s * py) - p[0])
         my.append((-s * px + c * py) - p[1])
-    return max(np.hypot(mx, my).tolist())
+    return np.hypot(mx, my).tolist()
 
 
 def cap_step(step: BodyStep, cap: float, points, fixed: FixedPoints | None = None) -> BodyStep:
@@ -66,11 +71,7 @@ def cap_step(step: BodyStep, cap: float, points, fixed: FixedPoints | None = Non
     pts = points if isinstance(points, list) else np.asarray(points, dtype=float).tolist()
 
     def travel(step: BodyStep) -> float:
-        t = _travel(step, pts)
-        if fixed is None:
-            return t
-        t_fixed = fixed.travel(step)
-        return t_fixed if t_fixed >= t else t         # max(): the farthest of all the points
+        return _travel(step, pts) if fixed is None else fixed.travel_with(step, pts)
     t = travel(step)
     for _ in range(3):          # travel is not quite linear in a scaled step (the rotation)
         if t <= cap or t <= 0.0:
@@ -89,12 +90,20 @@ class FixedPoints:
         self.rows = np.asarray(points, dtype=float).tolist()
         self._last: tuple[tuple[float, float, float], float] | None = None
 
-    def travel(self, step: BodyStep) -> float:
+    def travel_with(self, step: BodyStep, points: list[list[float]]) -> float:
+        """The farthest travel in the step of these points and of ``points``."""
         key = (step.dx, step.dy, step.dyaw)       # a zero's sign does not change a distance
         last = self._last
-        if last is None or last[0] != key:
-            last = self._last = (key, _travel(step, self.rows))
-        return last[1]
+        if not points:
+            t_fixed = t = _travel(step, self.rows)
+        elif last is not None and last[0] == key:
+            t_fixed, t = last[1], _travel(step, points)
+        else:                                       # all at once (one hypot call)
+            travels = _travels(step, self.rows + points)
+            n = len(self.rows)
+            t_fixed, t = max(travels[:n]), max(travels[n:])
+            self._last = (key, t_fixed)
+        return t_fixed if t_fixed >= t else t       # max(): the farthest of all the points
 
 
 class JointSpeedLimit:

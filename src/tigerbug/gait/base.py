@@ -15,7 +15,7 @@ import numpy as np
 
 from ..config import parameter
 from ..model import LEG_COUNT
-from ..support import points_margin
+from ..support import float_points_margin
 from .free_rules import FreeRules
 
 if TYPE_CHECKING:
@@ -339,5 +339,6 @@ def stability_margin(feet: np.ndarray, modes: np.ndarray, com=(0.0, 0.0)) -> flo
     negative when the projection lies outside it (statically unstable). With fewer than three
     stance feet the "polygon" is a segment or a point, and the margin is minus the distance to it
     (``tigerbug.support``)."""
-    xy = [f[:2] for f, m in zip(np.asarray(feet, dtype=float).tolist(), np.asarray(modes).tolist()) if m == STANCE]
-    return points_margin(xy, com)
+    xy = {(f[0], f[1]) for f, m in zip(np.asarray(feet, dtype=float).tolist(), np.asarray(modes).tolist())
+          if m == STANCE}
+    return float_points_margin(xy, com)

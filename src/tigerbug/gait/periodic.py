@@ -322,9 +322,12 @@ class PeriodicGait(GaitBase[PeriodicState]):
         cached = self._motion_cache
         if cached is not None and cached[0] == key:
             return cached[1], cached[2]
-        home = self._home_rows
-        motion = [(gx - hx, gy - hy, gz - hz)
-                  for (gx, gy, gz), (hx, hy, hz) in zip(commanded.ground_motion_rows(home), home)]
+        # commanded.ground_motion_rows(home) - home, in one pass
+        c, s = math.cos(dyaw), math.sin(dyaw)
+        motion = []
+        for hx, hy, hz in self._home_rows:
+            px, py = hx - dx, hy - dy
+            motion.append(((c * px + s * py) - hx, (-s * px + c * py) - hy, hz - hz))
         travel = max(np.hypot([m[0] for m in motion], [m[1] for m in motion]).tolist())
         self._motion_cache = (key, motion, travel)
         return motion, travel
