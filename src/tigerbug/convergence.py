@@ -38,7 +38,7 @@ DEFAULT_REPEATS = 4         # 5.4.1: "at least 4 times in a row"
 def mode_mask(modes: Sequence[int] | np.ndarray) -> int:
     """The legs in the air as a bit mask (bit k = leg k+1 in swing)."""
     m = 0
-    for k, v in enumerate(modes):
+    for k, v in enumerate(modes.tolist() if isinstance(modes, np.ndarray) else modes):   # (ints, not numpy's scalars)
         if v:
             m |= 1 << k
     return m

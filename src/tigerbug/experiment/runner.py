@@ -325,7 +325,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         fed += math.hypot(moved.dx, moved.dy)
         dr = getattr(g, 'dragged', None)
         if dr is not None:
-            dragged += int(dr.sum())
+            dragged += int(np.count_nonzero(dr))
         modes_t[i] = out.modes
         r_t[i] = out.restrictedness
         rel = r0.T @ (np.asarray(state.position) - p0)
@@ -335,7 +335,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         margin_t[i] = stability_margin(out.feet, out.modes, (walk_pose.x, walk_pose.y))
         moved_t[i] = (moved.dx, moved.dy, moved.dyaw)
         contacts_t[i] = state.contacts
-        slip_t[i] = float(state.slip_total.sum()) - slip0
+        slip_t[i] = float(np.add.reduce(state.slip_total)) - slip0       # (= .sum(), without its wrapper)
         body_margin_t[i] = state.margin
         falls_t[i] = int(state.falls) - falls0
         tipovers_t[i] = _tipovers(state) - tipovers0

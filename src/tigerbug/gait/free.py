@@ -86,7 +86,7 @@ import numpy as np
 from ..convergence import TRIPOD_GROUPS, ConvergenceDetector
 from ..kinematics import inverse_kinematics
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
-from ..restrictedness import ANTERIOR, POSTERIOR, Restrictedness, contact_parameter
+from ..restrictedness import Restrictedness, contact_parameter
 from ..support import points_margin
 from ..workspace import home_feet
 from .base import (STANCE, SWING, BodyStep, Footing, GaitBase, GaitOutput, GaitParams, LegsState, leg_state,
@@ -344,20 +344,22 @@ class FreeGait(GaitBase[FreeState]):
             s.lift_unknown = k & ~(speed > _TINY)
 
         # 1. stance -> swing, in the order of ``rules.priority`` (4.4.3, 4.5.1, 4.5.4, 6.3.4).
-        stance = modes == STANCE
-        wants = stance & (old_r >= p.max_restrictedness - rules.near_band) & (s.rising | s.blocked)
-        if starting:
-            wants[:] = False
-        if rules.follow_landing and not starting:
-            # a leg lifts as its neighbours come down: one of them has just landed, it has not
-            landed_next = s.just_landed[ANTERIOR] | s.just_landed[POSTERIOR]
-            wants = wants | (stance & landed_next & ~s.just_landed & (old_r >= rules.follow_floor))
+        # The legs' flags leg by leg, as lists of bools.
+        air = (modes != STANCE).tolist()
+        rr = old_r.tolist()
+        rising, falling, just_landed = s.rising.tolist(), s.falling.tolist(), s.just_landed.tolist()
+        near = p.max_restrictedness - rules.near_band
+        want = [False] * LEG_COUNT
+        if not starting:
+            want = [not a and r >= near and (up or b) for a, r, up, b in zip(air, rr, rising, s.blocked.tolist())]
+            if rules.follow_landing:
+                # a leg lifts as its neighbours come down: one of them has just landed, it has not
+                floor = rules.follow_floor
+                want = [w or (not air[k] and (just_landed[(k + 1) % LEG_COUNT] or just_landed[k - 1])
+                              and not just_landed[k] and rr[k] >= floor) for k, w in enumerate(want)]
         # a leg lifts only while its neighbours' touchdown is complete
-        wants &= may_lift
-        if _some(wants):
-            air = (modes != STANCE).tolist()
-            want = wants.tolist()
-            rr = old_r.tolist()
+        want = [w and m for w, m in zip(want, may_lift.tolist())]
+        if any(want):
             switched = []
             for k in self._check_order(s, rr, rules.priority):
                 a, q = (k + 1) % LEG_COUNT, k - 1          # anterior, posterior (0-based)
@@ -383,41 +385,43 @@ class FreeGait(GaitBase[FreeState]):
                 s.falling[switched] = False
                 s.just_landed[switched] = False
                 s.lru = tuple(k for k in s.lru if k not in switched) + tuple(switched)
-                stance = modes == STANCE
+                for k in switched:
+                    rising[k] = falling[k] = just_landed[k] = False
 
         # 2. stance motion (4.5.2).
-        relieved = s.falling if rules.move_while_relieved else False
-        may_move = stance & ((old_r < p.max_restrictedness) | s.just_landed | relieved)
-        blocked = stance & ~may_move
-        swinging = ~stance
-        unsafe = rules.wait_unsupported and _some(swinging & swinging[ANTERIOR])
-        if unsafe or (self.hold == 'body' and _some(blocked)):
-            move = np.zeros(LEG_COUNT, dtype=bool)
+        stance = [not a for a in air]
+        limit = p.max_restrictedness
+        relieved = falling if rules.move_while_relieved else [False] * LEG_COUNT
+        may_move = [st and (r < limit or j or f) for st, r, j, f in zip(stance, rr, just_landed, relieved)]
+        blocked = [st and not m for st, m in zip(stance, may_move)]
+        unsafe = rules.wait_unsupported and any(air[k] and air[(k + 1) % LEG_COUNT] for k in range(LEG_COUNT))
+        if unsafe or (self.hold == 'body' and any(blocked)):
+            move = [False] * LEG_COUNT
         else:
             move = stance if self.hold == 'body' else may_move
         # A restricted leg moved by an exception (just landed, relieved) is never carried out of
         # its reach: it is blocked instead (with hold='body' the body waits).
-        excepted = move & (old_r >= p.max_restrictedness)
-        if _some(excepted):
+        excepted = [m and r >= limit for m, r in zip(move, rr)]
+        if any(excepted):
             moved_feet = np.array(ground)
             reach = inverse_kinematics(moved_feet if posture is None else posture.feet_in_body(moved_feet),
-                                       self.model).reachable
-            out_of_reach = excepted & ~reach
-            if _some(out_of_reach):
-                blocked = blocked | out_of_reach
+                                       self.model).reachable.tolist()
+            out_of_reach = [e and not ok for e, ok in zip(excepted, reach)]
+            if any(out_of_reach):
+                blocked = [b or o for b, o in zip(blocked, out_of_reach)]
                 if self.hold == 'body':
-                    move = np.zeros(LEG_COUNT, dtype=bool)
+                    move = [False] * LEG_COUNT
                 else:
-                    move = move & ~blocked
-        moves = move.tolist()
-        new = [g if m else f for g, f, m in zip(ground, rows, moves)]
-        motion = [d if m else _STILL for d, m in zip(delta, moves)]
+                    move = [m and not b for m, b in zip(move, blocked)]
+        new = [g if m else f for g, f, m in zip(ground, rows, move)]
+        motion = [d if m else _STILL for d, m in zip(delta, move)]
 
         # 3. swing (4.5.3, Eq. 14).
-        swing_legs = np.flatnonzero(swinging).tolist()
-        landed = np.zeros(LEG_COUNT, dtype=bool)
+        swing_legs = [k for k in range(LEG_COUNT) if air[k]]
+        landed = [False] * LEG_COUNT
         if swing_legs:
-            landed = self._swing(s, swing_legs, rows, new, motion, fastest_foot, rules, posture, sensed, footing)
+            landed = self._swing(s, swing_legs, rows, new, motion, fastest_foot, rules, posture, sensed,
+                                 footing).tolist()
         new_feet = np.array(new)
 
         # Restrictedness of the new pose (Eq. 13) and its trend (4.5.1).
@@ -427,19 +431,25 @@ class FreeGait(GaitBase[FreeState]):
         result = self.restrictedness.of_feet(new_feet, np.array(motion), modes, sensors=sensors,
                                              body_feet=body_feet)
         r = result.total
-        diff = r - old_r
-        up = move & (diff > _TINY)
-        down = move & (diff < -_TINY)
-        s.rising = (s.rising & ~down | up) & ~landed
-        s.falling = np.where(move, down, s.falling) & ~landed
-        s.just_landed = (s.just_landed & ~move) | landed
-        s.blocked = blocked & ~swinging
-        if unsafe or not _some(move):
+        for k, (m, now, was) in enumerate(zip(move, r.tolist(), rr)):
+            if m:
+                down = now - was < -_TINY
+                rising[k] = (rising[k] and not down) or now - was > _TINY
+                falling[k] = down
+            if landed[k]:
+                rising[k] = falling[k] = False
+            just_landed[k] = (just_landed[k] and not m) or landed[k]
+        s.rising = np.array(rising)
+        s.falling = np.array(falling)
+        s.just_landed = np.array(just_landed)
+        s.blocked = np.array([b and not a for b, a in zip(blocked, air)])
+        if unsafe or not any(move):
             s.body_moved = BodyStep()
             s.dragged = np.zeros(LEG_COUNT, dtype=bool)
         else:
             s.body_moved = body_step
-            s.dragged = stance & ~move if not body_step.is_zero() else np.zeros(LEG_COUNT, dtype=bool)
+            s.dragged = np.array([st and not m for st, m in zip(stance, move)]) if not body_step.is_zero() \
+                else np.zeros(LEG_COUNT, dtype=bool)
         s.feet = new_feet
         s.r = r.copy()
         s.result = result
