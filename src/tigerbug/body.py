@@ -87,7 +87,7 @@ class BodyPose:
     # built field by field, a few of them per control cycle).
     def blend(self, other: 'BodyPose', w: float) -> 'BodyPose':
         """The pose a fraction ``w`` of the way from this one to ``other``, componentwise."""
-        if other == self:
+        if other is self or other == self:         # (``is`` first: no tuples compared)
             return self
         return BodyPose(self.x + (other.x - self.x) * w, self.y + (other.y - self.y) * w,
                         self.z + (other.z - self.z) * w, self.roll + (other.roll - self.roll) * w,
@@ -114,7 +114,7 @@ class BodyPose:
     def feet_in_body(self, feet_neutral: np.ndarray) -> np.ndarray:
         """Feet fixed in the neutral frame (6, 3) as seen from the posed body: R^T (p - t) (for the
         neutral pose, R = I and t = 0: the feet as they are, a copy)."""
-        if self == NEUTRAL:
+        if self is NEUTRAL or self == NEUTRAL:
             return np.array(feet_neutral, dtype=float)
         return (np.asarray(feet_neutral) - self.translation) @ self.rotation
 

@@ -291,13 +291,14 @@ class GroundFollower:
         """One cycle: move the follow pose towards the plane of ``feet[support]`` (towards
         neutral when not ``enabled``)."""
         self.target = follow_target(feet, support, ground_z, self.attitude) if enabled else NEUTRAL
-        if self.pose != self.target:
+        if self.pose is not self.target and self.pose != self.target:
             self.pose = follow_pose(self.pose, self.target, self.linear_speed * dt, self.angular_speed * dt)
         return self.pose
 
     def posture(self, posture: BodyPose) -> BodyPose:
         """``posture`` applied on top of the follow pose (itself when that is neutral)."""
-        return posture if self.pose == NEUTRAL else self.pose.compose(posture)
+        pose = self.pose
+        return posture if pose is NEUTRAL or pose == NEUTRAL else pose.compose(posture)
 
     def reset(self) -> None:
         self.pose = self.target = BodyPose()

@@ -53,12 +53,11 @@ def _travel(step: BodyStep, points: list[list[float]]) -> float:
 def _travels(step: BodyStep, points: list[list[float]]) -> list[float]:
     """How far each of ``points`` moves horizontally in the step (``_travel``)."""
     c, s = math.cos(step.dyaw), math.sin(step.dyaw)
+    ns = -s
     dx, dy = step.dx, step.dy
-    mx, my = [], []
-    for p in points:
-        px, py = p[0] - dx, p[1] - dy
-        mx.append((c * px + s * py) - p[0])
-        my.append((-s * px + c * py) - p[1])
+    # with p - d = (px, py): x' - x = (c px + s py) - x, y' - y = (-s px + c py) - y
+    mx = [(c * (p[0] - dx) + s * (p[1] - dy)) - p[0] for p in points]
+    my = [(ns * (p[0] - dx) + c * (p[1] - dy)) - p[1] for p in points]
     return np.hypot(mx, my).tolist()
 
 
@@ -115,15 +114,17 @@ class JointSpeedLimit:
 
     def acceptable(self, ik: IKResult, last_angles: np.ndarray) -> bool:
         """Every foot reached exactly, no joint faster than the limit."""
-        if not np.logical_and.reduce(ik.reachable, axis=None):             # reachable.all()
+        # reachable.all() and max|dq| <= max_step (False for a NaN, as the max would be), without
+        # numpy's reductions (their setup costs more than six or eighteen values)
+        if False in ik.reachable.ravel().tolist():
             return False
-        return bool(np.maximum.reduce(np.abs(ik.angles - last_angles), axis=None) <= self.max_step)   # .max()
+        return False not in (np.abs(ik.angles - last_angles) <= self.max_step).ravel().tolist()
 
 
 def follow_pose(current: BodyPose, target: BodyPose, linear_step: float, angular_step: float) -> BodyPose:
     """``current`` moved towards ``target`` by at most ``linear_step`` m (translation, as a
     vector) and ``angular_step`` rad (roll, pitch, yaw as a vector)."""
-    if target == current:
+    if target is current or target == current:
         return current                  # there already (no new pose)
     c, t = current.as_tuple(), target.as_tuple()
     d = [b - a for a, b in zip(c, t)]

@@ -85,7 +85,7 @@ class Touchdown:
         else:                   # each model servo at most max_joint_speed * dt towards its command
             step = self.max_joint_speed * dt
             self._servo = self._servo + np.minimum(np.maximum(q - self._servo, -step), step)
-        arrived = np.logical_and.reduce(np.abs(q - self._servo) <= _ARRIVED, axis=1).tolist()   # .all(axis=1)
+        arrived = [a and b and c for a, b, c in (np.abs(q - self._servo) <= _ARRIVED).tolist()]   # .all(axis=1)
         stance = [m == STANCE for m in modes.tolist()]
         # s each leg has been at rest in stance (-1: not at rest), counted from the cycle its model
         # servos arrived in stance (0)
