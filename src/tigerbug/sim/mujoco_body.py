@@ -486,10 +486,10 @@ class MujocoBody:
         self._stable_R = self._rotation()
         self._stood = False
         self._support_since = math.inf
-        self._last_contact = np.zeros(LEG_COUNT, dtype=bool)
-        self._last_feet = self._feet_world()
+        self._last_contact = [False] * LEG_COUNT
+        feet = self._feet_world()
+        self._last_feet = feet.tolist() if self._level else feet       # what _slide compares with
         self._commanded = np.full(3 * LEG_COUNT, math.nan)
-        self._last_contact = np.zeros(LEG_COUNT, dtype=bool)
         self.state = self._make_state(np.zeros(LEG_COUNT), False, math.nan)
 
     def step(self, angles, dt: float) -> SimState:
@@ -498,13 +498,13 @@ class MujocoBody:
             raise ValueError(f'angles: expected 18 joint angles, got shape {np.shape(angles)}')
         if not dt > 0 or not math.isfinite(dt):
             raise ValueError(f'dt: must be a positive number of seconds, got {dt!r}')
-        powered = np.isfinite(q)
         ctrl = self._ctrl
-        if all(powered.tolist()):               # every servo driven: the common case
-            if not self._all_powered:
-                self._set_power(powered)
+        if math.isfinite(sum(q.tolist())):      # every servo driven, the common case (a NaN or inf
+            if not self._all_powered:           # anywhere makes the sum non-finite; an overflow
+                self._set_power(np.ones(3 * LEG_COUNT, dtype=bool))     # takes the general way)
             ctrl[:] = q
         else:
+            powered = np.isfinite(q)
             if not np.array_equal(powered, self._powered):
                 self._set_power(powered)
             ctrl[:] = np.where(powered, q, ctrl)
@@ -521,7 +521,7 @@ class MujocoBody:
                 self._advance(steps)
             return self._update(dt)
         fell = False
-        slide = np.zeros(LEG_COUNT)
+        slide = [0.0] * LEG_COUNT
         done = 0
         while True:
             n = min(chunk, steps - done)
@@ -531,7 +531,7 @@ class MujocoBody:
                 break
             watched = self._watch(False)            # a chunk's falls and slip; no SimState
             fell |= watched[0]
-            slide += watched[1]
+            slide = [a + b for a, b in zip(slide, watched[1])]
         return self._update(n * h, fell, slide)       # the last chunk's state, the step's falls and slip
 
     def snapshot(self) -> MujocoSnapshot:
@@ -604,53 +604,42 @@ class MujocoBody:
     def _feet_world(self) -> np.ndarray:
         return self.d.site_xpos[self._feet].copy()
 
-    def _update(self, dt: float, fell_before: bool = False, slide_before: np.ndarray | None = None) -> SimState:
+    def _update(self, dt: float, fell_before: bool = False, slide_before: list[float] | None = None) -> SimState:
         """The state now; ``fell``/``slip`` include the earlier chunks' of the same step."""
-        fell, slide, contact, belly, margin, forces, feet, rot = self._watch()
-        contact_l = contact.tolist()
+        fell, slide, contact, contact_l, belly, margin, forces, feet, rot = self._watch()
         if slide_before is not None:
             fell = fell_before | fell
-            slide_before += slide
-            slide = slide_before
-        qpos, qvel, sensordata = self._qpos, self._qvel, self._sensordata
+            slide = [a + b for a, b in zip(slide_before, slide)]
+        qpos, qvel = self._qpos, self._qvel
+        sensors = self._sensordata.copy()       # gyro, accelerometer and touch: one copy, two views
         self.state = SimState(
-            self.time, qpos[0:3].copy(), rot, qvel[0:3].copy(), sensordata[self._gyro].copy(),
-            contact, belly, margin, slide, self.slip_total.copy(), fell,
+            self.time, qpos[0:3].copy(), rot, qvel[0:3].copy(), sensors[self._gyro],
+            contact, belly, margin, np.array(slide), self.slip_total.copy(), fell,
             self.falls, self._legs_powered.copy(), feet,
-            forces=np.array([f if c else 0.0 for f, c in zip(forces.tolist(), contact_l)]),
+            forces=np.array([f if c else 0.0 for f, c in zip(forces, contact_l)]),
             joint_angles=qpos.take(self._qadr), commanded=self._commanded,
             joint_velocities=qvel.take(self._dadr), joint_torques=self._actuator_force.copy(),
-            specific_force=sensordata[self._acc].copy(), tipovers=self.tipovers)
+            specific_force=sensors[self._acc], tipovers=self.tipovers)
         return self.state
 
     def _watch(self, full: bool = True) -> tuple:
         """The slip and fall bookkeeping of the state the physics is in: (fell, slide, contact,
-        belly, margin, forces, feet, rotation). ``full`` False (a chunk within a step, of which
-        only the falls and slip count): ``belly`` is looked up only where the fall check needs it
-        (else None)."""
+        contact as a list, belly, margin, forces as a list, feet, rotation). ``full`` False (a
+        chunk within a step, of which only the falls and slip count): ``belly`` is looked up only
+        where the fall check needs it (else None). Python lists of six where numpy's per-call cost
+        would be most of the time."""
         forces = self._sensordata[self._touch]           # a view: read before the next mj_step
         contact = forces > self._threshold
         contact_l = contact.tolist()
         feet = self._site_xpos.take(self._feet, axis=0)
-        # slip: a foot in contact before and after the step that slid along the ground (the
-        # distances on numpy as ever; the selection and the sums on the lists of six, where
-        # numpy's per-call cost is most of the time)
-        moved = feet - self._last_feet
-        if self._level:
-            moved[:, 2] = 0.0           # the normal is z: what the projection below gives, bit for bit
-        else:
-            moved -= (moved @ self._normal)[:, None] * self._normal_row     # np.outer's arithmetic
-        dist = np.sqrt(np.einsum('ij,ij->i', moved, moved)).tolist()
-        tol = self._slip_tolerance
-        slide_l = [x if c and c0 and x > tol else 0.0
-                   for x, c, c0 in zip(dist, contact_l, self._last_contact.tolist())]
-        slide = np.array(slide_l)
-        if any(slide_l):
+        feet_l = feet.tolist()
+        slide = self._slide(feet, feet_l, contact_l)
+        if any(slide):
             self.slip_total += slide
-        self._last_feet, self._last_contact = feet, contact
+        self._last_feet, self._last_contact = feet_l if self._level else feet, contact_l
         # static stability margin: centre of mass over the feet in contact (horizontal plane)
         com = self._base_com
-        margin = float(points_margin([p for p, c in zip(feet.tolist(), contact_l) if c],
+        margin = float(points_margin([p for p, c in zip(feet_l, contact_l) if c],
                                      (float(com[0]), float(com[1]))))
         rot = self._base_xmat.copy()
         fell = False
@@ -680,7 +669,27 @@ class MujocoBody:
         if not fell and self._falling and margin >= 0.0:
             self._stable_R = rot
         self._falling = fell
-        return fell, slide, contact, belly, margin, forces, feet, rot
+        return fell, slide, contact, contact_l, belly, margin, forces.tolist(), feet, rot
+
+    def _slide(self, feet: np.ndarray, feet_l: list, contact_l: list) -> list[float]:
+        """Slip: how far each foot in contact at the last watch and now slid along the ground
+        since (0 where it did not touch both times or moved no more than the slip tolerance)."""
+        tol = self._slip_tolerance
+        last, last_contact = self._last_feet, self._last_contact
+        if not self._level:
+            moved = feet - last
+            moved -= (moved @ self._normal)[:, None] * self._normal_row     # np.outer's arithmetic
+            dist = np.sqrt(np.einsum('ij,ij->i', moved, moved)).tolist()
+            return [x if c and c0 and x > tol else 0.0 for x, c, c0 in zip(dist, contact_l, last_contact)]
+        # the normal is z: the slide is dropping z (einsum's sum above, (dx^2 + 0) + dy^2, bit for bit)
+        out = []
+        for p, p0, c, c0 in zip(feet_l, last, contact_l, last_contact):
+            x = 0.0
+            if c and c0:
+                dx, dy = p[0] - p0[0], p[1] - p0[1]
+                x = math.sqrt(dx * dx + dy * dy)
+            out.append(x if x > tol else 0.0)
+        return out
 
     def _watch_tipover(self, fell: bool, belly: bool, standing: bool, rot: np.ndarray) -> None:
         """The tip-over rule (module docstring): the body down on its plate after it stood, upset,
