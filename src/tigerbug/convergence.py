@@ -25,6 +25,7 @@ completed (when an online observer can say so).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -174,17 +175,18 @@ class ConvergenceDetector:
             del self._starts[:-keep]
 
     def _search(self) -> None:
-        # The newest state has just begun: the completed states are all but the last.
-        seq = self._masks[:-1]
-        n = len(seq)
+        # The newest state has just begun: the completed states are all but the last, seq[:n]
+        # (read in place: every state change searches).
+        seq = self._masks
+        n = len(seq) - 1
         found = None
         for p in range(1, min(self.max_unit, n // self.repeats) + 1):
-            tail = seq[n - p * self.repeats:]
-            unit = tuple(tail[:p])
-            if all(tail[i] == unit[i % p] for i in range(len(tail))):
-                name = classify(unit)
+            begin = n - p * self.repeats
+            unit = seq[begin:begin + p]
+            if seq[begin:n] == unit * self.repeats:          # the last p * repeats states repeat it
+                name = _classified(tuple(unit))
                 if name:
-                    found = (p, unit, name)
+                    found = (p, tuple(unit), name)
                     break
         if found is None:
             if self.pattern is not None and not self._continues(self.pattern.unit):
@@ -204,11 +206,11 @@ class ConvergenceDetector:
 
     def _continues(self, unit: tuple[int, ...]) -> bool:
         """The sequence still follows ``unit`` (some rotation of it) over its last completed states."""
-        seq = self._masks[:-1]
+        n = len(self._masks) - 1
         p = len(unit)
-        if len(seq) < p:
+        if n < p:
             return False
-        tail = tuple(seq[-p:])
+        tail = tuple(self._masks[n - p:n])
         return self._same_cycle(tail, unit)
 
     @staticmethod
@@ -225,6 +227,12 @@ def _onset(seq: Sequence[int], starts: Sequence[int], i: int) -> int:
     if seq[i] == 0 and i + 1 < len(starts):
         return int(starts[i + 1])
     return int(starts[i])
+
+
+@lru_cache(maxsize=1024)
+def _classified(unit: tuple[int, ...]) -> str:
+    """``classify`` of a unit, remembered (the detector meets the same few units at every state change)."""
+    return classify(unit)
 
 
 def detect(modes_history: Iterable[Sequence[int]], repeats: int = DEFAULT_REPEATS,
@@ -254,7 +262,7 @@ def settled_pattern(modes_history: np.ndarray, repeats: int = DEFAULT_REPEATS,
         tail = body[n - p * repeats:]
         unit = tuple(tail[:p])
         if all(tail[i] == unit[i % p] for i in range(len(tail))):
-            name = classify(unit)
+            name = _classified(unit)
             if not name:
                 continue
             i = n - p * repeats
