@@ -260,6 +260,7 @@ class Restrictedness:
                  smoothing: float = DEFAULT_SMOOTHING, model: RobotModel = TIGERBUG):
         self.model = model
         self.parameters = tuple(parameters) if parameters is not None else tigerbug_parameters(model)
+        self._scales_cache: dict[tuple, np.ndarray] = {}    # _scales_array
         #: the thesis' table as built here: ``evaluate`` reads its five rows at once
         self._thesis_table = parameters is None
         #: ... with R(contact) after it (``with_parameter(contact_parameter())``, the free gait's)
@@ -317,7 +318,7 @@ class Restrictedness:
         """The values and scales (5, 6) of the thesis' table (hip, knee, ankle, anterior,
         posterior), what its readers and scales give, in a handful of numpy calls; (6, 6) with
         R(contact) after it."""
-        vectors = r.feet[_NEIGHBOURS] - r.feet                          # _neighbour_vectors
+        vectors = r.feet.take(_NEIGHBOURS, axis=0) - r.feet             # _neighbour_vectors (take: = [])
         distances = np.sqrt(np.einsum('kij,kij->ki', vectors, vectors))  # _neighbour_distances
         rates = _approach_rates(motion, vectors)
         s_a = _towards_anterior(rates[0], rates[1], 1e-12)
@@ -327,7 +328,19 @@ class Restrictedness:
             scales += _lost_contact(r).tolist()
         else:
             values = np.concatenate((np.asarray(r.angles, dtype=float).T, distances))
-        return values, np.array(scales).reshape(len(self.parameters), LEG_COUNT)
+        return values, self._scales_array(scales)
+
+    def _scales_array(self, scales: list[float]) -> np.ndarray:
+        """(n, 6) of the scales leg by leg, row by row; a copy of the one made the last time these
+        scales came (a few patterns of 0, 0.5 and 1 recur while walking)."""
+        key = tuple(scales)
+        cache = self._scales_cache
+        known = cache.get(key)
+        if known is None:
+            if len(cache) >= 4096:
+                cache.clear()
+            known = cache[key] = np.array(scales).reshape(len(self.parameters), LEG_COUNT)
+        return known.copy()
 
     def _rows(self, rows: list) -> np.ndarray:
         """(n, 6) from one row per parameter: six legs' values, or one value for all of them."""
