@@ -238,15 +238,15 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     stand = home_feet(TIGERBUG, ground_z)
     start_feet = np.array(g.feet)
     n_rise = max(1, int(round(stand_time * rate_hz)))
-    rise = []
+    rise_feet = []
     for i in range(n_rise):
         w = _cosine((i + 1) / n_rise)
-        feet = rest + (stand - rest) * w
-        rise.append(inverse_kinematics(pose.scaled(w).feet_in_body(feet)).angles)
+        rise_feet.append(pose.scaled(w).feet_in_body(rest + (stand - rest) * w))
     n_lift = max(1, int(round(0.25 * rate_hz)))
     for i in range(n_lift):
-        feet = stand + (start_feet - stand) * _cosine((i + 1) / n_lift)
-        rise.append(inverse_kinematics(pose.feet_in_body(feet)).angles)
+        rise_feet.append(pose.feet_in_body(stand + (start_feet - stand) * _cosine((i + 1) / n_lift)))
+    # one batch (the same angles as stance by stance, kinematics.inverse_kinematics)
+    rise = [a.copy() for a in inverse_kinematics(np.array(rise_feet)).angles]
     angles = inverse_kinematics(pose.feet_in_body(start_feet)).angles
     n_hold = max(0, int(round(hold_time * rate_hz)))
     if physics == 'none':
