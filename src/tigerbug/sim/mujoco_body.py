@@ -72,7 +72,7 @@ from ..model import (
     TIGERBUG,
     RobotModel,
 )
-from ..support import points_margin
+from ..support import float_points_margin
 from ..urdf import BODY_MASS, SERVO_EFFORT, SERVO_MASS, SERVO_VELOCITY, joint_origins
 from .body_motion import LINK_MASS, SimState
 from .terrain import FLOOR_DEPTH, Terrain, load_terrain
@@ -411,6 +411,9 @@ class MujocoBody:
         jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in JOINT_NAMES]
         self._qadr = np.array([m.jnt_qposadr[j] for j in jid])
         self._dadr = np.array([m.jnt_dofadr[j] for j in jid])
+        # the base's position or velocity and the joints' in one read each (SimState's views)
+        self._pos_angles = np.concatenate([np.arange(3), self._qadr])
+        self._vel_rates = np.concatenate([np.arange(3), self._dadr])
         self._base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, 'base_link')
         self._feet = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f'leg{k}_foot') for k in LEGS])
         foot_geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f'leg{k}_foot') for k in LEGS]
@@ -610,16 +613,18 @@ class MujocoBody:
         if slide_before is not None:
             fell = fell_before | fell
             slide = [a + b for a, b in zip(slide_before, slide)]
-        qpos, qvel = self._qpos, self._qvel
-        sensors = self._sensordata.copy()       # gyro, accelerometer and touch: one copy, two views
+        # one copy or read for several fields each (views of it)
+        sensors = self._sensordata.copy()       # gyro, accelerometer, touch
+        pos = self._qpos.take(self._pos_angles)     # the base's position, the joint angles
+        vel = self._qvel.take(self._vel_rates)      # its linear velocity, the joints' velocities
+        per_foot = np.array(slide + [f if c else 0.0 for f, c in zip(forces, contact_l)])
         self.state = SimState(
-            self.time, qpos[0:3].copy(), rot, qvel[0:3].copy(), sensors[self._gyro],
-            contact, belly, margin, np.array(slide), self.slip_total.copy(), fell,
-            self.falls, self._legs_powered.copy(), feet,
-            forces=np.array([f if c else 0.0 for f, c in zip(forces, contact_l)]),
-            joint_angles=qpos.take(self._qadr), commanded=self._commanded,
-            joint_velocities=qvel.take(self._dadr), joint_torques=self._actuator_force.copy(),
-            specific_force=sensors[self._acc], tipovers=self.tipovers)
+            self.time, pos[:3], rot, vel[:3], sensors[self._gyro],
+            contact, belly, margin, per_foot[:LEG_COUNT], self.slip_total.copy(), fell,
+            self.falls, self._legs_powered.copy(), feet, forces=per_foot[LEG_COUNT:],
+            joint_angles=pos[3:], commanded=self._commanded, joint_velocities=vel[3:],
+            joint_torques=self._actuator_force.copy(), specific_force=sensors[self._acc],
+            tipovers=self.tipovers)
         return self.state
 
     def _watch(self, full: bool = True) -> tuple:
@@ -639,8 +644,7 @@ class MujocoBody:
         self._last_feet, self._last_contact = feet_l if self._level else feet, contact_l
         # static stability margin: centre of mass over the feet in contact (horizontal plane)
         com = self._base_com
-        margin = float(points_margin([p for p, c in zip(feet_l, contact_l) if c],
-                                     (float(com[0]), float(com[1]))))
+        margin = float_points_margin({(p[0], p[1]) for p, c in zip(feet_l, contact_l) if c}, com[:2].tolist())
         rot = self._base_xmat.copy()
         fell = False
         in_contact = sum(contact_l)
