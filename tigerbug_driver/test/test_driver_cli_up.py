@@ -97,14 +97,20 @@ def test_up_sim_walks_restarts_a_killed_node_and_stops_cleanly_on_sigint(ros_dom
                                   and len(targets) > n_old, 60), up.output
         new = targets[n_old:]
         cap = math.radians(545.5) / 50.0 + 1e-6        # rad per 50 Hz cycle
+        # the new controller resumed from the driver's last commanded pose (not the resting pose);
+        # its first cycle comes after this line (the log's time is the clock the stamps use)
+        resumed = re.compile(r'\[(\d+\.\d+)\] \[gait_controller\]: started from the last commanded pose')
+        up.wait_for_output(resumed.pattern, timeout=10)
+        t_resumed = float([m for m in map(resumed.search, up.lines) if m][-1].group(1))
 
         def stamp(m):
             return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
-        prev, prev_t = last_old, None
+        prev, prev_t = last_old, t_resumed
         for msg in new:
             cur = dict(zip(msg.name, msg.position))
-            # cycles between two messages the probe got (it may miss some while discovery matches)
-            cycles = 1 if prev_t is None else max(1, round((stamp(msg) - prev_t) * 50.0))
+            # cycles since the resume or the message before (the probe may miss the new controller's
+            # first messages, and some later ones, while discovery matches its publisher)
+            cycles = max(1, math.ceil((stamp(msg) - prev_t) * 50.0 - 1e-6))
             step = max(abs(cur[k] - prev[k]) for k in cur)
             assert step <= cap * cycles, f'a jump of {step:.3f} rad in {cycles} cycle(s) after the restart'
             prev, prev_t = cur, stamp(msg)
