@@ -2,8 +2,10 @@
 cmd_vel (TwistStamped too), resting pose first, stand / sit / home, integer parameters, rejected
 parameter sets, diagnostics."""
 import math
+import re
 
 import numpy as np
+
 import pytest
 from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -167,12 +169,16 @@ def test_integer_rate_parameters_validated_diagnostics(gait_controller, gait_che
 
 def test_invalid_start_parameters_fall_back_to_the_defaults(gait_controller):
     from rcl_interfaces.srv import GetParameters
-    node = gait_controller('standing_height:=0.14', 'stride_length:=0.1', 'ratehz:=20', stand=False)
+    node = gait_controller('standing_height:=0.14', 'stride_length:=0.1', 'ratehz:=20', 'free_rules:=default',
+                           stand=False)
     node.proc.wait_for_output(r'parameters rejected .*workspace.*; using the defaults', timeout=30.0)
     # a name the node does not have (a typo) is said, not silently dropped
     node.proc.wait_for_output(r"parameter 'ratehz' was given but gait_controller has no such parameter: "
                               r"ignored; did you mean 'rate_hz'\?", timeout=10.0)
     node.wait_state('standing', timeout=30.0)
+    # ... and only such a name: the parameters it has (given in the same breath) are not called unknown
+    assert not re.search(r"'(standing_height|stride_length|free_rules)' was given but", node.proc.output), \
+        node.proc.output
     req = GetParameters.Request(names=['standing_height', 'stride_length'])
     values = node.probe.call(GetParameters, 'gait_controller/get_parameters', req, timeout=20.0).values
     assert [v.double_value for v in values] == [pytest.approx(0.106), pytest.approx(0.05)]

@@ -143,9 +143,10 @@ class GaitController(Node):
         self._refuse_if_rival()
         # free_rules first: its preset gives the free.* rules their defaults, so that a rule given
         # with -p on top of free_rules:=thesis still wins
-        self.preset = ParameterSet(self, [PRESET_PARAM], on_change=self._on_preset)
+        self.preset = ParameterSet(self, [PRESET_PARAM], on_change=self._on_preset, check_unknown=False)
         self._rule_params = rule_params(FreeRules.preset(self.preset.free_rules))
-        self.params = ParameterSet(self, PARAMS + self._rule_params, on_change=self._on_params)
+        self.params = ParameterSet(self, PARAMS + self._rule_params, on_change=self._on_params,
+                                   also_known=[PRESET_PARAM.name])
         cfg = config_from(self.params.as_dict())
         reason = validate_config(cfg)
         invalid_start = bool(reason)

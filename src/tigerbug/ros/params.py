@@ -138,7 +138,8 @@ class ParameterSet:
     """The node's declared parameters; attribute access gives the current (coerced) values."""
 
     def __init__(self, node, params: Sequence[Param],
-                 on_change: Callable[[dict[str, Any]], str | None] | None = None, strict: bool = False):
+                 on_change: Callable[[dict[str, Any]], str | None] | None = None, strict: bool = False,
+                 also_known: Sequence[str] = (), check_unknown: bool = True):
         self._node = node
         self._params = {p.name: p for p in params}
         self._values: dict[str, Any] = {}
@@ -161,7 +162,9 @@ class ParameterSet:
                 node.get_logger().error(f'{exc}; using the default {p.default!r}')
                 self._values[p.name] = p.default
         node.add_on_set_parameters_callback(self._on_set)
-        self.unknown = unknown_overrides(node, self._params)
+        # given names no parameter of the node has (``also_known``: a node's other ParameterSets;
+        # ``check_unknown`` False: a set declared before the node's main one, which checks)
+        self.unknown = unknown_overrides(node, [*self._params, *also_known]) if check_unknown else {}
         for name, hint in self.unknown.items():
             node.get_logger().warn(f'parameter {name!r} was given but {node.get_name()} has no such '
                                    f'parameter: ignored{hint}')
