@@ -111,10 +111,15 @@ class BodyPose:
         roll, pitch, yaw = rpy_from_rotation(r)
         return BodyPose(float(t[0]), float(t[1]), float(t[2]), roll, pitch, yaw)
 
+    @property
+    def is_neutral(self) -> bool:
+        """This is the neutral pose (``NEUTRAL`` itself, tested first: no fields compared, or equal to it)."""
+        return self is NEUTRAL or self == NEUTRAL
+
     def feet_in_body(self, feet_neutral: np.ndarray) -> np.ndarray:
         """Feet fixed in the neutral frame (6, 3) as seen from the posed body: R^T (p - t) (for the
         neutral pose, R = I and t = 0: the feet as they are, a copy)."""
-        if self is NEUTRAL or self == NEUTRAL:
+        if self.is_neutral:
             return np.array(feet_neutral, dtype=float)
         return (np.asarray(feet_neutral) - self.translation) @ self.rotation
 

@@ -503,8 +503,7 @@ class Controller:
         def attempt(a_step: float, a_pose: float, commanded: BodyStep = step, slow: bool = False) -> Attempt:
             bs = step if a_step == 1.0 else BodyStep(step.dx * a_step, step.dy * a_step, step.dyaw * a_step)
             pose = applied.blend(posture, a_pose).raised(h0 + (height - h0) * a_pose)
-            neutral = pose is _NEUTRAL or pose == _NEUTRAL
-            trial = gait.transition(bs, commanded, None if neutral else pose, footing)  # None: cheaper
+            trial = gait.transition(bs, commanded, None if pose.is_neutral else pose, footing)  # None: cheaper
             out = trial.output
             feet_body = pose.feet_in_body(out.feet)
             ik = walk_ik(feet_body, cfg.ik, last_angles, last_feet, gait.cycle, cfg.rehome_every, model)

@@ -297,8 +297,7 @@ class GroundFollower:
 
     def posture(self, posture: BodyPose) -> BodyPose:
         """``posture`` applied on top of the follow pose (itself when that is neutral)."""
-        pose = self.pose
-        return posture if pose is NEUTRAL or pose == NEUTRAL else pose.compose(posture)
+        return posture if self.pose.is_neutral else self.pose.compose(posture)
 
     def reset(self) -> None:
         self.pose = self.target = BodyPose()
