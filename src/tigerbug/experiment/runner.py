@@ -265,17 +265,12 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
 
     # 2. the walk
     n = cycles
+    # what the result needs every cycle: the modes (support sequence, pattern) and the margins
+    # (their least); the other traces only when they are kept (``traces``: a tune evaluation
+    # reads none of them, and the pose and slip it reports are those after the last cycle)
     modes_t = np.empty((n, LEG_COUNT), dtype=np.uint8)
-    r_t = np.empty((n, LEG_COUNT))
-    pose_t = np.empty((n, 6))
     margin_t = np.empty(n)
-    moved_t = np.empty((n, 3))
-    contacts_t = np.empty((n, LEG_COUNT), dtype=bool)
-    slip_t = np.empty(n)
-    body_margin_t = np.empty(n)
-    falls_t = np.empty(n, dtype=np.int64)
-    tipovers_t = np.empty(n, dtype=np.int64)
-    angles_t = np.empty((n, LEG_COUNT, 3)) if traces else None
+    kept = _Traces(n) if traces else None
     fed = 0.0
     dragged = 0
     body_feet_prev = pose.feet_in_body(start_feet)
@@ -327,33 +322,28 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
         if dr is not None:
             dragged += int(np.count_nonzero(dr))
         modes_t[i] = out.modes
-        r_t[i] = out.restrictedness
-        rel = r0.T @ (np.asarray(state.position) - p0)
-        roll, pitch, _ = state.rpy
-        pose_t[i] = (rel[0], rel[1], float(state.position[2]), roll, pitch,
-                     _wrap(_planar(np.asarray(state.rotation)) - yaw0))
         margin_t[i] = stability_margin(out.feet, out.modes, (walk_pose.x, walk_pose.y))
-        moved_t[i] = (moved.dx, moved.dy, moved.dyaw)
-        contacts_t[i] = state.contacts
-        slip_t[i] = float(np.add.reduce(state.slip_total)) - slip0       # (= .sum(), without its wrapper)
-        body_margin_t[i] = state.margin
-        falls_t[i] = int(state.falls) - falls0
-        tipovers_t[i] = _tipovers(state) - tipovers0
-        if angles_t is not None:
-            angles_t[i] = q
-        if (stop_on_fall and stop_on_tipover and falls_t[i] and tipovers_t[i]) or \
-                (stop_on_fall != stop_on_tipover and (falls_t[i] if stop_on_fall else tipovers_t[i])) or \
-                (stop_distance is not None and rel[0] >= stop_distance):
+        where = _pose(state, p0, r0, yaw0) if kept is not None or stop_distance is not None else None
+        falls_i = tipovers_i = 0
+        if kept is not None or stop_on_fall or stop_on_tipover:
+            falls_i, tipovers_i = int(state.falls) - falls0, _tipovers(state) - tipovers0
+        if kept is not None:
+            assert where is not None
+            kept.record(i, out, where, moved, state, float(np.add.reduce(state.slip_total)) - slip0,
+                        falls_i, tipovers_i, q)      # (np.add.reduce = .sum(), without its wrapper)
+        if (stop_on_fall and stop_on_tipover and falls_i and tipovers_i) or \
+                (stop_on_fall != stop_on_tipover and (falls_i if stop_on_fall else tipovers_i)) or \
+                (stop_distance is not None and where is not None and where[0] >= stop_distance):
             n = i + 1                           # the walk ends here: keep the cycles walked
-            modes_t, r_t, pose_t, margin_t = modes_t[:n], r_t[:n], pose_t[:n], margin_t[:n]
-            moved_t, contacts_t, slip_t = moved_t[:n], contacts_t[:n], slip_t[:n]
-            body_margin_t, falls_t, tipovers_t = body_margin_t[:n], falls_t[:n], tipovers_t[:n]
-            angles_t = angles_t[:n] if angles_t is not None else None
+            modes_t, margin_t = modes_t[:n], margin_t[:n]
+            if kept is not None:
+                kept.cut(n)
             break
 
     # 3. measure
     if n:
-        disp = (float(pose_t[-1, 0]), float(pose_t[-1, 1]), float(pose_t[-1, 5]))
+        last = kept.pose[n - 1] if kept is not None else _pose(state, p0, r0, yaw0)
+        disp = (float(last[0]), float(last[1]), float(last[5]))
     else:
         disp = (0.0, 0.0, 0.0)
     seq, begins = _sequence(modes_t)
@@ -366,18 +356,62 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     result = WalkResult(
         gait=gait, cycles=n, displacement=disp, distance=math.hypot(disp[0], disp[1]), fed=fed,
         falls=int(state.falls) - falls0, tipovers=_tipovers(state) - tipovers0, min_margin=float(np.min(margin_t)) if n else math.nan,
-        slip=float(slip_t[-1]) if n else 0.0, dragged=dragged,
+        slip=(float(kept.slip[n - 1]) if kept is not None else float(np.add.reduce(state.slip_total)) - slip0)
+        if n else 0.0, dragged=dragged,
         support_sequence=tuple(seq), support_starts=tuple(begins),
         pattern=pat.name if pat else '', pattern_unit=tuple(pat.unit) if pat else (),
         period_cycles=int(pat.cycles) if pat else 0, onset=pat.onset if pat else None,
         recognised_cycle=pat.detected_at if pat else None, recognised_step_cycle=step_rec,
         wall_time=time.perf_counter() - t_wall)
-    if traces:
-        assert angles_t is not None                  # allocated when traces are kept
-        result.traces = dict(modes=modes_t, restrictedness=r_t, pose=pose_t, margin=margin_t,
-                             moved=moved_t, contacts=contacts_t, slip=slip_t, angles=angles_t,
-                             body_margin=body_margin_t, falls=falls_t, tipovers=tipovers_t)
+    if kept is not None:
+        result.traces = kept.traces(modes_t, margin_t)
     return result
+
+
+def _pose(state, p0: np.ndarray, r0: np.ndarray, yaw0: float) -> tuple:
+    """The body's pose (x, y, z, roll, pitch, yaw) in the start frame (``p0``, ``r0``, ``yaw0``:
+    the body's position, rotation and heading after the hold)."""
+    rel = r0.T @ (np.asarray(state.position) - p0)
+    roll, pitch, _ = state.rpy
+    return (rel[0], rel[1], float(state.position[2]), roll, pitch, _wrap(_planar(np.asarray(state.rotation)) - yaw0))
+
+
+class _Traces:
+    """The per-cycle traces of a walk that keeps them (``WalkResult.traces``) besides the modes
+    and margins every walk records."""
+
+    def __init__(self, n: int):
+        self.restrictedness = np.empty((n, LEG_COUNT))
+        self.pose = np.empty((n, 6))
+        self.moved = np.empty((n, 3))
+        self.contacts = np.empty((n, LEG_COUNT), dtype=bool)
+        self.slip = np.empty(n)
+        self.body_margin = np.empty(n)
+        self.falls = np.empty(n, dtype=np.int64)
+        self.tipovers = np.empty(n, dtype=np.int64)
+        self.angles = np.empty((n, LEG_COUNT, 3))
+
+    def record(self, i: int, out, pose: tuple, moved: BodyStep, state, slip: float, falls: int,
+               tipovers: int, angles: np.ndarray) -> None:
+        self.restrictedness[i] = out.restrictedness
+        self.pose[i] = pose
+        self.moved[i] = (moved.dx, moved.dy, moved.dyaw)
+        self.contacts[i] = state.contacts
+        self.slip[i] = slip
+        self.body_margin[i] = state.margin
+        self.falls[i] = falls
+        self.tipovers[i] = tipovers
+        self.angles[i] = angles
+
+    def cut(self, n: int) -> None:
+        """Keep the first ``n`` cycles (a walk that ended early)."""
+        for k, v in vars(self).items():
+            setattr(self, k, v[:n])
+
+    def traces(self, modes: np.ndarray, margin: np.ndarray) -> dict[str, np.ndarray]:
+        return dict(modes=modes, restrictedness=self.restrictedness, pose=self.pose, margin=margin,
+                    moved=self.moved, contacts=self.contacts, slip=self.slip, angles=self.angles,
+                    body_margin=self.body_margin, falls=self.falls, tipovers=self.tipovers)
 
 
 class _Bodies(threading.local):
