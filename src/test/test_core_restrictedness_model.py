@@ -186,3 +186,33 @@ def test_the_thesis_table_with_contact_read_at_once_is_the_table_read_entry_by_e
         assert a.names == b.names
         for x, y in ((a.total, b.total), (a.per_parameter, b.per_parameter), (a.scales, b.scales)):
             assert x.shape == y.shape and np.array_equal(x, y)
+
+
+def _exactly(a, b) -> bool:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 1e-9, 0.003, 0.05]), st.sampled_from([0.1, 0.2, 0.5]))
+def test_thesis_totals_in_plain_floats_are_evaluate_bit_for_bit(seed, spread, smoothing):
+    """``thesis_totals`` (the controller's Eq. 13, leg by leg in plain floats: math.exp, math.sqrt,
+    abs(complex) for np.hypot, einsum's order of the squares) is ``evaluate``'s total to the bit;
+    motion ties and a still leg (0.5 / 0.5) included, feet far apart and bunched up."""
+    r = Restrictedness(smoothing=smoothing)
+    rng = np.random.default_rng(seed)
+    feet = HOME + rng.normal(0.0, rng.choice([0.001, 0.02, 0.1]), (6, 3))
+    motion = rng.normal(0.0, spread, (6, 3)) if spread else np.zeros((6, 3))
+    if rng.random() < 0.3:
+        motion[rng.integers(0, 6)] = 0.0
+    angles = rng.uniform(-2.0, 2.0, (6, 3))
+    expected = r.evaluate(LegReadings(feet, angles, motion)).total
+    assert _exactly(r.thesis_totals(feet, angles, motion), expected)
+
+
+def test_thesis_totals_of_another_table_are_its_evaluate():
+    r = Restrictedness(smoothing=0.2).with_parameter(contact_parameter())
+    feet, motion = HOME + 0.01, np.full((6, 3), 0.001)
+    angles, modes = inverse_kinematics(feet).angles, np.array([0, 1, 0, 0, 1, 0], np.uint8)
+    assert _exactly(r.thesis_totals(feet, angles, motion, modes),
+                    r.evaluate(LegReadings(feet, angles, motion, modes)).total)

@@ -69,7 +69,7 @@ from .gait.base import SWING, BodyStep, Footing, Gait, GaitParams, stability_mar
 from .kinematics import IK_METHODS, foot_positions, inverse_kinematics, walk_ik
 from .posture import GroundFollower, Reach, supporting
 from .model import LEG_COUNT, TIGERBUG, RobotModel
-from .restrictedness import LegReadings, Restrictedness
+from .restrictedness import Restrictedness
 from .gait.envelope import check_gait_envelope
 from .workspace import STANDING_HEIGHT, check_rise_path, home_feet, resting_feet
 
@@ -522,7 +522,7 @@ class Controller:
             return out
         assert best.transition is not None
         gout = gait.commit(best.transition)
-        restrictedness = gout.restrictedness
+        restrictedness: np.ndarray | list[float] = gout.restrictedness
         if not gait.reports_restrictedness:           # the fixed gaits
             restrictedness = self._commanded_restrictedness(gout.feet, gout.modes, best.ik.angles)
         moved = gait.body_moved
@@ -623,16 +623,16 @@ class Controller:
         cap = min(self.config.gait_params.step_length, gait.max_travel_per_cycle())
         return cap_step(step, cap, gait.feet.tolist(), self._home0_fixed)
 
-    def _commanded_restrictedness(self, feet: np.ndarray, modes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    def _commanded_restrictedness(self, feet: np.ndarray, modes: np.ndarray, angles: np.ndarray) -> list[float]:
         """Each leg's total R (Eq. 13, the free gait's table and smoothing) of the joint angles
         commanded this cycle; the neighbour distance that counts is the one each foot moved
         towards since the last cycle (4.4). The angles are the IK's, not computed again."""
-        return self._restrictedness.evaluate(LegReadings(feet, angles, feet - self._feet, modes)).total
+        return self._restrictedness.thesis_totals(feet, angles, feet - self._feet, modes)
 
     def _applied_pose_for(self, weight: float) -> BodyPose:
         return self._posture.scaled(weight).raised(self._height_offset)
 
-    def _emit(self, a: Attempt, phase: np.ndarray = _NANS, restrictedness: np.ndarray = _ZEROS,
+    def _emit(self, a: Attempt, phase: np.ndarray = _NANS, restrictedness: np.ndarray | list[float] = _ZEROS,
               touching: np.ndarray | None = None) -> ControlOutput:
         """The cycle's output from the attempt taken (and the state it left)."""
         self._angles = a.ik.angles

@@ -36,6 +36,7 @@ from .model import LEG_COUNT, STANDING_ANGLES, TIGERBUG, RobotModel
 #: Index of each leg's anterior (k+1) and posterior (k-1) neighbour, 0-based (4.2.3).
 ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])
 POSTERIOR = np.array([(k - 1) % LEG_COUNT for k in range(LEG_COUNT)])
+_ANTERIOR_L, _POSTERIOR_L = ANTERIOR.tolist(), POSTERIOR.tolist()
 
 DEFAULT_SMOOTHING = 0.1     # Eq. 12, "the model used exclusively during this research" (Fig. 14)
 
@@ -286,6 +287,9 @@ class Restrictedness:
             raise ValueError(f'smoothing must be in (0, 1), got {value!r}')
         self._smoothing = float(value)
         self._eps = -math.log(self._smoothing) / self._half          # Eq. 12
+        # each row's centre, half range and eps (the same for every leg), for ``thesis_totals``
+        self._row_constants = list(zip(self._mid[:, 0].tolist(), self._half[:, 0].tolist(),
+                                       self._eps[:, 0].tolist()))
 
     def with_parameter(self, parameter: RestrictednessParameter) -> 'Restrictedness':
         """A copy with one more table entry (e.g. a foot force sensor)."""
@@ -313,6 +317,38 @@ class Restrictedness:
         per = np.exp(self._eps * (np.abs(values - self._mid) - self._half))     # Eq. 11
         total = np.add.reduce(scales * per, axis=0)     # Eq. 13 (= np.sum, without its wrapper)
         return RestrictednessResult(total, per, scales, self.names)
+
+    def thesis_totals(self, feet: np.ndarray, angles: np.ndarray, motion: np.ndarray,
+                      modes: np.ndarray | None = None) -> list[float]:
+        """Each leg's total R (Eq. 13), ``evaluate(LegReadings(feet, angles, motion)).total`` of the
+        thesis' table (no R(contact)), leg by leg in plain floats: the same operations in the same
+        order as ``evaluate`` (the same values to the bit), without some thirty numpy calls on 30
+        numbers. Another table: ``evaluate``'s total."""
+        if not self._thesis_table or self._contact_row:
+            return self.evaluate(LegReadings(feet, angles, motion, modes)).total.tolist()
+        f, q, m = feet.tolist(), angles.tolist(), motion.tolist()
+        (mid1, half1, eps1), (mid2, half2, eps2), (mid3, half3, eps3), (mid_a, half_a, eps_a), \
+            (mid_p, half_p, eps_p) = self._row_constants
+        exp = math.exp
+        totals = []
+        for k, ((x, y, z), (q1, q2, q3), (mx, my, _)) in enumerate(zip(f, q, m)):
+            a, p = f[_ANTERIOR_L[k]], f[_POSTERIOR_L[k]]
+            ax, ay, az = a[0] - x, a[1] - y, a[2] - z                 # _neighbour_vectors
+            px, py, pz = p[0] - x, p[1] - y, p[2] - z
+            # _neighbour_distances: einsum sums x^2 and z^2 first (tested bit for bit)
+            d_a = math.sqrt((ax * ax + az * az) + ay * ay)
+            d_p = math.sqrt((px * px + pz * pz) + py * py)
+            n_a, n_p = abs(complex(ax, ay)), abs(complex(px, py))      # = np.hypot (C hypot)
+            rate_a = (mx * ax + my * ay) / (n_a if n_a > 1e-9 else 1e-9)   # _approach_rates
+            rate_p = (mx * px + my * py) / (n_p if n_p > 1e-9 else 1e-9)
+            d = rate_a - rate_p                                       # _towards_anterior
+            s_a = 1.0 if d > 1e-12 else 0.0 if d < -1e-12 else 0.5
+            # Eq. 11 of each parameter, Eq. 13 their sum with the scales (the joints' are 1)
+            total = exp(eps1 * (abs(q1 - mid1) - half1)) + exp(eps2 * (abs(q2 - mid2) - half2))
+            total = total + exp(eps3 * (abs(q3 - mid3) - half3))
+            total = total + s_a * exp(eps_a * (abs(d_a - mid_a) - half_a))
+            totals.append(total + (1.0 - s_a) * exp(eps_p * (abs(d_p - mid_p) - half_p)))
+        return totals
 
     def _thesis_rows(self, r: LegReadings, motion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The values and scales (5, 6) of the thesis' table (hip, knee, ankle, anterior,
