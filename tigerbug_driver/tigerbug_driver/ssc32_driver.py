@@ -142,7 +142,7 @@ class Ssc32DriverNode(Node):
         if self._rivals > 1:
             self.get_logger().info('one publisher on joint_targets again: following it (speed-capped)')
             self._rivals = 1
-        reason = self.driver.set_targets(list(msg.name), list(msg.position))
+        reason = self.driver.set_targets(msg.name, msg.position)      # it copies what it keeps
         if reason is not None:
             self._warn(f'joint_targets rejected, nothing sent: {reason}')
         elif self.driver.last_clamped:
@@ -179,7 +179,7 @@ class Ssc32DriverNode(Node):
         """Refill one of the node's JointState objects (each is used by one thread only); the
         names are set only when they change."""
         msg.header.stamp = stamp
-        if len(msg.name) != len(names) or list(msg.name) != list(names):
+        if msg.name != names:
             msg.name = list(names)
         msg.position = array.array('d', angles)
         return msg

@@ -137,7 +137,12 @@ class Ssc32Driver:
         self.on_readback = on_readback
         self.on_event = on_event
         self._cond = threading.Condition()
-        self._target = np.full(len(calibration.names), np.nan)
+        n = len(calibration.names)
+        # The state per servo is kept in plain lists, in JOINT_NAMES order, and a group is computed
+        # servo by servo (JointCalibration's Eq. B1): at 18 servos and 50 groups a second, the
+        # interpreter's per-element work costs less than numpy's per-call cost on arrays this small
+        # (whose code is cold again each time the thread wakes).
+        self._target = [math.nan] * n                 # the newest target angle per joint, NaN = none
         self._target_seq = 0
         self._relax_req: list[Any] | None = None      # [done Event, ok, message] of a relax() call
         self._powered = bool(config.powered_on_start)
@@ -148,14 +153,13 @@ class Ssc32Driver:
         self.stats = _Stats()
         # serial-thread state
         self._link = Ssc32Link(config.port, config.baud, config.write_timeout_s, config.require_version)
-        self._sent = np.zeros(len(calibration.names), dtype=int)   # last pulse sent per joint, 0 = off
-        n = len(calibration.names)
+        self._sent = [0] * n                            # last pulse sent per joint, 0 = off
         # the board's T interpolation per servo (pulse from, to, start time, duration)
-        self._move_from = np.zeros(n)
-        self._move_to = np.zeros(n)
-        self._move_t0 = np.zeros(n)
-        self._move_dur = np.zeros(n)
-        self._us_per_rad = np.array([calibration.joint(nm).pwm_per_rad for nm in calibration.names])
+        self._move_from = [0.0] * n
+        self._move_to = [0.0] * n
+        self._move_t0 = [0.0] * n
+        self._move_dur = [0.0] * n
+        self._us_per_rad = [calibration.joint(nm).pwm_per_rad for nm in calibration.names]
         self.last_clamped: list[str] = []      # the joints clamped in the last set_targets
         self._sent_seq = 0
         self._last_group_t = -math.inf
@@ -166,8 +170,11 @@ class Ssc32Driver:
         self._rb_widths = np.zeros(len(calibration.names))
         self._rb_covered = np.zeros(len(calibration.names), dtype=bool)
         self._channels = np.array(calibration.channels)
+        # joint indices in channel order (a group's order on the line; equal channels by joint)
+        self._by_channel = sorted(range(n), key=lambda i: calibration.channels[i])
         self._joints = [calibration.joint(n) for n in calibration.names]
-        self._table = calibration.table                 # the same, as arrays (Eq. B1 per group)
+        self._name_index: dict[tuple[str, ...], list[int]] = {}      # valid name lists -> indices
+        self._reported: tuple[list[int], tuple[str, ...]] = ([], ())  # _driven's last answer
         self._byte_log: collections.deque = collections.deque(maxlen=1024)   # (time, bytes) written
         self._thread: threading.Thread | None = None
 
@@ -201,21 +208,21 @@ class Ssc32Driver:
         """Take a target (any subset of the joints, any order). Returns why it was rejected, or
         None. A rejected message changes nothing."""
         positions = list(positions)
-        reason = check_targets(names, positions, self.cal)
-        if reason is not None:
+        idx = self._target_indices(names, positions)
+        if isinstance(idx, str):
             with self._cond:
                 self.stats.rejected += 1
-            return reason
+            return idx
         if not names:
             return None
-        idx = [self.cal.index(n) for n in names]
         clamped = []
         for i, a in zip(idx, positions):
             j = self._joints[i]
             if j.clamps(a):
                 clamped.append(f'{j.name} {a:.3f} rad -> {j.to_angle(j.to_pulse(a)):.3f}')
         with self._cond:
-            self._target[idx] = positions
+            for i, a in zip(idx, positions):
+                self._target[i] = float(a)
             self._target_seq += 1
             self.last_clamped = clamped
             if clamped:
@@ -224,6 +231,23 @@ class Ssc32Driver:
                 self.stats.last_clamp_t = time.monotonic()
             self._cond.notify_all()
         return None
+
+    def _target_indices(self, names: Sequence[str], positions: list[float]) -> list[int] | str:
+        """The joint index of each name of a valid target, or why it is rejected (check_targets).
+        A name list once found valid is remembered (the controller sends the same 18 names every
+        cycle): then only the count and the finiteness are checked, and check_targets, joint by
+        joint, runs only to name a problem."""
+        key = tuple(names)
+        idx = self._name_index.get(key)
+        if idx is not None and len(positions) == len(idx) and all(map(math.isfinite, positions)):
+            return idx
+        reason = check_targets(names, positions, self.cal)
+        if reason is not None:
+            return reason
+        if len(self._name_index) >= 64:              # a publisher of ever new subsets: start over
+            self._name_index.clear()
+        idx = self._name_index[key] = [self.cal.index(n) for n in names]
+        return idx
 
     def relax(self, timeout: float | None = None) -> tuple[bool, str]:
         """Sit the robot down (``sit_time_s``), then power all servos down (``#<ch>P0`` for the 18
@@ -247,7 +271,7 @@ class Ssc32Driver:
             if self._powered:
                 return True, 'already powered'
             self._powered = True
-            if np.isfinite(self._target).any():
+            if any(map(math.isfinite, self._target)):
                 self._sent_seq = self._target_seq - 1
             self._cond.notify_all()
         self._event('info', 'enabled: servos powered by the next target')
@@ -349,7 +373,7 @@ class Ssc32Driver:
         self._exit()
 
     def _on_connected(self, version: str) -> None:
-        self._sent[:] = 0                 # board state unknown: first moves go without S/T
+        self._sent[:] = [0] * len(self._sent)   # board state unknown: first moves go without S/T
         self._readback_failures = 0
         self._next_readback = time.monotonic() + 0.1
         self._rb_pending = None
@@ -360,7 +384,8 @@ class Ssc32Driver:
             self._state = 'connected'
             self.stats.connects += 1
             self.stats.connected_t = time.monotonic()
-            self._sent_seq = self._target_seq - 1 if np.isfinite(self._target).any() else self._target_seq
+            self._sent_seq = (self._target_seq - 1 if any(map(math.isfinite, self._target))
+                              else self._target_seq)
         self._event('info', f'connected to {version} on {self.config.port} at {self.config.baud} baud')
 
     def _fail_relax(self, message: str) -> None:
@@ -413,27 +438,24 @@ class Ssc32Driver:
 
     def _send_targets(self) -> None:
         with self._cond:
-            target = self._target.copy()
+            target = list(self._target)
             seq = self._target_seq
             move_time = self.config.move_time_ms
-        want = np.isfinite(target)
-        pulses = np.where(want, self._table.to_pulses(np.where(want, target, 0.0)), 0)     # Eq. B1
-        changed = want & (pulses != self._sent)
-        if changed.any():
-            fresh = changed & (self._sent == 0)          # powered from off: no S/T (ssc32.md §2.3)
-            moving = changed & ~fresh
+        # Eq. B1 of each joint with a target (clamped: never 0, the calibration's pulses are >= 500)
+        pulses = [j.to_pulse(a) if math.isfinite(a) else 0 for j, a in zip(self._joints, target)]
+        fresh, moving = self._changed(pulses)
+        if fresh or moving:
             start = max(time.monotonic(), self._link.line_free_at)   # when the board gets the line
-            t_ms = self._group_time(pulses, moving, start, move_time)
+            board = [self._board_pulse(i, start) for i in moving]
+            t_ms = self._group_time(pulses, moving, board, move_time)
             data = b''
-            for mask, t in ((fresh, None), (moving, t_ms or None)):
-                if mask.any():
-                    order = np.argsort(self._channels[mask], kind='stable')
-                    chans = self._channels[mask][order]
-                    pws = pulses[mask][order]
-                    data += p.group_move(list(zip(chans.tolist(), pws.tolist())), time_ms=t)
+            for group, t in ((fresh, None), (moving, t_ms or None)):
+                if group:
+                    data += p.group_move([(self.cal.channels[i], pulses[i]) for i in group], time_ms=t)
             self._link.write(data)
-            self._track_moves(pulses, fresh, moving, start, t_ms)
-            self._sent[changed] = pulses[changed]
+            self._track_moves(pulses, fresh, moving, board, start, t_ms)
+            for i in fresh + moving:
+                self._sent[i] = pulses[i]
             now = time.monotonic()
             self._last_group_t = now
             with self._cond:
@@ -445,21 +467,32 @@ class Ssc32Driver:
             self._sent_seq = seq
         self._report_command()
 
-    def _board_pulse(self, now: float) -> np.ndarray:
-        """Where the board's pulse of every servo is at ``now`` (its linear T interpolation)."""
-        u = np.ones(len(self._move_to))
-        running = self._move_dur > 0
-        u[running] = np.clip((now - self._move_t0[running]) / self._move_dur[running], 0.0, 1.0)
-        return self._move_from + (self._move_to - self._move_from) * u
+    def _changed(self, pulses: list[int]) -> tuple[list[int], list[int]]:
+        """The joints whose pulse (0 = no target) differs from the one sent, in channel order:
+        those powered from off (no S/T, ssc32.md §2.3) and those moving."""
+        fresh: list[int] = []
+        moving: list[int] = []
+        for i in self._by_channel:
+            pw, sent = pulses[i], self._sent[i]
+            if pw and pw != sent:
+                (moving if sent else fresh).append(i)
+        return fresh, moving
 
-    def _group_time(self, pulses: np.ndarray, moving: np.ndarray, start: float, move_time: int) -> int:
+    def _board_pulse(self, i: int, now: float) -> float:
+        """Where the board's pulse of servo ``i`` is at ``now`` (its linear T interpolation)."""
+        dur = self._move_dur[i]
+        u = min(max((now - self._move_t0[i]) / dur, 0.0), 1.0) if dur > 0 else 1.0
+        return self._move_from[i] + (self._move_to[i] - self._move_from[i]) * u
+
+    def _group_time(self, pulses: list[int], moving: list[int], board: list[float], move_time: int) -> int:
         """T (ms) of a group: move_time_ms, or longer if a servo would exceed max_joint_speed
-        from where the board's pulse is when the group arrives; 0 = no T (a jump within a frame)."""
-        if not moving.any():
+        from where the board's pulse is when the group arrives (``board``: _board_pulse then, of
+        each of ``moving``); 0 = no T (a jump within a frame)."""
+        if not moving:
             return move_time
-        cap = self.config.max_joint_speed * self._us_per_rad[moving]          # us/s per servo
-        dist = np.abs(pulses[moving] - self._board_pulse(start)[moving])
-        need_s = float(np.max(dist / cap))
+        speed = self.config.max_joint_speed
+        need_s = max(abs(pulses[i] - b) / (speed * self._us_per_rad[i])        # cap: us/s per servo
+                     for i, b in zip(moving, board))
         if move_time == 0 and need_s <= p.FRAME_S:
             return 0                                    # within one frame: the jump is slow enough
         t = max(move_time, math.ceil(need_s * 1000.0))
@@ -468,25 +501,37 @@ class Ssc32Driver:
                 self.stats.slowed += 1
         return min(t, p.MAX_TIME_MS)
 
-    def _track_moves(self, pulses, fresh, moving, start: float, t_ms: int) -> None:
-        now_pw = self._board_pulse(start)
-        self._move_from[moving] = now_pw[moving]
-        self._move_from[fresh] = pulses[fresh]          # a fresh servo's pulse jumps (no T)
-        self._move_to[fresh | moving] = pulses[fresh | moving]
-        self._move_t0[fresh | moving] = start
-        self._move_dur[fresh] = 0.0
-        self._move_dur[moving] = t_ms / 1000.0
+    def _track_moves(self, pulses: list[int], fresh: list[int], moving: list[int], board: list[float],
+                     start: float, t_ms: int) -> None:
+        """The board's interpolation of the group sent at ``start`` (``board``: where each of
+        ``moving`` was then)."""
+        for i in fresh:                                 # a fresh servo's pulse jumps (no T)
+            self._move_from[i] = self._move_to[i] = float(pulses[i])
+            self._move_t0[i] = start
+            self._move_dur[i] = 0.0
+        for i, b in zip(moving, board):
+            self._move_from[i] = b
+            self._move_to[i] = float(pulses[i])
+            self._move_t0[i] = start
+            self._move_dur[i] = t_ms / 1000.0
 
     def _report_command(self) -> None:
         if self.on_command is None:
             return
-        driven = np.nonzero(self._sent)[0]
-        names = [self.cal.names[i] for i in driven]
-        angles = self._table.to_angles(self._sent)[driven].tolist()
+        driven, names = self._driven()
+        angles = [self._joints[i].to_angle(self._sent[i]) for i in driven]
         try:
-            self.on_command(names, angles)
+            self.on_command(list(names), angles)
         except Exception as exc:  # noqa: BLE001
             self._event('warn', f'publishing joint_states failed: {exc}')
+
+    def _driven(self) -> tuple[list[int], tuple[str, ...]]:
+        """The indices and names of the servos driven (pulse sent, not off); the same as last
+        time unless a servo was powered or switched off since."""
+        driven = [i for i, pw in enumerate(self._sent) if pw]
+        if driven != self._reported[0]:
+            self._reported = (driven, tuple(self.cal.names[i] for i in driven))
+        return self._reported
 
     def _do_relax(self) -> None:
         with self._cond:
@@ -511,7 +556,7 @@ class Ssc32Driver:
         frame, each speed-capped like any move, stopping at the last reachable pose. False if there
         is nothing to lower (a servo off, or the body already down)."""
         from ..kinematics import foot_positions, inverse_kinematics
-        if (self._sent == 0).any() or self.config.sit_time_s <= 0:
+        if 0 in self._sent or self.config.sit_time_s <= 0:
             return False
         angles = np.array([j.to_angle(pw) for j, pw in zip(self._joints, self._sent)]).reshape(6, 3)
         feet = foot_positions(angles)
@@ -535,25 +580,26 @@ class Ssc32Driver:
 
     def _write_pose(self, angles: np.ndarray) -> None:
         """One speed-capped group of every servo (the relax's sit-down)."""
-        pulses = np.array([j.to_pulse(a) for j, a in zip(self._joints, angles)])
-        changed = pulses != self._sent
-        if not changed.any():
+        pulses = [j.to_pulse(a) for j, a in zip(self._joints, angles)]
+        changed = [i for i in self._by_channel if pulses[i] != self._sent[i]]
+        if not changed:
             return
         start = max(time.monotonic(), self._link.line_free_at)
-        t_ms = self._group_time(pulses, changed, start, max(self.config.move_time_ms, 20))
-        order = np.argsort(self._channels[changed], kind='stable')
-        self._link.write(p.group_move(list(zip(self._channels[changed][order].tolist(),
-                                               pulses[changed][order].tolist())), time_ms=t_ms or None))
-        self._track_moves(pulses, np.zeros_like(changed), changed, start, t_ms)
-        self._sent[changed] = pulses[changed]
+        board = [self._board_pulse(i, start) for i in changed]
+        t_ms = self._group_time(pulses, changed, board, max(self.config.move_time_ms, 20))
+        self._link.write(p.group_move([(self.cal.channels[i], pulses[i]) for i in changed],
+                                      time_ms=t_ms or None))
+        self._track_moves(pulses, [], changed, board, start, t_ms)
+        for i in changed:
+            self._sent[i] = pulses[i]
         self._report_command()
 
     def _power_off(self) -> None:
         self._link.write(p.power_off(sorted(self._channels.tolist())))
-        self._sent[:] = 0
+        self._sent[:] = [0] * len(self._sent)
         with self._cond:
             self._powered = False
-            self._target[:] = np.nan        # only targets received after the relax go out on enable
+            self._target[:] = [math.nan] * len(self._target)   # only targets received after the relax go out on enable
             self._sent_seq = self._target_seq
         self._report_command()
 
@@ -571,7 +617,7 @@ class Ssc32Driver:
         cmd = p.query_pulse_widths(self._channels[idx].tolist())
         self._link.send_query(cmd)
         deadline = self._link.line_free_at + p.reply_time(len(idx), self._link.baud) + 0.2
-        self._rb_pending = _Query(idx, self._sent[idx] != 0, deadline, confirm)
+        self._rb_pending = _Query(idx, np.array([self._sent[i] != 0 for i in idx]), deadline, confirm)
 
     def _poll_reply(self, now: float) -> None:
         q = self._rb_pending
@@ -599,7 +645,7 @@ class Ssc32Driver:
         self._readback_failures = 0
         widths = np.array(p.decode_pulse_widths(reply), dtype=float)
         # driven when queried and still driven now (no relax meanwhile), yet the board says off
-        lost = q.driven & (widths == 0) & (self._sent[q.idx] != 0)
+        lost = q.driven & (widths == 0) & np.array([self._sent[i] != 0 for i in q.idx])
         if lost.any() and not q.confirm:
             self._start_query(q.idx[lost], confirm=True)     # a garbled byte is no reset: ask again
             return
@@ -627,7 +673,7 @@ class Ssc32Driver:
             self.stats.board_resets += 1
             self.stats.last_reset_t = time.monotonic()
             self._sent_seq = self._target_seq - 1      # re-send the whole pose ...
-        self._sent[:] = 0                              # ... without S/T (all servos "fresh")
+        self._sent[:] = [0] * len(self._sent)          # ... without S/T (all servos "fresh")
         self._rb_covered[:] = False
         self._event('warn', f'board reset detected (QP reads 0 on driven {", ".join(names[:3])}'
                     f'{"..." if len(names) > 3 else ""}): re-sending the pose without S/T')

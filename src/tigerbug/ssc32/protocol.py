@@ -75,8 +75,12 @@ def group_move(pulses: Mapping[int, int] | Iterable[tuple[int, int]], time_ms: i
     seen = set()
     parts = []
     for ch, pw in items:
-        _check_channel(ch)
-        _check_pulse(pw)
+        # the common case inline (a plain int in range: the driver's 900 values a second); anything
+        # else (a bool, 0 = off, out of range) gets the full check, which names the problem
+        if type(ch) is not int or not 0 <= ch < CHANNELS:
+            _check_channel(ch)
+        if type(pw) is not int or not PULSE_MIN_US <= pw <= PULSE_MAX_US:
+            _check_pulse(pw)
         if ch in seen:
             raise ValueError(f'channel {ch} twice in one group')
         seen.add(ch)
