@@ -67,6 +67,23 @@ def edge_distances(polygon, p) -> list[float]:
             for (ax, ay), (bx, by) in zip(polygon, [*polygon[1:], polygon[0]])]
 
 
+def _least_edge_distance(polygon, px: float, py: float) -> float:
+    """``min(edge_distances(polygon, (px, py)))`` without the list: the same distances, edge by
+    edge in the same order, the same comparison keeping the first of equal values (so the same
+    zero's sign)."""
+    hypot = math.hypot
+    (ax, ay), (bx, by) = polygon[0], polygon[1]
+    ex, ey = bx - ax, by - ay
+    least = (ex * (py - ay) - ey * (px - ax)) / hypot(ex, ey)
+    for cx, cy in [*polygon[2:], polygon[0]]:       # the edges b -> c after the first
+        ex, ey = cx - bx, cy - by
+        d = (ex * (py - by) - ey * (px - bx)) / hypot(ex, ey)
+        if d < least:
+            least = d
+        bx, by = cx, cy
+    return least
+
+
 def stability_margin(polygon, p) -> float:
     """Static stability margin of the point ``p`` (2,) over the ccw ``polygon`` (m, 2), metres."""
     m = len(polygon)
@@ -76,7 +93,7 @@ def stability_margin(polygon, p) -> float:
         return -math.hypot(p[0] - polygon[0][0], p[1] - polygon[0][1])
     if m == 2:
         return -_segment_distance(p, polygon[0], polygon[1])
-    d = min(edge_distances(polygon, p))
+    d = _least_edge_distance(polygon, p[0], p[1])
     if d >= 0.0:
         return d
     return -min(_segment_distance(p, polygon[i], polygon[(i + 1) % m]) for i in range(m))
@@ -92,4 +109,24 @@ def float_points_margin(points: set[Point], p) -> float:
     return stability_margin(_hull(sorted(points), 1e-9), (float(p[0]), float(p[1])))
 
 
-__all__ = ['convex_hull', 'edge_distances', 'points_margin', 'stability_margin', 'support_polygon']
+def float_points_shortfall(points: set[Point], p) -> float:
+    """``min(float_points_margin(points, p), 0.0)`` but for the sign of a zero: the margin where
+    ``p`` is outside the support polygon (or there is none), 0.0 inside it -- the same answer to
+    ``>= 0`` and ``< 0`` as the margin, for where only its sign is read. Inside a polygon of three
+    or more corners every edge's cross product (the numerator of its signed distance, divided by
+    the edge's length > 0) is >= 0: no square root or division is needed there."""
+    hull = _hull(sorted(points), 1e-9)
+    px, py = float(p[0]), float(p[1])
+    if len(hull) >= 3:
+        ax, ay = hull[-1]
+        for bx, by in hull:
+            if not (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0:     # negative or NaN
+                break
+            ax, ay = bx, by
+        else:
+            return 0.0
+    return min(stability_margin(hull, (px, py)), 0.0)
+
+
+__all__ = ['convex_hull', 'edge_distances', 'float_points_shortfall', 'points_margin', 'stability_margin',
+           'support_polygon']

@@ -72,7 +72,7 @@ from ..model import (
     TIGERBUG,
     RobotModel,
 )
-from ..support import float_points_margin
+from ..support import float_points_margin, float_points_shortfall
 from ..urdf import BODY_MASS, SERVO_EFFORT, SERVO_MASS, SERVO_VELOCITY, joint_origins
 from .body_motion import LINK_MASS, SimState
 from .terrain import FLOOR_DEPTH, Terrain, load_terrain
@@ -630,9 +630,9 @@ class MujocoBody:
     def _watch(self, full: bool = True) -> tuple:
         """The slip and fall bookkeeping of the state the physics is in: (fell, slide, contact,
         contact as a list, belly, margin, forces as a list, feet, rotation). ``full`` False (a
-        chunk within a step, of which only the falls and slip count): ``belly`` is looked up only
-        where the fall check needs it (else None). Python lists of six where numpy's per-call cost
-        would be most of the time."""
+        chunk within a step, of which only the falls and slip count): (fell, slide) only, the
+        margin's sign only, and ``belly`` looked up only where the fall check needs it. Python
+        lists of six where numpy's per-call cost would be most of the time."""
         forces = self._sensordata[self._touch]           # a view: read before the next mj_step
         contact = forces > self._threshold
         contact_l = contact.tolist()
@@ -643,20 +643,24 @@ class MujocoBody:
             self.slip_total += slide
         self._last_feet, self._last_contact = feet_l if self._level else feet, contact_l
         # static stability margin: centre of mass over the feet in contact (horizontal plane)
+        # (not full: only its sign is read, ``float_points_shortfall``: the margin where it is
+        # negative, 0 where it is not -- inside the polygon no distance is computed)
         com = self._base_com
-        margin = float_points_margin({(p[0], p[1]) for p, c in zip(feet_l, contact_l) if c}, com[:2].tolist())
+        points = {(p[0], p[1]) for p, c in zip(feet_l, contact_l) if c}
+        margin = float_points_margin(points, com[:2].tolist()) if full else \
+            float_points_shortfall(points, com[:2].tolist())
         rot = self._base_xmat.copy()
         fell = False
         in_contact = sum(contact_l)
+        on_feet = margin >= 0.0 and in_contact >= 3     # the feet in contact hold the centre of mass
         # (not full: where ``belly`` is left None the two tests below that read it are False
         # whatever it is: feet in contact, and not a standing support)
         episode = self._episode_since < math.inf
-        belly = self._plate_touches() if full or episode or not in_contact or (margin >= 0.0 and in_contact >= 3) \
-            else None
+        belly = self._plate_touches() if full or episode or not in_contact or on_feet else None
         if not self._any_powered or (belly and not in_contact):
             self._stood = False                      # lying or powered down: nothing to fall from
             self._support_since = math.inf
-        elif margin >= 0.0 and in_contact >= 3 and not belly:
+        elif on_feet and not belly:
             # standing on its feet: the attitude to keep; it has stood once that lasted STOOD_S
             self._support_since = min(self._support_since, self.time)
             self._stood |= self.time - self._support_since >= STOOD_S
@@ -669,10 +673,12 @@ class MujocoBody:
             fell = (tipped and margin < 0.0) or upset
         if fell and not self._falling:
             self.falls += 1
-        self._watch_tipover(fell, bool(belly), margin >= 0.0 and in_contact >= 3 and not belly, rot)
+        self._watch_tipover(fell, bool(belly), on_feet and not belly, rot)
         if not fell and self._falling and margin >= 0.0:
             self._stable_R = rot
         self._falling = fell
+        if not full:
+            return fell, slide
         return fell, slide, contact, contact_l, belly, margin, forces.tolist(), feet, rot
 
     def _slide(self, feet: np.ndarray, feet_l: list, contact_l: list) -> list[float]:
