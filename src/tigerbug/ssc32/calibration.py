@@ -83,8 +83,9 @@ class JointCalibration:
         """Eq. B1 with trim, clamped to the joint limits and then to min_us..max_us; rounded to
         whole microseconds (half up) without stepping past a limit."""
         a = min(max(float(angle), self.lower_rad), self.upper_rad)
-        pw = math.floor(self._exact(a) + 0.5)
-        lo, hi = self.pulse_range()
+        # _exact(a), written out: the driver calls this for 18 servos 50 times a second
+        pw = math.floor(self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * a + 0.5)
+        lo, hi = self._pulse_range
         return int(min(max(pw, lo), hi))
 
     def to_angle(self, pulse_us: float) -> float:
@@ -95,8 +96,10 @@ class JointCalibration:
 
     def clamps(self, angle: float) -> bool:
         """True when ``to_pulse(angle)`` is not Eq. B1 of ``angle`` itself (a limit bit)."""
-        exact = self._exact(angle)
-        return (not self.lower_rad <= angle <= self.upper_rad) or not self.min_us <= exact <= self.max_us
+        if not self.lower_rad <= angle <= self.upper_rad:
+            return True
+        exact = self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * angle   # _exact
+        return not self.min_us <= exact <= self.max_us
 
 
 @dataclass(frozen=True, eq=False)
