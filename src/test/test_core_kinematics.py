@@ -12,6 +12,7 @@ from tigerbug.drift import repeat_closed_form, repeat_differential
 from tigerbug.kinematics import (KinematicsError, differential_ik, differential_ik_step, foot_positions,
                                  inverse_kinematics, jacobian, leg_transform)
 from tigerbug.model import (JOINT_NAMES, STANDING_ANGLES, TIGERBUG, anterior, joint_name, posterior)
+from tigerbug.workspace import home_feet
 
 M = TIGERBUG
 LO, HI = M.lower_limits, M.upper_limits
@@ -176,3 +177,37 @@ def test_body_differential_moves_compound_in_the_body_frame():
 @given(st.floats(-1.5, 1.5), st.floats(-1.4, 1.4), st.floats(-3.1, 3.1))
 def test_quaternion_round_trip(roll, pitch, yaw):
     assert np.allclose(rpy_from_quaternion(*quaternion_from_rpy(roll, pitch, yaw)), (roll, pitch, yaw), atol=1e-9)
+
+
+@settings(max_examples=2000, deadline=None)
+@given(st.floats(), st.floats(), st.floats(-1.0, 1.0), st.floats(-1.0, 1.0))
+def test_abs_of_a_complex_number_is_np_hypot_bit_for_bit(x, y, u, v):
+    """The plain-float cycle (the one-stance IK, the periodic gait, the step cap, the Eq. 13 totals)
+    takes horizontal distances as abs(complex(x, y)): the same C hypot as np.hypot (math.hypot is
+    not: it rounds differently now and then). Where the length overflows, abs raises
+    OverflowError (np.hypot: inf), and the callers fall back to numpy."""
+    for a, b in ((x, y), (u, v), (u * 1e-3, v)):
+        with np.errstate(over='ignore'):
+            expected = float(np.hypot(a, b))
+        try:
+            got = abs(complex(a, b))
+        except OverflowError:
+            assert expected == math.inf and math.isfinite(a) and math.isfinite(b)
+            continue
+        assert got.hex() == expected.hex()
+    rng = np.random.default_rng(abs(int(u * 1e6)))
+    xs, ys = rng.normal(0.0, 0.1, 64), rng.normal(0.0, 0.1, 64)
+    assert [abs(complex(a, b)) for a, b in zip(xs.tolist(), ys.tolist())] == np.hypot(xs, ys).tolist()
+
+
+@pytest.mark.parametrize('scale', [1e154, 1e200, 1e307])
+def test_one_stance_ik_of_targets_beyond_the_largest_distance_is_the_batched_ik(scale):
+    """A target so far out that its horizontal distance overflows (np.hypot: inf, abs(complex)
+    raises) gives the batched IK's angles, reachable flags and errors."""
+    feet = home_feet() * scale
+    with np.errstate(all='ignore'):
+        one = inverse_kinematics(feet)
+        batch = inverse_kinematics(feet[None])
+    assert one.angles.tobytes() == batch.angles[0].tobytes()
+    assert one.reachable.tolist() == batch.reachable[0].tolist() == [False] * 6
+    assert one.error.tobytes() == batch.error[0].tobytes()

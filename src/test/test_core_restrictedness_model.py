@@ -210,6 +210,17 @@ def test_thesis_totals_in_plain_floats_are_evaluate_bit_for_bit(seed, spread, sm
     assert _exactly(r.thesis_totals(feet, angles, motion), expected)
 
 
+@pytest.mark.parametrize('feet_scale, angle', [(1e200, 0.1), (1.0, 1e10), (1e300, -1e300)])
+def test_thesis_totals_beyond_the_largest_float_are_evaluate_too(feet_scale, angle):
+    """Where a distance or an R overflows (np.hypot, np.exp: inf; the plain floats raise), the
+    totals are evaluate's all the same."""
+    r = Restrictedness()
+    feet, angles = HOME * feet_scale, np.full((6, 3), angle)
+    motion = np.full((6, 3), 0.001)
+    with np.errstate(all='ignore'):
+        assert _exactly(r.thesis_totals(feet, angles, motion), r.evaluate(LegReadings(feet, angles, motion)).total)
+
+
 def test_thesis_totals_of_another_table_are_its_evaluate():
     r = Restrictedness(smoothing=0.2).with_parameter(contact_parameter())
     feet, motion = HOME + 0.01, np.full((6, 3), 0.001)

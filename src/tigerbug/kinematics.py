@@ -171,9 +171,9 @@ def _stance_constants(model: RobotModel) -> tuple:
 
 def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     """``inverse_kinematics`` of one stance (6, 3), leg by leg in plain floats: the same
-    operations in the same order as ``_ik_batch`` (so the same values to the bit), with the
-    horizontal distances from one ``np.hypot`` call; a cycle's IK without some sixty numpy calls'
-    overhead on 18 numbers. Where no clamp acted (no leg out of reach, no joint at a limit) the
+    operations in the same order as ``_ik_batch`` (so the same values to the bit), the horizontal
+    distances np.hypot's (``abs(complex(x, y))`` is the same C hypot); a cycle's IK without some
+    sixty numpy calls' overhead on 18 numbers. Where no clamp acted (no leg out of reach, no joint at a limit) the
     angles are the exact solution, every leg is reachable (the feet at them are within rounding,
     ~1e-16 m, of the targets) and the error is computed only if asked for."""
     rows = feet.tolist()
@@ -182,33 +182,35 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
         raise KinematicsError('foot target is not finite (NaN or inf)')
     hips, leg_angles, (o1, o2, o3), lo, hi = _stance_constants(model)
     rel = [(f[0] - h[0], f[1] - h[1], f[2] - h[2]) for f, h in zip(rows, hips)]
-    rhos = np.hypot([p[0] for p in rel], [p[1] for p in rel]).tolist()
     coxa, l2, l3 = model.coxa, model.femur, model.tibia
     l22, l33, l23 = l2 * l2, l3 * l3, 2 * l2 * l3
     two_pi, pi = 2 * math.pi, math.pi
     (lo1, lo2, lo3), (hi1, hi2, hi3) = lo, hi
     angles: list[float] = []            # flat, leg by leg (one array of them at the end)
     clamped = False
-    for (rx, ry, z), rho, phi in zip(rel, rhos, leg_angles):
-        t1 = (math.atan2(ry, rx) - phi + pi) % two_pi - pi
-        r = rho - coxa
-        c3 = (r * r + z * z - l22 - l33) / l23
-        # the clamps written out: x = min(max(x, lo), hi), without two builtin calls each
-        if not -1.0 <= c3 <= 1.0:
-            clamped = True
-            c3 = -1.0 if -1.0 > c3 else 1.0
-        t3 = math.acos(c3)
-        t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
-        q1, q2, q3 = t1 - o1, t2 - o2, t3 - o3
-        if not (lo1 <= q1 <= hi1 and lo2 <= q2 <= hi2 and lo3 <= q3 <= hi3):
-            clamped = True
-            q1 = lo1 if lo1 > q1 else q1
-            q1 = hi1 if hi1 < q1 else q1
-            q2 = lo2 if lo2 > q2 else q2
-            q2 = hi2 if hi2 < q2 else q2
-            q3 = lo3 if lo3 > q3 else q3
-            q3 = hi3 if hi3 < q3 else q3
-        angles += q1, q2, q3
+    try:
+        for (rx, ry, z), phi in zip(rel, leg_angles):
+            t1 = (math.atan2(ry, rx) - phi + pi) % two_pi - pi
+            r = abs(complex(rx, ry)) - coxa                 # rho - L1 (rho: np.hypot's value)
+            c3 = (r * r + z * z - l22 - l33) / l23
+            # the clamps written out: x = min(max(x, lo), hi), without two builtin calls each
+            if not -1.0 <= c3 <= 1.0:
+                clamped = True
+                c3 = -1.0 if -1.0 > c3 else 1.0
+            t3 = math.acos(c3)
+            t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
+            q1, q2, q3 = t1 - o1, t2 - o2, t3 - o3
+            if not (lo1 <= q1 <= hi1 and lo2 <= q2 <= hi2 and lo3 <= q3 <= hi3):
+                clamped = True
+                q1 = lo1 if lo1 > q1 else q1
+                q1 = hi1 if hi1 < q1 else q1
+                q2 = lo2 if lo2 > q2 else q2
+                q2 = hi2 if hi2 < q2 else q2
+                q3 = lo3 if lo3 > q3 else q3
+                q3 = hi3 if hi3 < q3 else q3
+            angles += q1, q2, q3
+    except OverflowError:                # a distance beyond the largest float (np.hypot: inf)
+        return _ik_batch(feet, model, tol)
     angles_array = np.array(angles).reshape(LEG_COUNT, 3)
 
     def error() -> np.ndarray:

@@ -331,23 +331,26 @@ class Restrictedness:
             (mid_p, half_p, eps_p) = self._row_constants
         exp = math.exp
         totals = []
-        for k, ((x, y, z), (q1, q2, q3), (mx, my, _)) in enumerate(zip(f, q, m)):
-            a, p = f[_ANTERIOR_L[k]], f[_POSTERIOR_L[k]]
-            ax, ay, az = a[0] - x, a[1] - y, a[2] - z                 # _neighbour_vectors
-            px, py, pz = p[0] - x, p[1] - y, p[2] - z
-            # _neighbour_distances: einsum sums x^2 and z^2 first (tested bit for bit)
-            d_a = math.sqrt((ax * ax + az * az) + ay * ay)
-            d_p = math.sqrt((px * px + pz * pz) + py * py)
-            n_a, n_p = abs(complex(ax, ay)), abs(complex(px, py))      # = np.hypot (C hypot)
-            rate_a = (mx * ax + my * ay) / (n_a if n_a > 1e-9 else 1e-9)   # _approach_rates
-            rate_p = (mx * px + my * py) / (n_p if n_p > 1e-9 else 1e-9)
-            d = rate_a - rate_p                                       # _towards_anterior
-            s_a = 1.0 if d > 1e-12 else 0.0 if d < -1e-12 else 0.5
-            # Eq. 11 of each parameter, Eq. 13 their sum with the scales (the joints' are 1)
-            total = exp(eps1 * (abs(q1 - mid1) - half1)) + exp(eps2 * (abs(q2 - mid2) - half2))
-            total = total + exp(eps3 * (abs(q3 - mid3) - half3))
-            total = total + s_a * exp(eps_a * (abs(d_a - mid_a) - half_a))
-            totals.append(total + (1.0 - s_a) * exp(eps_p * (abs(d_p - mid_p) - half_p)))
+        try:
+            for k, ((x, y, z), (q1, q2, q3), (mx, my, _)) in enumerate(zip(f, q, m)):
+                a, p = f[_ANTERIOR_L[k]], f[_POSTERIOR_L[k]]
+                ax, ay, az = a[0] - x, a[1] - y, a[2] - z                 # _neighbour_vectors
+                px, py, pz = p[0] - x, p[1] - y, p[2] - z
+                # _neighbour_distances: einsum sums x^2 and z^2 first (tested bit for bit)
+                d_a = math.sqrt((ax * ax + az * az) + ay * ay)
+                d_p = math.sqrt((px * px + pz * pz) + py * py)
+                n_a, n_p = abs(complex(ax, ay)), abs(complex(px, py))      # = np.hypot (C hypot)
+                rate_a = (mx * ax + my * ay) / (n_a if n_a > 1e-9 else 1e-9)   # _approach_rates
+                rate_p = (mx * px + my * py) / (n_p if n_p > 1e-9 else 1e-9)
+                d = rate_a - rate_p                                       # _towards_anterior
+                s_a = 1.0 if d > 1e-12 else 0.0 if d < -1e-12 else 0.5
+                # Eq. 11 of each parameter, Eq. 13 their sum with the scales (the joints' are 1)
+                total = exp(eps1 * (abs(q1 - mid1) - half1)) + exp(eps2 * (abs(q2 - mid2) - half2))
+                total = total + exp(eps3 * (abs(q3 - mid3) - half3))
+                total = total + s_a * exp(eps_a * (abs(d_a - mid_a) - half_a))
+                totals.append(total + (1.0 - s_a) * exp(eps_p * (abs(d_p - mid_p) - half_p)))
+        except OverflowError:       # a distance or an R beyond the largest float (numpy's: inf)
+            return self.evaluate(LegReadings(feet, angles, motion, modes)).total.tolist()
         return totals
 
     def _thesis_rows(self, r: LegReadings, motion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

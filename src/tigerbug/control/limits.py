@@ -55,10 +55,14 @@ def _travels(step: BodyStep, points: list[list[float]]) -> list[float]:
     c, s = math.cos(step.dyaw), math.sin(step.dyaw)
     ns = -s
     dx, dy = step.dx, step.dy
-    # with p - d = (px, py): x' - x = (c px + s py) - x, y' - y = (-s px + c py) - y
-    mx = [(c * (p[0] - dx) + s * (p[1] - dy)) - p[0] for p in points]
-    my = [(ns * (p[0] - dx) + c * (p[1] - dy)) - p[1] for p in points]
-    return np.hypot(mx, my).tolist()
+    # with p - d = (px, py): x' - x = (c px + s py) - x, y' - y = (-s px + c py) - y; the length
+    # np.hypot's (abs of a complex number is the same C hypot)
+    try:
+        return [abs(complex((c * (p[0] - dx) + s * (p[1] - dy)) - p[0], (ns * (p[0] - dx) + c * (p[1] - dy)) - p[1]))
+                for p in points]
+    except OverflowError:           # a length beyond the largest float: np.hypot's (inf there)
+        return np.hypot([(c * (p[0] - dx) + s * (p[1] - dy)) - p[0] for p in points],
+                        [(ns * (p[0] - dx) + c * (p[1] - dy)) - p[1] for p in points]).tolist()
 
 
 def cap_step(step: BodyStep, cap: float, points, fixed: FixedPoints | None = None) -> BodyStep:

@@ -192,7 +192,8 @@ class PeriodicGait(GaitBase[PeriodicState]):
         """The state after one cycle from ``s0`` (pure; the posture does not matter here).
 
         Six legs: the cycle runs on plain floats, leg by leg (at this size a numpy call's
-        overhead would be most of its cost), the horizontal distances from ``np.hypot``; the new
+        overhead would be most of its cost), the horizontal distances ``np.hypot``'s (C hypot, as
+        ``abs(complex(x, y))`` computes it); the new
         state's arrays are built at the end."""
         p = self.params
         beta = self.pattern.duty_factor
@@ -244,9 +245,12 @@ class PeriodicGait(GaitBase[PeriodicState]):
         if any_swinging:
             du_lo, du_hi = 1.0 / max(p.max_swing_cycles, 1.0), 1.0 / max(p.min_swing_cycles, 1.0)
             max_move = 2.0 * max(p.step_length, 1e-4)     # a target moves smoothly, never jumps
-            deltas = [(aim[k][0] - target[k][0], aim[k][1] - target[k][1]) for k in swing_legs]
-            dists = np.hypot([d[0] for d in deltas], [d[1] for d in deltas]).tolist()
-            for k, (ddx, ddy), dist in zip(swing_legs, deltas, dists):
+            for k in swing_legs:
+                ddx, ddy = aim[k][0] - target[k][0], aim[k][1] - target[k][1]
+                try:
+                    dist = abs(complex(ddx, ddy))         # = np.hypot (C hypot)
+                except OverflowError:                     # beyond the largest float: np.hypot's inf
+                    dist = math.inf
                 # min(progress + min(max(du, du_lo), du_hi), 1) and min(1, max_move / max(dist, eps))
                 # written out, without a builtin call each
                 du = dphi / span[k]
@@ -328,7 +332,10 @@ class PeriodicGait(GaitBase[PeriodicState]):
         for hx, hy, hz in self._home_rows:
             px, py = hx - dx, hy - dy
             motion.append(((c * px + s * py) - hx, (-s * px + c * py) - hy, hz - hz))
-        travel = max(np.hypot([m[0] for m in motion], [m[1] for m in motion]).tolist())
+        try:
+            travel = max([abs(complex(m[0], m[1])) for m in motion])     # np.hypot's values (C hypot)
+        except OverflowError:                             # beyond the largest float: np.hypot's inf
+            travel = math.inf
         self._motion_cache = (key, motion, travel)
         return motion, travel
 
