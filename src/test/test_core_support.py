@@ -38,3 +38,24 @@ def test_the_margin_is_the_least_edge_distance_with_its_zeros_sign():
         if least >= 0.0:
             got = stability_margin(polygon, p)
             assert got == least and math.copysign(1.0, got) == math.copysign(1.0, least)
+
+
+def test_the_hull_is_andrews_monotone_chain_corner_for_corner():
+    """support._chain keeps the last two corners unpacked; the hull is the textbook chain's."""
+    from tigerbug.support import _hull
+
+    def chain(pts, eps):
+        out = []
+        for p in pts:
+            while len(out) >= 2:
+                (ox, oy), (ax, ay) = out[-2], out[-1]
+                if (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox) > eps:
+                    break
+                out.pop()
+            out.append(p)
+        return out
+
+    for points, _ in _cases(20_000, 3):
+        pts = sorted(points)
+        expected = pts if len(pts) <= 2 else chain(pts, 1e-9)[:-1] + chain(pts[::-1], 1e-9)[:-1]
+        assert _hull(pts, 1e-9) == expected

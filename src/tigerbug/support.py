@@ -35,14 +35,21 @@ def _hull(pts: list[Point], eps: float) -> list[Point]:
 def _chain(pts: list[Point], eps: float) -> list[Point]:
     """One half of the monotone chain: the points kept while the turn o -> a -> p is to the left
     (the cross product (a - o) x (p - o) above ``eps``)."""
-    out: list[Point] = []
-    for p in pts:
+    out: list[Point] = pts[:2]             # (the first two are kept unchecked)
+    if len(out) < 2:
+        return out
+    (ox, oy), (ax, ay) = out                # the last two kept, o before a
+    for p in pts[2:]:
         px, py = p
-        while len(out) >= 2:
-            (ox, oy), (ax, ay) = out[-2], out[-1]
+        while True:
             if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > eps:
                 break
             out.pop()
+            if len(out) < 2:
+                break
+            (ox, oy), (ax, ay) = out[-2], (ox, oy)
+        ox, oy = out[-1]
+        ax, ay = px, py
         out.append(p)
     return out
 
