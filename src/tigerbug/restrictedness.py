@@ -36,7 +36,6 @@ from .model import LEG_COUNT, STANDING_ANGLES, TIGERBUG, RobotModel
 #: Index of each leg's anterior (k+1) and posterior (k-1) neighbour, 0-based (4.2.3).
 ANTERIOR = np.array([(k + 1) % LEG_COUNT for k in range(LEG_COUNT)])
 POSTERIOR = np.array([(k - 1) % LEG_COUNT for k in range(LEG_COUNT)])
-_ANTERIOR_L, _POSTERIOR_L = ANTERIOR.tolist(), POSTERIOR.tolist()
 
 DEFAULT_SMOOTHING = 0.1     # Eq. 12, "the model used exclusively during this research" (Fig. 14)
 
@@ -329,16 +328,16 @@ class Restrictedness:
         f, q, m = feet.tolist(), angles.tolist(), motion.tolist()
         (mid1, half1, eps1), (mid2, half2, eps2), (mid3, half3, eps3), (mid_a, half_a, eps_a), \
             (mid_p, half_p, eps_p) = self._row_constants
-        exp = math.exp
+        exp, sqrt = math.exp, math.sqrt
+        anterior, posterior = f[1:] + f[:1], f[-1:] + f[:-1]         # leg k's k+1 and k-1 (ANTERIOR, POSTERIOR)
         totals = []
         try:
-            for k, ((x, y, z), (q1, q2, q3), (mx, my, _)) in enumerate(zip(f, q, m)):
-                a, p = f[_ANTERIOR_L[k]], f[_POSTERIOR_L[k]]
-                ax, ay, az = a[0] - x, a[1] - y, a[2] - z                 # _neighbour_vectors
-                px, py, pz = p[0] - x, p[1] - y, p[2] - z
+            for (x, y, z), (a0, a1, a2), (p0, p1, p2), (q1, q2, q3), (mx, my, _) in zip(f, anterior, posterior, q, m):
+                ax, ay, az = a0 - x, a1 - y, a2 - z                       # _neighbour_vectors
+                px, py, pz = p0 - x, p1 - y, p2 - z
                 # _neighbour_distances: einsum sums x^2 and z^2 first (tested bit for bit)
-                d_a = math.sqrt((ax * ax + az * az) + ay * ay)
-                d_p = math.sqrt((px * px + pz * pz) + py * py)
+                d_a = sqrt((ax * ax + az * az) + ay * ay)
+                d_p = sqrt((px * px + pz * pz) + py * py)
                 n_a, n_p = abs(complex(ax, ay)), abs(complex(px, py))      # = np.hypot (C hypot)
                 rate_a = (mx * ax + my * ay) / (n_a if n_a > 1e-9 else 1e-9)   # _approach_rates
                 rate_p = (mx * px + my * py) / (n_p if n_p > 1e-9 else 1e-9)
