@@ -158,6 +158,12 @@ _CHANGED_IN_PLACE = ('modes', 'progress', 'lift', 'lift_unknown', 'rising', 'fal
                      'tries', 'gave_up')
 
 
+def _hypot(x: float, y: float) -> float:
+    """``np.hypot(x, y)`` of two floats: both are the C library's hypot (complex's abs calls it
+    for finite parts), without numpy's conversions of lists of six."""
+    return abs(complex(x, y))
+
+
 def _some(mask: np.ndarray) -> bool:
     """``mask.any()`` of a bool array, without the method's Python wrapper."""
     return bool(np.count_nonzero(mask))
@@ -322,15 +328,15 @@ class FreeGait(GaitBase[FreeState]):
         delta = [(g[0] - f[0], g[1] - f[1], 0.0) for g, f in zip(ground, rows)]
         aim = delta if pace is body_step else \
             [(g[0] - f[0], g[1] - f[1], 0.0) for g, f in zip(pace.ground_motion_rows(rows), rows)]
-        speed = np.hypot([a[0] for a in aim], [a[1] for a in aim])
-        fastest_foot = max(speed.tolist())
+        speed = [_hypot(a[0], a[1]) for a in aim]
+        fastest_foot = max(speed)
         if fastest_foot > _TINY:                    # some foot moves: its direction of travel
             direction = s.direction.tolist()
-            for row, a, v in zip(direction, aim, speed.tolist()):
+            for row, a, v in zip(direction, aim, speed):
                 if v > _TINY:
                     row[0], row[1] = -a[0] / v, -a[1] / v
             s.direction = np.array(direction)
-            s.share = speed / fastest_foot
+            s.share = np.array(speed) / fastest_foot
         may_lift = lift_allowed(footing)         # the lift rule (Footing, issue 18)
         # Foot contact (issue 12): ``touching`` are the feet that carry (a stance foot whose
         # touchdown is not complete yet counts as touching: it has had no chance to report).
@@ -341,7 +347,7 @@ class FreeGait(GaitBase[FreeState]):
             k = s.lift_unknown
             back = s.progress[k] * p.swing_distance * s.share[k] * s.span[k]
             s.lift[k, :2] = feet[k, :2] - s.direction[k, :2] * back[:, None]
-            s.lift_unknown = k & ~(speed > _TINY)
+            s.lift_unknown = k & ~(np.array(speed) > _TINY)
 
         # 1. stance -> swing, in the order of ``rules.priority`` (4.4.3, 4.5.1, 4.5.4, 6.3.4).
         # The legs' flags leg by leg, as lists of bools.
@@ -482,7 +488,7 @@ class FreeGait(GaitBase[FreeState]):
         # a re-aimed swing (the command turned) speeds up at most to twice its pace: if its new
         # landing point is further, the foot lands short of it
         cap = 2.0 * du * d
-        length = np.hypot(step_x, step_y).tolist()
+        length = [_hypot(x, y) for x, y in zip(step_x, step_y)]
         # Eq. 14 over the swing's own length (a shorter swing lifts proportionally less high)
         omega = swing_omega(d)
         prog_new = list(prog)
@@ -693,7 +699,7 @@ class FreeGait(GaitBase[FreeState]):
         if not clamp:
             return target
         off = [(x - h[0], y - h[1]) for (x, y), h in zip(target, home)]
-        dist = np.hypot([o[0] for o in off], [o[1] for o in off]).tolist()
+        dist = [_hypot(x, y) for x, y in off]
         for k, ((ox, oy), dk) in enumerate(zip(off, dist)):
             if dk > self.reach:
                 f = self.reach / dk
