@@ -1,5 +1,5 @@
 """tigerbug.support: the shortcuts give the full computation's answers (the margin's sign; the
-least edge distance, zero's sign included)."""
+least edge distance, zero's sign included; the hull); and the free gait's hypot is numpy's."""
 import math
 import random
 
@@ -59,3 +59,16 @@ def test_the_hull_is_andrews_monotone_chain_corner_for_corner():
         pts = sorted(points)
         expected = pts if len(pts) <= 2 else chain(pts, 1e-9)[:-1] + chain(pts[::-1], 1e-9)[:-1]
         assert _hull(pts, 1e-9) == expected
+
+
+def test_the_free_gaits_hypot_is_numpys_even_where_it_overflows():
+    import numpy as np
+
+    from tigerbug.gait.free import _hypot
+    rng = random.Random(4)
+    for _ in range(20_000):
+        x, y = rng.uniform(-0.1, 0.1) * 10 ** rng.uniform(-6, 0), rng.uniform(-0.1, 0.1) * 10 ** rng.uniform(-6, 0)
+        assert _hypot(x, y) == float(np.hypot(x, y))
+    for x, y in ((1e308, 1e308), (-1e308, 1e308), (math.inf, 1.0), (0.0, -0.0), (-0.0, 0.0)):
+        assert _hypot(x, y) == float(np.hypot(x, y))
+    assert math.isnan(_hypot(math.nan, 1.0)) and math.isnan(float(np.hypot(math.nan, 1.0)))

@@ -160,8 +160,12 @@ _CHANGED_IN_PLACE = ('modes', 'progress', 'lift', 'lift_unknown', 'rising', 'fal
 
 def _hypot(x: float, y: float) -> float:
     """``np.hypot(x, y)`` of two floats: both are the C library's hypot (complex's abs calls it
-    for finite parts), without numpy's conversions of lists of six."""
-    return abs(complex(x, y))
+    for finite parts), without numpy's conversions of lists of six; where the result overflows
+    abs raises and np.hypot gives inf, so that case goes to numpy."""
+    try:
+        return abs(complex(x, y))
+    except OverflowError:
+        return float(np.hypot(x, y))
 
 
 def _some(mask: np.ndarray) -> bool:
