@@ -66,6 +66,7 @@ class JointCalibration:
     offset_us: float = 0.0
 
     def _exact(self, angle: float) -> float:
+        # Eq. B1 with trim, unrounded: the one place it is written joint by joint
         return self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * angle
 
     def pulse_range(self) -> tuple[int, int]:
@@ -83,8 +84,7 @@ class JointCalibration:
         """Eq. B1 with trim, clamped to the joint limits and then to min_us..max_us; rounded to
         whole microseconds (half up) without stepping past a limit."""
         a = min(max(float(angle), self.lower_rad), self.upper_rad)
-        # _exact(a), written out: the driver calls this for 18 servos 50 times a second
-        pw = math.floor(self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * a + 0.5)
+        pw = math.floor(self._exact(a) + 0.5)
         lo, hi = self._pulse_range
         return int(min(max(pw, lo), hi))
 
@@ -98,14 +98,14 @@ class JointCalibration:
         """True when ``to_pulse(angle)`` is not Eq. B1 of ``angle`` itself (a limit bit)."""
         if not self.lower_rad <= angle <= self.upper_rad:
             return True
-        exact = self.centre_us + self.offset_us + self.direction * self.pwm_per_rad * angle   # _exact
-        return not self.min_us <= exact <= self.max_us
+        return not self.min_us <= self._exact(angle) <= self.max_us
 
 
 @dataclass(frozen=True, eq=False)
 class PulseTable:
-    """Eq. B1 and its inverse for many joints at once: arrays in one joint order (the driver's
-    18 joints each group move). The same arithmetic in the same order as ``JointCalibration``'s
+    """Eq. B1 and its inverse for many joints at once: arrays in one joint order
+    (``Calibration.pulses`` and ``angles_from_widths``: virtual_tigerbug reads the emulator's 18
+    servos this way every cycle). The same arithmetic in the same order as ``JointCalibration``'s
     ``to_pulse`` and ``to_angle`` joint by joint, so the results equal theirs bit for
     bit (tested); only the per-joint Python calls are gone."""
     lower_rad: np.ndarray
