@@ -20,8 +20,12 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 INTERFACE = ROOT / 'docs' / 'interface.md'
 PACKAGES = ('tigerbug_control', 'tigerbug_driver', 'tigerbug_teleop')
-#: what a user of the repository does not have
-OUTSIDE = ('../shared', '/work/shared', 'INTERFACE.md', 'SSC32.md')
+#: Markdown files the project's tools write (``tigerbug report``), named in the docs but not kept
+WRITTEN = {'report.md'}
+#: the top-level directories of a Linux system (FHS); a path under any other one that exists on this
+#: machine is a place outside the repository that a user of it does not have
+SYSTEM_DIRS = {'bin', 'boot', 'dev', 'etc', 'home', 'lib', 'lib64', 'media', 'mnt', 'opt', 'proc', 'root',
+               'run', 'sbin', 'srv', 'sys', 'tmp', 'usr', 'var'}
 
 
 def load_generator():
@@ -98,21 +102,71 @@ def tracked_files() -> list[Path]:
         return [p for p in ROOT.rglob('*') if p.is_file() and not skip & set(p.relative_to(ROOT).parts)]
 
 
-def test_nothing_refers_to_a_path_outside_the_repository():
-    hits = []
-    for path in tracked_files():
-        if path.suffix in ('.png', '.mcap', '.db3', '.stl') or not path.is_file():
+def outside_tops() -> set[str]:
+    """The top-level directories of this machine that are neither a system one nor the one the
+    repository is in (where a team keeps what a user of the repository does not have)."""
+    return {p.name for p in Path('/').iterdir()
+            if p.is_dir() and p.name not in SYSTEM_DIRS and not ROOT.is_relative_to(p)}
+
+
+def outside_references(path: Path, text: str, markdown: set[str], tops: set[str]) -> list[str]:
+    """What ``text`` (the file ``path``) names outside the repository: a ``../`` path that leads out
+    of it, a Markdown file the repository does not hold (``markdown``: the names it holds), an
+    absolute path under one of ``tops`` (``outside_tops``) or, under the repository's own top-level
+    directory, to a place here outside the repository."""
+    found = []
+    for rel in re.findall(r'(?<![\w.])((?:\.\./)+[\w./-]*)', text):
+        if not (path.parent / rel).resolve().is_relative_to(ROOT):
+            found.append(rel)
+    found += [md for md in re.findall(r'[\w.-]+\.md\b', text) if md not in markdown | WRITTEN]
+    for absolute in re.findall(r'(?<![\w.~-])(/[\w.-]+/[\w./-]*)', text):
+        parts = absolute.strip('/').split('/')
+        if parts[0] in SYSTEM_DIRS:
             continue
+        if parts[0] in tops:
+            found.append(f'/{parts[0]}/')
+            continue
+        for k in range(len(parts), 1, -1):     # the longest part of it that exists here
+            q = Path('/', *parts[:k])
+            if q.exists():
+                if not q.resolve().is_relative_to(ROOT):
+                    found.append(str(q))
+                break
+    return found
+
+
+def test_nothing_refers_to_a_path_outside_the_repository():
+    files = [p for p in tracked_files() if p.is_file() and p.suffix not in ('.png', '.mcap', '.db3', '.stl')]
+    markdown = {p.name for p in files if p.suffix == '.md'}
+    tops = outside_tops()
+    hits = []
+    for path in files:
+        if path == Path(__file__).resolve():
+            continue                        # its examples (below) name such places on purpose
         try:
             text = path.read_text(encoding='utf-8')
         except UnicodeDecodeError:
             continue
-        if path == Path(__file__).resolve():
-            continue
         for n, line in enumerate(text.splitlines(), 1):
-            if any(o in line for o in OUTSIDE):
-                hits.append(f'{path.relative_to(ROOT)}:{n}: {line.strip()}')
+            for ref in outside_references(path, line, markdown, tops):
+                hits.append(f'{path.relative_to(ROOT)}:{n}: {ref} in {line.strip()}')
     assert not hits, '\n'.join(hits)
+
+
+def test_the_outside_check_finds_what_a_user_lacks():
+    """The check above on lines written for it: a sibling folder, another project's spec and a
+    machine directory outside the repository are found; the repository's own files, system paths
+    and ROS names are not."""
+    here = ROOT / 'docs' / 'interface.md'
+    md, tops = {'interface.md', 'README.md'}, {'data'}
+    assert outside_references(here, 'see ../../notes/SPEC.md', md, tops) == ['../../notes/SPEC.md', 'SPEC.md']
+    assert outside_references(here, 'the spec in /data/specs/x.txt', md, tops) == ['/data/']
+    assert outside_references(here, 'see [it](../README.md) and interface.md', md, tops) == []
+    assert outside_references(here, 'ros2 topic echo /bug1/joint_states; ls /dev/pts/ /tmp/x/', md, tops) == []
+    sibling = next((p for p in ROOT.parent.iterdir() if p.is_dir() and p != ROOT), None)
+    if sibling is not None and ROOT.parts[1] not in SYSTEM_DIRS:   # a folder beside the repository
+        assert outside_references(here, f'read {sibling}/notes.txt', md, tops) == [str(sibling)]
+    assert outside_references(here, f'the code in {ROOT}/src/x.py', md, tops) == []
 
 
 def slug(heading: str) -> str:
