@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import random
 import shutil
 
 import pytest
@@ -228,6 +229,70 @@ def test_tiny_study_end_to_end_and_resume_from_a_journal_cut_short(tmp_path):
     with pytest.raises(StudyError, match='no study'):
         Study.open(tmp_path / 'nothing')
     assert math.isfinite(best['fitness'])
+
+
+class _Recording(SerialBackend):
+    """The serial backend (walks run in the order submitted, as a pool's queue runs them), noting
+    how many walks are queued each time the study waits for one."""
+
+    def __init__(self):
+        super().__init__()
+        self.queued: list[int] = []
+
+    def first_completed(self, handles):
+        self.queued.append(len(handles))
+        return super().first_completed(handles)
+
+
+class _Shuffled(_Recording):
+    """Walks that finish in a seeded random order, as a loaded pool's or a cluster's may."""
+
+    def __init__(self, seed: int):
+        super().__init__()
+        self._rng = random.Random(seed)
+
+    def first_completed(self, handles):
+        self.queued.append(len(handles))
+        return SerialBackend.first_completed(self, [self._rng.choice(list(handles))])
+
+
+def test_the_loop_keeps_a_swarm_of_walks_queued_and_its_order_of_finishing_changes_nothing(tmp_path):
+    cfg = dict(TINY, swarm=4, iterations=3, holdout_seeds=[1000])
+    runs = {}
+    for name, backend in (('fifo', _Recording()), ('shuffled1', _Shuffled(1)), ('shuffled2', _Shuffled(2))):
+        study = Study.create(tmp_path / name, StudyConfig(**cfg))
+        summary = study.run(backend)
+        study.close()
+        recs = [json.loads(line) for line in (tmp_path / name / JOURNAL).read_text().splitlines()]
+        runs[name] = (backend, summary, recs)
+    fifo, summary, recs = runs['fifo']
+    # no barrier between iterations: each told candidate is followed by the ask of the one an
+    # iteration later, so 2 optimisers x 4 candidates stay queued until the budget runs out
+    # (16 asks after the first 8), then the queue drains
+    assert fifo.queued == [8] * 17 + [7, 6, 5, 4, 3, 2, 1]
+    # the candidates, their walks and the summary do not depend on which walk finished first
+    key = lambda r: json.dumps({k: v for k, v in r.items() if k != 'result'}, sort_keys=True)  # noqa: E731
+    for name in ('shuffled1', 'shuffled2'):
+        backend, other, recs_o = runs[name]
+        assert min(backend.queued) < 8                      # they did finish out of order
+        assert sorted(_strip(recs_o), key=key) == sorted(_strip(recs), key=key)
+        best = lambda sm: {k: v for k, v in sm['optimisers']['pso']['best'].items()  # noqa: E731
+                           if k not in ('wall', 'cpu', 'worker')}
+        assert best(other) == best(summary)
+        assert [g['best'] for g in other['optimisers']['pso']['iterations']] == \
+            [g['best'] for g in summary['optimisers']['pso']['iterations']]
+    pso = [r for r in recs if r['kind'] == 'tune' and r['opt'] == 'pso']
+    assert sorted(r['index'] for r in pso) == list(range(12))
+    assert all(r['gen'] == r['index'] // 4 for r in pso)
+
+
+def test_a_study_of_the_generation_at_a_time_loop_is_refused_with_the_reason(tmp_path):
+    Study.create(tmp_path / 'old', StudyConfig(**TINY)).close()
+    state = json.loads((tmp_path / 'old' / STATE).read_text())
+    state['format'] = 1
+    (tmp_path / 'old' / STATE).write_text(json.dumps(state))
+    with pytest.raises(StudyError, match='generation-at-a-time loop'):
+        Study.open(tmp_path / 'old')
 
 
 @pytest.mark.parametrize('optimizer', ['cma', 'de', 'TwoPointsDE'])

@@ -2,7 +2,8 @@
 default) or an existing Dask distributed cluster (``scheduler='tcp://host:8786'``).
 
 Both give the same interface (``Backend``): ``submit(fn, arg)`` returns a handle, ``as_completed``
-yields ``(handle, result)`` in the order the evaluations finish, ``cancel()`` drops what has not
+yields ``(handle, result)`` in the order the evaluations finish, ``first_completed`` waits for the
+first of some handles to finish (the study's steady state), ``cancel()`` drops what has not
 started and ``close()`` releases the workers. Local workers ignore SIGINT (Ctrl-C in a terminal
 reaches the whole process group): the study decides what a Ctrl-C means, the workers only finish
 the walk they are on.
@@ -19,7 +20,7 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 import signal
-from typing import Any, Callable, Iterable, Iterator, Protocol
+from typing import Any, Callable, Iterable, Iterator, Protocol, Sequence
 
 
 class Backend(Protocol):
@@ -29,6 +30,8 @@ class Backend(Protocol):
     def submit(self, fn: Callable[[Any], Any], arg: Any) -> Any: ...
 
     def as_completed(self, handles: Iterable[Any]) -> Iterator[tuple[Any, Any]]: ...
+
+    def first_completed(self, handles: Sequence[Any]) -> tuple[Any, Any]: ...
 
     def running(self) -> list[Any]: ...
 
@@ -71,6 +74,12 @@ class SerialBackend:
             if job is not None:
                 yield h, job[0](job[1])
 
+    def first_completed(self, handles) -> tuple[int, Any]:
+        """Runs the first of ``handles`` (in the order given) and returns it."""
+        for h, result in self.as_completed(handles):
+            return h, result
+        raise ValueError('first_completed: none of the handles is queued')
+
     def running(self) -> list[int]:
         return []
 
@@ -105,6 +114,9 @@ class LocalBackend:
             if fut.cancelled():
                 continue
             yield fut, fut.result()
+
+    def first_completed(self, handles) -> tuple[cf.Future, Any]:
+        return _first_done(cf.wait(handles, return_when=cf.FIRST_COMPLETED)[0], handles, self._pending)
 
     def cancel(self) -> None:
         for fut in self._pending:
@@ -150,6 +162,18 @@ class DaskBackend:
                 continue
             yield fut, fut.result()
 
+    def first_completed(self, handles):
+        from distributed import as_completed
+        finished = as_completed(list(handles), loop=self._client.loop)
+        try:
+            for fut in finished:
+                if not fut.cancelled():
+                    self._pending.discard(fut)
+                    return fut, fut.result()
+        finally:
+            finished.clear()            # stop watching the others
+        raise ValueError('first_completed: every handle was cancelled')
+
     def running(self) -> list:
         return [f for f in self._pending if not f.cancelled()]
 
@@ -161,6 +185,16 @@ class DaskBackend:
     def close(self) -> None:
         self.cancel()
         self._client.close()
+
+
+def _first_done(done, handles: Sequence[Any], pending: set) -> tuple[Any, Any]:
+    """Of the finished futures ``done``, the first in the order of ``handles`` that was not
+    cancelled, with its result (an exception the walk raised is raised here)."""
+    for fut in handles:
+        if fut in done and not fut.cancelled():
+            pending.discard(fut)
+            return fut, fut.result()
+    raise ValueError('first_completed: every finished handle was cancelled')
 
 
 def make_backend(workers: int | None = None, scheduler: str | None = None) -> Backend:

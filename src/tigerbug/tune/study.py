@@ -1,15 +1,21 @@
 """A tuning study: the optimiser loop (nevergrad ask/tell), its parallel walks, its saved state,
 resume, and the held-out comparison at the end.
 
-Generations: each iteration asks every optimiser for ``swarm`` candidates (a PSO swarm, a CMA-ES
-population, ...; the random-search baseline draws as many), runs all their walks at once on the
-backend (terrains x seeds per candidate), and tells the losses back in the order asked. With the
-optimiser's random state seeded from ``seed`` the candidates are then a function of the
-configuration alone, which is how a study resumes: ``Study.open`` replays the journal -- the same
-candidates are asked again, each walk already in the journal is taken from it (checked to be the
-same point; a mismatch means the journal is not this study's) and only the missing walks run.
-Nothing finished is ever run twice; an interrupted study resumed to the end equals one never
-interrupted.
+Steady state, told in order: each optimiser is first asked for ``swarm`` candidates (a PSO swarm,
+a CMA-ES population, ...; the random-search baseline draws as many), and all their walks
+(terrains x seeds per candidate) go to the backend at once. From then on, as soon as candidate k's
+walks are all done and candidates 0..k-1 have been told, k's loss is told and candidate
+k + ``swarm`` is asked and its walks submitted. So the workers never wait at the end of an
+iteration for its slowest walk (a barrier that cost a 30 x 30 study on 2 cores about one walk per
+iteration), and the sequence of asks and tells is still a function of the configuration alone:
+it does not depend on which walk finishes first. (For PSO this is nevergrad's asynchronous swarm:
+a particle moves as soon as it is told, towards the best told so far.) Iteration g is candidates
+g * swarm .. (g + 1) * swarm - 1, as asked. With the optimiser's random state seeded from ``seed``
+the candidates are then a function of the configuration alone, which is how a study resumes:
+``Study.open`` replays the journal -- the same candidates are asked again, each walk already in the
+journal is taken from it (checked to be the same point; a mismatch means the journal is not this
+study's) and only the missing walks run. Nothing finished is ever run twice; an interrupted study
+resumed to the end equals one never interrupted.
 
 After the last iteration the best feasible candidate (rounded to the parameter file's precision,
 ``round_point``), the thesis' best set (5.3.2) and the defaults walk on the held-out seeds, which
@@ -38,7 +44,9 @@ JOURNAL = 'evaluations.jsonl'
 PHYSICS = ('mujoco', 'kinematic', 'none')
 #: ``--optimizer`` shortcuts; any other name is looked up in nevergrad's registry.
 SHORTCUTS = ('pso', 'cma', 'de', 'random')
-FORMAT = 1
+#: 2: the steady-state loop (1, the loop that asked and told a whole iteration at a time, asks
+#: other candidates from its second iteration on: such a study resumes only with that version)
+FORMAT = 2
 
 
 class StudyError(RuntimeError):
@@ -162,6 +170,18 @@ class _Job:
     invalid: str | None = None  # the controller refuses the point: no walk, an error result
 
 
+@dataclass
+class _Stream:
+    """One optimiser's ask/tell stream in a study (``Study._tune``)."""
+    label: str
+    optimiser: Any
+    asked: int = 0                                  # candidates asked (the next one's index)
+    told: int = 0                                   # candidates told, in the order asked
+    waiting: dict[int, tuple[Any, list[_Job]]] = field(default_factory=dict)   # asked, not told
+    best: Score | None = None                       # the best told so far
+    best_after: list[Score | None] = field(default_factory=list)   # ``best`` after each iteration
+
+
 class Progress:
     """Progress while a study runs: a live line on a terminal, a line per iteration otherwise."""
 
@@ -231,6 +251,10 @@ class Study:
             raise StudyError(f'no study in {directory} (no {STATE})')
         try:
             state = json.loads(path.read_text())
+            if state.get('format') == 1:
+                raise StudyError(f'{path}: a study of the earlier generation-at-a-time loop, whose '
+                                 f'candidates this version does not ask: finish it with the tigerbug '
+                                 f'that started it, or start a new study')
             if state.get('format') != FORMAT:
                 raise StudyError(f'{path}: unknown format {state.get("format")!r}')
             config = StudyConfig.from_dict(state['config'])
@@ -273,31 +297,8 @@ class Study:
                       f'{cfg.cycles}-cycle walks on {cfg.physics} ({", ".join(cfg.terrains)}; seeds '
                       f'{_seeds(cfg.seeds)}), objective {cfg.objective}; {total} walks on '
                       f'{backend.description}' + (f'; {len(self.done)} walks saved already' if self.done else ''))
-        best: dict[str, Score | None] = {label: None for label, _ in opts}
         t_run = time.monotonic()
-        for g in range(cfg.iterations):
-            asked = {label: [opt.ask() for _ in range(cfg.swarm)] for label, opt in opts}
-            jobs = []
-            for label, cands in asked.items():
-                for i, cand in enumerate(cands):
-                    point = self.space.point(cand.value)
-                    jobs += self._jobs('tune', {'opt': label, 'index': g * cfg.swarm + i, 'gen': g},
-                                       point, self.walk_parameters(point), cfg.seeds)
-            results = self._evaluate(jobs, backend, progress, f'iteration {g + 1}/{cfg.iterations}')
-            text = []
-            for label, opt in opts:
-                for i, cand in enumerate(asked[label]):
-                    index = g * cfg.swarm + i
-                    sc = self._score([results[('tune', label, index, t, s)]
-                                      for t in cfg.terrains for s in cfg.seeds])
-                    opt.tell(cand, sc.loss)
-                    held = best[label]
-                    if held is None or sc.loss < held.loss:
-                        best[label] = sc
-                b = best[label]
-                text.append(f'{label} best {_fitness_text(b, cfg.objective)}')
-            progress.line(f'iteration {g + 1:3d}/{cfg.iterations}: ' + '; '.join(text) + self._rate_text())
-
+        self._tune(backend, [_Stream(label, opt) for label, opt in opts], progress)
         self.timings['iterations'] = time.monotonic() - t_run
         self.timings['load'] = os.getloadavg()[0]
         summary_tune = self.tune_summary()
@@ -335,39 +336,103 @@ class Study:
         cfg = self.config
         return score([r['result'] for r in runs], cfg.objective, cfg.min_margin, cfg.min_distance)
 
-    def _evaluate(self, jobs: list[_Job], backend, progress: Progress, what: str) -> dict[tuple, dict]:
-        """Every job's journal record (with ``result``): from the journal, else run and saved."""
+    def _tune(self, backend, streams: list['_Stream'], progress: Progress) -> None:
+        """The optimisers' ask/tell streams to the end of the budget (the module docstring)."""
         cfg = self.config
-        out: dict[tuple, dict] = {}
-        todo: list[_Job] = []
+        handles: dict[Any, _Job] = {}
+        results: dict[tuple, dict] = {}
+        reported = 0                        # iterations whose progress line is printed
+        try:
+            for stream in streams:
+                for _ in range(min(cfg.swarm, cfg.budget)):
+                    self._ask(stream, backend, handles, results)
+            while True:
+                for stream in streams:
+                    self._tell_ready(stream, backend, handles, results)
+                done = min(stream.told for stream in streams) // cfg.swarm
+                for g in range(reported, done):
+                    text = '; '.join(f'{s.label} best {_fitness_text(s.best_after[g], cfg.objective)}'
+                                     for s in streams)
+                    progress.line(f'iteration {g + 1:3d}/{cfg.iterations}: {text}{self._rate_text()}')
+                reported = done
+                if all(stream.told == cfg.budget for stream in streams):
+                    return
+                if not handles:         # cannot happen: an untold candidate has a walk running
+                    raise RuntimeError('study loop: candidates wait for walks nobody runs')
+                handle, result = backend.first_completed(list(handles))
+                job = handles.pop(handle)
+                results[job.key] = self._save(job, result)
+                progress.live(f'iteration {done + 1}/{cfg.iterations}: {self.walks_run} walks run'
+                              f'{self._rate_text()}')
+        except KeyboardInterrupt:
+            self._drain(backend, handles, progress)
+            raise Interrupted(len(self.journal)) from None
+
+    def _ask(self, stream: '_Stream', backend, handles: dict, results: dict) -> None:
+        """Ask ``stream``'s optimiser for its next candidate and start its walks."""
+        cfg = self.config
+        index = stream.asked
+        stream.asked += 1
+        cand = stream.optimiser.ask()
+        point = self.space.point(cand.value)
+        jobs = self._jobs('tune', {'opt': stream.label, 'index': index, 'gen': index // cfg.swarm},
+                          point, self.walk_parameters(point), cfg.seeds)
         for job in jobs:
-            rec = self.done.get(job.key)
-            if rec is not None:
-                if not _same_point(rec.get('point'), job.record['point']):
-                    raise StudyError(
-                        f'{self.directory / JOURNAL}: walk {job.key} was saved with the point '
-                        f'{rec.get("point")}, this study asks {job.record["point"]}: the journal '
-                        f'belongs to another configuration or nevergrad version')
-                out[job.key] = rec
-            elif job.invalid is not None:
-                out[job.key] = self._save(job, {'error': f'refused by gait_controller: {job.invalid}',
+            self._start(job, backend, handles, results)
+        stream.waiting[index] = (cand, jobs)
+
+    def _tell_ready(self, stream: '_Stream', backend, handles: dict, results: dict) -> None:
+        """Tell ``stream``'s candidates whose walks are done, in the order asked, each followed
+        by the ask of the candidate one iteration later (while the budget lasts)."""
+        cfg = self.config
+        while stream.told in stream.waiting:
+            cand, jobs = stream.waiting[stream.told]
+            if any(job.key not in results for job in jobs):
+                return
+            del stream.waiting[stream.told]
+            sc = self._score([results.pop(job.key) for job in jobs])
+            stream.optimiser.tell(cand, sc.loss)
+            if stream.best is None or sc.loss < stream.best.loss:
+                stream.best = sc
+            stream.told += 1
+            if stream.told % cfg.swarm == 0:
+                stream.best_after.append(stream.best)
+            if stream.asked < cfg.budget:
+                self._ask(stream, backend, handles, results)
+
+    def _start(self, job: _Job, backend, handles: dict, results: dict) -> None:
+        """``job``'s journal record into ``results`` if it has one (or an error record if the
+        controller refuses it), else its walk submitted to ``backend`` (into ``handles``)."""
+        rec = self.done.get(job.key)
+        if rec is not None:
+            if not _same_point(rec.get('point'), job.record['point']):
+                raise StudyError(
+                    f'{self.directory / JOURNAL}: walk {job.key} was saved with the point '
+                    f'{rec.get("point")}, this study asks {job.record["point"]}: the journal '
+                    f'belongs to another configuration or nevergrad version')
+            results[job.key] = rec
+        elif job.invalid is not None:
+            results[job.key] = self._save(job, {'error': f'refused by gait_controller: {job.invalid}',
                                                 'wall': 0.0, 'worker': ''})
-            else:
-                todo.append(job)
-        if not todo:
-            return out
-        handles = {}
-        for job in todo:
+        else:
+            cfg = self.config
             task = {'parameters': job.parameters, 'physics': cfg.physics, 'terrain': job.record['terrain'],
                     'seed': job.record['seed'], 'cycles': cfg.cycles}
             handles[backend.submit(evaluate.run, task)] = job
-        n = 0
+
+    def _evaluate(self, jobs: list[_Job], backend, progress: Progress, what: str) -> dict[tuple, dict]:
+        """Every job's journal record (with ``result``): from the journal, else run and saved."""
+        out: dict[tuple, dict] = {}
+        handles: dict[Any, _Job] = {}
+        for job in jobs:
+            self._start(job, backend, handles, out)
+        n, todo = 0, len(handles)
         try:
             for handle, result in backend.as_completed(list(handles)):
                 job = handles.pop(handle)
                 out[job.key] = self._save(job, result)
                 n += 1
-                progress.live(f'{what}: {n}/{len(todo)} walks{self._rate_text()}')
+                progress.live(f'{what}: {n}/{todo} walks{self._rate_text()}')
         except KeyboardInterrupt:
             self._drain(backend, handles, progress)
             raise Interrupted(len(self.journal)) from None
