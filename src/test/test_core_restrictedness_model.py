@@ -210,6 +210,42 @@ def test_thesis_totals_in_plain_floats_are_evaluate_bit_for_bit(seed, spread, sm
     assert _exactly(r.thesis_totals(feet, angles, motion), expected)
 
 
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 1e-9, 0.003, 0.05]), st.sampled_from([0.1, 0.2, 0.5]),
+       st.booleans(), st.sampled_from(['none', 'random', 'all', 'posture']))
+def test_of_feet_totals_in_plain_floats_are_evaluate_bit_for_bit(seed, spread, smoothing, contact, sensed):
+    """``of_feet`` with a motion (the free gait's call: the thesis' table, with R(contact) or not,
+    blind or with contacts, under a posture) is ``evaluate`` of the same readings to the bit: the
+    totals computed leg by leg in plain floats, R per parameter and the scales on first use --
+    of the readings as they were, whatever the caller does to its arrays or the smoothing after."""
+    r = Restrictedness(smoothing=smoothing)
+    if contact:
+        r = r.with_parameter(contact_parameter())
+    rng = np.random.default_rng(seed)
+    feet = HOME + rng.normal(0.0, rng.choice([0.001, 0.02, 0.1]), (6, 3))
+    motion = rng.normal(0.0, spread, (6, 3)) if spread else np.zeros((6, 3))
+    if rng.random() < 0.3:
+        motion[rng.integers(0, 6)] = 0.0
+    modes = rng.integers(0, 2, 6).astype(np.uint8)
+    sensors = None if sensed in ('none', 'posture') else \
+        {'contact': rng.random(6) < 0.5 if sensed == 'random' else np.ones(6, dtype=bool)}
+    body_feet = feet + rng.normal(0.0, 0.005, (6, 3)) if sensed == 'posture' else None
+    ik = inverse_kinematics(feet if body_feet is None else body_feet)
+    expected = r.evaluate(LegReadings(feet, ik.angles, motion, modes, dict(sensors or {})))
+    got = r.of_feet(feet, motion, modes, sensors=sensors, body_feet=body_feet)
+    feet += 1.0
+    motion += 1.0
+    modes[:] = 1 - modes
+    if sensors is not None:
+        sensors['contact'][:] = ~sensors['contact']
+    r.smoothing = 0.3
+    assert got.names == expected.names
+    for a, b in ((got.total, expected.total), (got.per_parameter, expected.per_parameter),
+                 (got.scales, expected.scales)):
+        assert _exactly(a, b)
+    assert _exactly(got.ik.angles, ik.angles)
+
+
 @pytest.mark.parametrize('feet_scale, angle', [(1e200, 0.1), (1.0, 1e10), (1e300, -1e300)])
 def test_thesis_totals_beyond_the_largest_float_are_evaluate_too(feet_scale, angle):
     """Where a distance or an R overflows (np.hypot, np.exp: inf; the plain floats raise), the

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
@@ -238,19 +239,51 @@ def contact_parameter() -> RestrictednessParameter:
     return RestrictednessParameter('contact', 0.0, 1.0, _ones, _lost_contact)
 
 
-@dataclass
 class RestrictednessResult:
-    total: np.ndarray                   # (6,) R_i of Eq. 13
-    per_parameter: np.ndarray           # (n, 6) R_ik of Eq. 11 (unscaled)
-    scales: np.ndarray                  # (n, 6) s_k,m
-    names: tuple[str, ...]
-    #: ``Restrictedness.of_feet``: the closed-form IK whose angles the joint parameters read, and
-    #: the feet (base_link, a copy) it was computed for; None from ``evaluate``
-    ik: IKResult | None = field(default=None, repr=False)
-    ik_feet: np.ndarray | None = field(default=None, repr=False)
+    """Equation 13's totals of the six legs, and per parameter its R (Eq. 11) and scales.
+
+    ``total`` (6,) R_i; ``per_parameter`` (n, 6) R_ik (unscaled) and ``scales`` (n, 6) s_k,m, in
+    the order of ``names``. These two may be given as ``detail_of``, a function returning both on
+    first use (``Restrictedness.of_feet`` computes the totals alone; a gait cycle reads no more)."""
+    __slots__ = ('total', 'names', 'ik', 'ik_feet', '_per_parameter', '_scales', '_detail_of')
+
+    def __init__(self, total: np.ndarray, per_parameter: np.ndarray | None = None,
+                 scales: np.ndarray | None = None, names: tuple[str, ...] = (),
+                 ik: IKResult | None = None, ik_feet: np.ndarray | None = None, *,
+                 detail_of: Callable[[], tuple[np.ndarray, np.ndarray]] | None = None):
+        if (per_parameter is None or scales is None) == (detail_of is None):
+            raise ValueError('RestrictednessResult needs per_parameter and scales, or detail_of')
+        self.total = total
+        self.names = names
+        #: ``Restrictedness.of_feet``: the closed-form IK whose angles the joint parameters read,
+        #: and the feet (base_link, a copy) it was computed for; None from ``evaluate``
+        self.ik = ik
+        self.ik_feet = ik_feet
+        self._per_parameter, self._scales, self._detail_of = per_parameter, scales, detail_of
+
+    def _fill(self) -> None:
+        if self._detail_of is not None:
+            self._per_parameter, self._scales = self._detail_of()
+            self._detail_of = None
+
+    @property
+    def per_parameter(self) -> np.ndarray:
+        self._fill()
+        assert self._per_parameter is not None
+        return self._per_parameter
+
+    @property
+    def scales(self) -> np.ndarray:
+        self._fill()
+        assert self._scales is not None
+        return self._scales
 
     def of(self, name: str) -> np.ndarray:
         return self.per_parameter[self.names.index(name)]
+
+    def __repr__(self) -> str:
+        return (f'RestrictednessResult(total={self.total!r}, per_parameter={self.per_parameter!r}, '
+                f'scales={self.scales!r}, names={self.names!r})')
 
 
 class Restrictedness:
@@ -307,15 +340,19 @@ class Restrictedness:
         return self._smoothing * total
 
     def evaluate(self, readings: LegReadings) -> RestrictednessResult:
+        per, scales = self._detail(readings, self._eps)
+        total = np.add.reduce(scales * per, axis=0)     # Eq. 13 (= np.sum, without its wrapper)
+        return RestrictednessResult(total, per, scales, self.names)
+
+    def _detail(self, readings: LegReadings, eps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """R_ik (Eq. 11 with Eq. 12's ``eps``) and the scales s_k,m of every entry, (n, 6) each."""
         motion = readings.motion
         if self._thesis_table and motion is not None:
             values, scales = self._thesis_rows(readings, motion)
         else:
             values, scales = self._rows([p.read(readings) for p in self.parameters]), \
                 self._rows([p.scale(readings) for p in self.parameters])
-        per = np.exp(self._eps * (np.abs(values - self._mid) - self._half))     # Eq. 11
-        total = np.add.reduce(scales * per, axis=0)     # Eq. 13 (= np.sum, without its wrapper)
-        return RestrictednessResult(total, per, scales, self.names)
+        return np.exp(eps * (np.abs(values - self._mid) - self._half)), scales     # Eq. 11
 
     def thesis_totals(self, feet: np.ndarray, angles: np.ndarray, motion: np.ndarray,
                       modes: np.ndarray | None = None) -> list[float]:
@@ -323,11 +360,19 @@ class Restrictedness:
         thesis' table (no R(contact)), leg by leg in plain floats: the same operations in the same
         order as ``evaluate`` (the same values to the bit), without some thirty numpy calls on 30
         numbers. Another table: ``evaluate``'s total."""
-        if not self._thesis_table or self._contact_row:
+        totals = None
+        if self._thesis_table and not self._contact_row:
+            totals = self._plain_totals(feet.tolist(), angles.tolist(), motion.tolist(), None)
+        if totals is None:
             return self.evaluate(LegReadings(feet, angles, motion, modes)).total.tolist()
-        f, q, m = feet.tolist(), angles.tolist(), motion.tolist()
+        return totals
+
+    def _plain_totals(self, f: list, q: list, m: list, lost: list[float] | None) -> list[float] | None:
+        """The totals (Eq. 13) of the thesis' table, with R(contact) when ``lost`` (its scales)
+        is given, from the feet, angles and motion as lists of rows: ``evaluate``'s operations in
+        its order, leg by leg in plain floats. None where a value overflows (numpy's: inf)."""
         (mid1, half1, eps1), (mid2, half2, eps2), (mid3, half3, eps3), (mid_a, half_a, eps_a), \
-            (mid_p, half_p, eps_p) = self._row_constants
+            (mid_p, half_p, eps_p) = self._row_constants[:5]
         exp, sqrt = math.exp, math.sqrt
         anterior, posterior = f[1:] + f[:1], f[-1:] + f[:-1]         # leg k's k+1 and k-1 (ANTERIOR, POSTERIOR)
         totals = []
@@ -348,8 +393,11 @@ class Restrictedness:
                 total = total + exp(eps3 * (abs(q3 - mid3) - half3))
                 total = total + s_a * exp(eps_a * (abs(d_a - mid_a) - half_a))
                 totals.append(total + (1.0 - s_a) * exp(eps_p * (abs(d_p - mid_p) - half_p)))
-        except OverflowError:       # a distance or an R beyond the largest float (numpy's: inf)
-            return self.evaluate(LegReadings(feet, angles, motion, modes)).total.tolist()
+        except OverflowError:       # a distance or an R beyond the largest float
+            return None
+        if lost is not None:
+            # R(contact): its value is 1 (Eq. 11 at its maximum: exp(eps * 0)), its scale 0 or 1
+            totals = [t + s * 1.0 for t, s in zip(totals, lost)]
         return totals
 
     def _thesis_rows(self, r: LegReadings, motion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -398,11 +446,29 @@ class Restrictedness:
                 sensors: Mapping[str, np.ndarray] | None = None,
                 body_feet: np.ndarray | None = None) -> RestrictednessResult:
         """Restrictedness of foot positions: the joint angles come from the inverse kinematics,
-        of ``body_feet`` (the same feet in base_link under a body posture) when given."""
+        of ``body_feet`` (the same feet in base_link under a body posture) when given. The
+        thesis' table (with R(contact) or not) and a motion: the totals leg by leg in plain floats
+        (``_plain_totals``), R per parameter and the scales (``evaluate``'s) on first use."""
         target = np.asarray(feet if body_feet is None else body_feet, dtype=float)
         ik = inverse_kinematics(target, self.model)
-        result = self.evaluate(LegReadings(feet, ik.angles, motion, modes, dict(sensors or {})))
-        result.ik, result.ik_feet = ik, target.copy()
+        ik_feet = target.copy()
+        readings = LegReadings(feet, ik.angles, motion, modes, dict(sensors or {}))
+        totals = None
+        if self._thesis_table and motion is not None:
+            lost = _lost_contact(readings).tolist() if self._contact_row else None
+            feet_l = ik_feet.tolist() if body_feet is None else np.asarray(feet, dtype=float).tolist()
+            totals = self._plain_totals(feet_l, ik.angles.tolist(), np.asarray(motion, dtype=float).tolist(), lost)
+        if totals is None:
+            result = self.evaluate(readings)
+        else:
+            # the detail later from a copy of what it reads (the caller may change its arrays, the
+            # smoothing may change: eps as it is now)
+            kept = LegReadings(ik_feet if body_feet is None else np.array(feet, dtype=float), ik.angles,
+                               np.array(motion, dtype=float), None if modes is None else np.array(modes),
+                               {k: np.array(v) for k, v in readings.sensors.items()})
+            result = RestrictednessResult(np.array(totals), names=self.names,
+                                          detail_of=partial(self._detail, kept, self._eps))
+        result.ik, result.ik_feet = ik, ik_feet
         return result
 
 
