@@ -56,7 +56,9 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields, replace
+from operator import itemgetter
 
 import mujoco
 import numpy as np
@@ -433,6 +435,12 @@ class MujocoBody:
         self._gyro = slice(sadr[0], sadr[0] + 3)
         self._acc = slice(sadr[1], sadr[1] + 3)
         self._touch = _index([sadr[2 + k] for k in range(LEG_COUNT)])     # a slice: a view
+        # the touch sensors' and the foot sites' rows picked from lists of all (``_watch``: one
+        # numpy call each where a view, a comparison and a copy were three)
+        self._touch_of = _picker(self._touch)
+        self._feet_of = _picker(_index(self._feet))
+        diverged = self._warnings[_DIVERGED_IDX]
+        self._diverged = diverged if isinstance(_DIVERGED_IDX, slice) else None     # a view, or read each time
         self._kp, self._kv = self.params.servo_kp, self.params.servo_kv
         # per-step constants (read once: attribute lookups on MjModel and the params each step
         # are a tenth of the Python around mj_step)
@@ -526,15 +534,22 @@ class MujocoBody:
         fell = False
         slide = [0.0] * LEG_COUNT
         done = 0
-        while True:
-            n = min(chunk, steps - done)
-            self._advance(n)
-            done += n
-            if done >= steps:
-                break
-            watched = self._watch(False)            # a chunk's falls and slip; no SimState
-            fell |= watched[0]
-            slide = [a + b for a, b in zip(slide, watched[1])]
+        # each chunk's state is read as it ends and watched after the last (the watches in their
+        # order: the same bookkeeping; run back to back, their code is not evicted by mj_step)
+        readings = []
+        try:
+            while True:
+                n = min(chunk, steps - done)
+                self._advance(n)
+                done += n
+                if done >= steps:
+                    break
+                readings.append(self._reading())
+        finally:                                    # (a PhysicsError: the chunks before it watched)
+            for reading in readings:
+                watched = self._watch(reading, False)       # a chunk's falls and slip; no SimState
+                fell |= watched[0]
+                slide = [a + b for a, b in zip(slide, watched[1])]
         return self._update(n * h, fell, slide)       # the last chunk's state, the step's falls and slip
 
     def snapshot(self) -> MujocoSnapshot:
@@ -589,7 +604,8 @@ class MujocoBody:
         # (a sum of finite positions is finite; a NaN or inf anywhere makes it non-finite; an
         # overflow of the sum only sends it to the exact test below. Python's sum and any on the
         # lists: numpy's reductions cost more than the whole list for these few values)
-        if math.isfinite(sum(self._qpos.tolist())) and not any(self._warnings[_DIVERGED_IDX].tolist()):
+        diverged = self._diverged if self._diverged is not None else self._warnings[_DIVERGED_IDX]
+        if math.isfinite(sum(self._qpos.tolist())) and not any(diverged.tolist()):
             return
         d = self.d
         bad = [mujoco.mjtWarning(i).name for i in _DIVERGED if d.warning[i].number > 0]
@@ -609,7 +625,7 @@ class MujocoBody:
 
     def _update(self, dt: float, fell_before: bool = False, slide_before: list[float] | None = None) -> SimState:
         """The state now; ``fell``/``slip`` include the earlier chunks' of the same step."""
-        fell, slide, contact, contact_l, belly, margin, forces, feet, rot = self._watch()
+        fell, slide, contact, contact_l, belly, margin, forces, feet, rot = self._watch(self._reading())
         if slide_before is not None:
             fell = fell_before | fell
             slide = [a + b for a, b in zip(slide_before, slide)]
@@ -627,17 +643,24 @@ class MujocoBody:
             tipovers=self.tipovers)
         return self.state
 
-    def _watch(self, full: bool = True) -> tuple:
-        """The slip and fall bookkeeping of the state the physics is in: (fell, slide, contact,
-        contact as a list, belly, margin, forces as a list, feet, rotation). ``full`` False (a
-        chunk within a step, of which only the falls and slip count): (fell, slide) only, the
-        margin's sign only, and ``belly`` looked up only where the fall check needs it. Python
-        lists of six where numpy's per-call cost would be most of the time."""
-        forces = self._sensordata[self._touch]           # a view: read before the next mj_step
-        contact = forces > self._threshold
-        contact_l = contact.tolist()
-        feet = self._site_xpos.take(self._feet, axis=0)
-        feet_l = feet.tolist()
+    def _reading(self) -> tuple:
+        """What ``_watch`` reads of the state the physics is in now: the touch sensors' forces
+        and the feet (lists), the centre of mass (a list), the attitude (a copy) and whether the
+        plate touches."""
+        return (self._touch_of(self._sensordata.tolist()), self._feet_of(self._site_xpos.tolist()),
+                self._base_com.tolist(), self._base_xmat.copy(), self._plate_touches())
+
+    def _watch(self, reading: tuple, full: bool = True) -> tuple:
+        """The slip and fall bookkeeping of a state the physics was in (its ``_reading``, the
+        watches in the order of the states): (fell, slide, contact, contact as a list, belly,
+        margin, forces as a list, feet, rotation). ``full`` False (a chunk within a step, of which
+        only the falls and slip count): (fell, slide) only, the margin's sign only, and ``belly``
+        only where the fall check needs it. Python lists of six where numpy's per-call cost would
+        be most of the time."""
+        forces, feet_l, com, rot, plate = reading
+        threshold = self._threshold
+        contact_l = [f > threshold for f in forces]
+        feet = np.array(feet_l) if full or not self._level else None     # (the array only where read)
         slide = self._slide(feet, feet_l, contact_l)
         if any(slide):
             self.slip_total += slide
@@ -645,18 +668,15 @@ class MujocoBody:
         # static stability margin: centre of mass over the feet in contact (horizontal plane)
         # (not full: only its sign is read, ``float_points_shortfall``: the margin where it is
         # negative, 0 where it is not -- inside the polygon no distance is computed)
-        com = self._base_com
         points = {(p[0], p[1]) for p, c in zip(feet_l, contact_l) if c}
-        margin = float_points_margin(points, com[:2].tolist()) if full else \
-            float_points_shortfall(points, com[:2].tolist())
-        rot = self._base_xmat.copy()
+        margin = float_points_margin(points, com) if full else float_points_shortfall(points, com)
         fell = False
         in_contact = sum(contact_l)
         on_feet = margin >= 0.0 and in_contact >= 3     # the feet in contact hold the centre of mass
         # (not full: where ``belly`` is left None the two tests below that read it are False
         # whatever it is: feet in contact, and not a standing support)
         episode = self._episode_since < math.inf
-        belly = self._plate_touches() if full or episode or not in_contact or on_feet else None
+        belly = plate if full or episode or not in_contact or on_feet else None
         if not self._any_powered or (belly and not in_contact):
             self._stood = False                      # lying or powered down: nothing to fall from
             self._support_since = math.inf
@@ -679,14 +699,15 @@ class MujocoBody:
         self._falling = fell
         if not full:
             return fell, slide
-        return fell, slide, contact, contact_l, belly, margin, forces.tolist(), feet, rot
+        return fell, slide, np.array(contact_l), contact_l, belly, margin, forces, feet, rot
 
-    def _slide(self, feet: np.ndarray, feet_l: list, contact_l: list) -> list[float]:
+    def _slide(self, feet: np.ndarray | None, feet_l: list, contact_l: list) -> list[float]:
         """Slip: how far each foot in contact at the last watch and now slid along the ground
         since (0 where it did not touch both times or moved no more than the slip tolerance)."""
         tol = self._slip_tolerance
         last, last_contact = self._last_feet, self._last_contact
         if not self._level:
+            assert feet is not None
             moved = feet - last
             moved -= (moved @ self._normal)[:, None] * self._normal_row     # np.outer's arithmetic
             dist = np.sqrt(np.einsum('ij,ij->i', moved, moved)).tolist()
@@ -769,11 +790,21 @@ def _copied(v):
     return v.copy() if isinstance(v, np.ndarray) else v
 
 
+def _picker(index: slice | np.ndarray) -> Callable[[list], list]:
+    """The rows ``index`` (``_index``'s) of a list: a slice of it, or the rows one by one."""
+    if isinstance(index, slice):
+        return itemgetter(index)
+    rows = [int(i) for i in index]
+    return lambda values: [values[i] for i in rows]
+
+
 def _index(ids) -> slice | np.ndarray:
-    """Indices as a slice where they are consecutive (a slice reads a view, no copy), else an array."""
+    """Indices as a slice where they are evenly spaced, ascending (a slice reads a view, no copy),
+    else an array."""
     ids = [int(i) for i in ids]
-    if ids == list(range(ids[0], ids[0] + len(ids))):
-        return slice(ids[0], ids[0] + len(ids))
+    step = ids[1] - ids[0] if len(ids) > 1 else 1
+    if step > 0 and ids == list(range(ids[0], ids[0] + step * len(ids), step)):
+        return slice(ids[0], ids[0] + step * (len(ids) - 1) + 1, step if step > 1 else None)
     return np.array(ids)
 
 
