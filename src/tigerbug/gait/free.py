@@ -102,6 +102,8 @@ _YIELD_TOL = 1e-9
 _NAN6 = np.full(LEG_COUNT, np.nan)
 _ALL_LEGS = np.ones(LEG_COUNT, dtype=bool)
 _ALL_LEGS.flags.writeable = False
+_NO_LEGS = np.zeros(LEG_COUNT, dtype=bool)
+_NO_LEGS.flags.writeable = False
 _STILL = (0.0, 0.0, 0.0)           # the motion of a foot that stays where it is
 _LANDING_BISECTIONS = 6         # a landing pulled back into reach: to 1/64 of its offset from home
 
@@ -153,9 +155,9 @@ class FreeState(LegsState):
         return new
 
 
-#: The ``FreeState`` arrays a cycle changes in place (the others it only replaces).
-_CHANGED_IN_PLACE = ('modes', 'progress', 'lift', 'lift_unknown', 'rising', 'falling', 'just_landed', 'span',
-                     'tries', 'gave_up')
+#: The ``FreeState`` arrays a cycle changes in place (the others it only replaces; ``_lift``,
+#: ``_touchdown`` and a landing copy those they change where they do).
+_CHANGED_IN_PLACE = ('modes', 'progress', 'lift', 'lift_unknown', 'span')
 
 
 def _hypot(x: float, y: float) -> float:
@@ -210,6 +212,7 @@ class FreeGait(GaitBase[FreeState]):
                 float(home_feet(model)[0, 2])
         super().__init__(self.params, ground_z)
         self.home = home_feet(model, self.ground_z)
+        self._home_rows = self.home.tolist()            # (``_landing``'s, leg by leg)
         feet[stance, 2] = self.ground_z                 # stance feet are on the ground
         if swing_progress is not None:
             progress = np.clip(np.array(list(swing_progress), dtype=float).reshape(LEG_COUNT), 0.0, 1.0)
@@ -340,7 +343,7 @@ class FreeGait(GaitBase[FreeState]):
                 if v > _TINY:
                     row[0], row[1] = -a[0] / v, -a[1] / v
             s.direction = np.array(direction)
-            s.share = np.array(speed) / fastest_foot
+            s.share = np.array([v / fastest_foot for v in speed])
         may_lift = lift_allowed(footing)         # the lift rule (Footing, issue 18)
         # Foot contact (issue 12): ``touching`` are the feet that carry (a stance foot whose
         # touchdown is not complete yet counts as touching: it has had no chance to report).
@@ -355,7 +358,7 @@ class FreeGait(GaitBase[FreeState]):
 
         # 1. stance -> swing, in the order of ``rules.priority`` (4.4.3, 4.5.1, 4.5.4, 6.3.4).
         # The legs' flags leg by leg, as lists of bools.
-        air = (modes != STANCE).tolist()
+        air = [m != STANCE for m in modes.tolist()]
         rr = old_r.tolist()
         rising, falling, just_landed = s.rising.tolist(), s.falling.tolist(), s.just_landed.tolist()
         near = p.max_restrictedness - rules.near_band
@@ -391,11 +394,8 @@ class FreeGait(GaitBase[FreeState]):
                 s.progress[switched] = 0.0
                 s.lift[switched] = feet[switched]          # z: where the foot stood
                 s.lift_unknown[switched] = False
-                s.rising[switched] = False
-                s.falling[switched] = False
-                s.just_landed[switched] = False
                 s.lru = tuple(k for k in s.lru if k not in switched) + tuple(switched)
-                for k in switched:
+                for k in switched:              # (s.rising, .falling, .just_landed: from these below)
                     rising[k] = falling[k] = just_landed[k] = False
 
         # 2. stance motion (4.5.2).
@@ -431,7 +431,7 @@ class FreeGait(GaitBase[FreeState]):
         landed = [False] * LEG_COUNT
         if swing_legs:
             landed = self._swing(s, swing_legs, rows, new, motion, fastest_foot, rules, posture, sensed,
-                                 footing).tolist()
+                                 footing)
         new_feet = np.array(new)
 
         # Restrictedness of the new pose (Eq. 13) and its trend (4.5.1).
@@ -455,18 +455,18 @@ class FreeGait(GaitBase[FreeState]):
         s.blocked = np.array([b and not a for b, a in zip(blocked, air)])
         if unsafe or not any(move):
             s.body_moved = BodyStep()
-            s.dragged = np.zeros(LEG_COUNT, dtype=bool)
+            s.dragged = _NO_LEGS
         else:
             s.body_moved = body_step
             s.dragged = np.array([st and not m for st, m in zip(stance, move)]) if not body_step.is_zero() \
-                else np.zeros(LEG_COUNT, dtype=bool)
+                else _NO_LEGS
         s.feet = new_feet
         s.r = r.copy()
         s.result = result
         return s
 
     def _swing(self, s: FreeState, legs: list, rows: list, new: list, motion: list, fastest_foot: float,
-               rules: FreeRules, posture, sensed: bool, footing: Footing | None) -> np.ndarray:
+               rules: FreeRules, posture, sensed: bool, footing: Footing | None) -> list[bool]:
         """Step 3 of the cycle (4.5.3, Eq. 14), in place on ``s``, ``new`` and ``motion`` (rows
         of the feet, lists): the swings of ``legs`` advance from ``rows``, the feet at the
         cycle's start. Returns the legs that land."""
@@ -516,36 +516,42 @@ class FreeGait(GaitBase[FreeState]):
             lz = lift[k][2]
             new[k] = (x, y, lz + (gz - lz) * (0.0 if 0.0 > pn else 1.0 if 1.0 < pn else pn) + height)
             motion[k] = (x - fx, y - fy, 0.0)
-        swinging = np.zeros(LEG_COUNT, dtype=bool)
-        swinging[legs] = True
         if sensed:
             assert footing is not None and footing.contact is not None
+            swinging = np.zeros(LEG_COUNT, dtype=bool)
+            swinging[legs] = True
             feet_new = np.array(new)
             progress = np.array(prog_new)
-            landed = self._touchdown(s, s.feet, feet_new, s.progress, progress, swinging, footing.contact)
+            touched = self._touchdown(s, s.feet, feet_new, s.progress, progress, swinging, footing.contact)
             new[:] = feet_new.tolist()
-            s.progress = np.where(swinging & ~landed, np.minimum(progress, 1.0), 0.0)
+            s.progress = np.where(swinging & ~touched, np.minimum(progress, 1.0), 0.0)
+            landed = touched.tolist()
+            landing = [k for k in range(LEG_COUNT) if landed[k]]
         else:
             landing = [k for k in legs if prog_new[k] >= 1.0 - 1e-12]
-            landed = np.zeros(LEG_COUNT, dtype=bool)
-            landed[landing] = True
+            landed = [False] * LEG_COUNT
             progress = [0.0] * LEG_COUNT
+            for k in landing:
+                landed[k] = True
             for k in legs:
                 if not landed[k]:
                     progress[k] = min(prog_new[k], 1.0)
             s.progress = np.array(progress)
             for k in landing:                       # back on the ground
                 new[k] = (new[k][0], new[k][1], gz)
-        s.span[landed] = 1.0
-        if _some(landed):                           # stance (4.4.3)
-            s.modes[landed] = STANCE
-            s.tries[landed] = 0
+        if landing:                                 # stance (4.4.3)
+            s.span[landing] = 1.0
+            s.modes[landing] = STANCE
+            s.tries = s.tries.copy()                # (not copied for the cycle: where it changes)
+            s.tries[landing] = 0
         return landed
 
     def _start_in_step(self, s: FreeState, r: np.ndarray, may_lift: np.ndarray) -> bool:
         """``start_in_step`` (in place): a walk from standing begins in the tripod's phase. Returns
         whether the start still decides the lifts (the other lift rules wait). A tripod lifts only
         once the lift rule lets all its legs (``may_lift``: the neighbours' touchdown complete)."""
+        if s.walking and s.start_stage == 3:   # begun: the rules alone decide
+            return False
         modes = s.modes
         air = modes == SWING
         if not s.walking:
@@ -597,6 +603,8 @@ class FreeGait(GaitBase[FreeState]):
         s.span[legs] = span
         s.lift[legs] = s.feet[legs]             # z: where the foot stood
         s.lift_unknown[legs] = False
+        # (rising, falling, just_landed are not copied for the cycle: it replaces them at its end)
+        s.rising, s.falling, s.just_landed = s.rising.copy(), s.falling.copy(), s.just_landed.copy()
         s.rising[legs] = False
         s.falling[legs] = False
         s.just_landed[legs] = False
@@ -625,6 +633,7 @@ class FreeGait(GaitBase[FreeState]):
           (half the swing), ``foothold_retries`` times; then it gives up its step and stays in the
           air at the lift height (restricted), never set down without ground."""
         p = self.params
+        s.tries, s.gave_up = s.tries.copy(), s.gave_up.copy()     # (not copied for the cycle: changed here)
         c = np.asarray(contact, dtype=bool)
         early = swinging & c & ((prog >= 0.5) | s.searching | s.gave_up)
         new[early] = feet[early]                              # where it touched
@@ -690,7 +699,7 @@ class FreeGait(GaitBase[FreeState]):
         from the lift point walked the strokes backwards: on flat MuJoCo ground they ended 25-80
         mm behind home, the support polygon behind the centre of mass (rocking on two feet)."""
         d = self.params.swing_distance
-        home = self.home.tolist()
+        home = self._home_rows
         target = []
         for (lx, ly, _), (ux, uy, _), (hx, hy, _), share, span, tries in zip(
                 s.lift.tolist(), s.direction.tolist(), home, s.share.tolist(), s.span.tolist(), s.tries.tolist()):
