@@ -136,18 +136,27 @@ def main() -> int:
     study = Study.create(out, config)
     backend = LocalBackend(workers)
     l0 = load()
+    c0 = time.process_time()
     try:
         summary = study.run(backend, Progress(True))
     finally:
         backend.close()
         study.close()
+    parent_cpu = time.process_time() - c0
     tuned, held = study.timings['iterations'], study.timings['holdout']
     cpu_walks = [r['result'].get('cpu', 0.0) for r in study.journal.records if r['kind'] == 'tune']
+    wall_walks = [r['result'].get('wall', 0.0) for r in study.journal.records if r['kind'] == 'tune']
     label = 'PSO + random-search baseline' if args.baseline else 'PSO'
     print(f'3. {args.swarm} x {args.iterations} {label} study of {args.cycles}-cycle walks on {args.physics} '
           f'({", ".join(terrains)}): {tuned:.1f} s wall for the iterations ({len(cpu_walks)} walks, '
           f'{sum(cpu_walks):.0f} s CPU in the workers = {sum(cpu_walks) / workers:.0f} s on {workers} free '
           f'cores), {held:.1f} s for the held-out comparison; load average {l0} -> {study.timings["load"]:.2f}')
+    # where the wall time went: the workers busy (their walks' wall time over workers x the
+    # iterations' wall: below 100 % they waited for work), the CPU they got while busy (below
+    # 100 % something else ran on the cores), and this process's own CPU (ask/tell, journal)
+    print(f'   the workers were busy {100 * sum(wall_walks) / (workers * tuned):.1f} % of the iterations\' wall '
+          f'time and got {100 * sum(cpu_walks) / max(1e-9, sum(wall_walks)):.1f} % of a core while busy; '
+          f'this process (ask/tell, journal, the held-out comparison\'s asks) used {parent_cpu:.1f} s CPU')
     per_walk = sum(cpu_walks) / max(1, len(cpu_walks))
     full = 900 * per_walk / workers
     if (args.swarm, args.iterations, args.cycles) == (30, 30, 250) and not args.baseline:
