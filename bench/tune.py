@@ -156,7 +156,7 @@ def main() -> int:
     # 100 % something else ran on the cores), and this process's own CPU (ask/tell, journal)
     print(f'   the workers were busy {100 * sum(wall_walks) / (workers * tuned):.1f} % of the iterations\' wall '
           f'time and got {100 * sum(cpu_walks) / max(1e-9, sum(wall_walks)):.1f} % of a core while busy; '
-          f'this process (ask/tell, journal, the held-out comparison\'s asks) used {parent_cpu:.1f} s CPU')
+          f'this process (ask/tell and journal, over the whole study) used {parent_cpu:.1f} s CPU')
     per_walk = sum(cpu_walks) / max(1, len(cpu_walks))
     full = 900 * per_walk / workers
     if (args.swarm, args.iterations, args.cycles) == (30, 30, 250) and not args.baseline:
