@@ -219,10 +219,14 @@ def tigerbug_parameters(model: RobotModel = TIGERBUG,
 def _lost_contact(r: LegReadings) -> np.ndarray:
     """s of R(contact): 1 for a stance foot whose ``sensors['contact']`` is False, else 0 (a
     swinging leg, a touching foot, or no sensor: blind)."""
-    contact = r.sensors.get('contact')
-    if contact is None or r.modes is None:
+    return _lost_contact_of(r.modes, r.sensors.get('contact'))
+
+
+def _lost_contact_of(modes: np.ndarray | None, contact: np.ndarray | None) -> np.ndarray:
+    """``_lost_contact`` of these modes and contacts."""
+    if contact is None or modes is None:
         return _ZEROS
-    return ((np.asarray(r.modes) == 0) & ~np.asarray(contact, dtype=bool)).astype(float)
+    return ((np.asarray(modes) == 0) & ~np.asarray(contact, dtype=bool)).astype(float)
 
 
 _ZEROS = np.zeros(LEG_COUNT)
@@ -395,15 +399,25 @@ class Restrictedness:
                 totals.append(total + (1.0 - s_a) * exp(eps_p * (abs(d_p - mid_p) - half_p)))
         except OverflowError:       # a distance or an R beyond the largest float
             return None
-        if lost is not None:
+        if lost is not None and any(lost):
             # R(contact): its value is 1 (Eq. 11 at its maximum: exp(eps * 0)), its scale 0 or 1
+            # (all 0: the totals as they are, t + 0.0 is t for every total >= 0 or NaN)
             totals = [t + s * 1.0 for t, s in zip(totals, lost)]
         return totals
 
-    def _thesis_rows(self, r: LegReadings, motion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _detail_of_rows(self, f: list, q: list, m: list, lost: list[float] | None,
+                        eps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``_detail`` of the thesis' table (R(contact)'s scales ``lost``) from the rows
+        ``_plain_totals`` read (the same numbers: the same values to the bit)."""
+        motion = np.array(m)
+        values, scales = self._thesis_rows(LegReadings(np.array(f), np.array(q), motion), motion, lost)
+        return np.exp(eps * (np.abs(values - self._mid) - self._half)), scales     # Eq. 11
+
+    def _thesis_rows(self, r: LegReadings, motion: np.ndarray,
+                     lost: list[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The values and scales (5, 6) of the thesis' table (hip, knee, ankle, anterior,
         posterior), what its readers and scales give, in a handful of numpy calls; (6, 6) with
-        R(contact) after it."""
+        R(contact) after it (its scales ``lost``, else read)."""
         vectors = r.feet.take(_NEIGHBOURS, axis=0) - r.feet             # _neighbour_vectors (take: = [])
         distances = np.sqrt(np.einsum('kij,kij->ki', vectors, vectors))  # _neighbour_distances
         rates = _approach_rates(motion, vectors)
@@ -411,7 +425,7 @@ class Restrictedness:
         scales = _THREE_ONES + s_a + [1.0 - s for s in s_a]
         if self._contact_row:
             values = np.concatenate((np.asarray(r.angles, dtype=float).T, distances, _ONE_ROW))
-            scales += _lost_contact(r).tolist()
+            scales += _lost_contact(r).tolist() if lost is None else lost
         else:
             values = np.concatenate((np.asarray(r.angles, dtype=float).T, distances))
         return values, self._scales_array(scales)
@@ -452,22 +466,19 @@ class Restrictedness:
         target = np.asarray(feet if body_feet is None else body_feet, dtype=float)
         ik = inverse_kinematics(target, self.model)
         ik_feet = target.copy()
-        readings = LegReadings(feet, ik.angles, motion, modes, dict(sensors or {}))
-        totals = None
         if self._thesis_table and motion is not None:
-            lost = _lost_contact(readings).tolist() if self._contact_row else None
-            feet_l = ik_feet.tolist() if body_feet is None else np.asarray(feet, dtype=float).tolist()
-            totals = self._plain_totals(feet_l, ik.angles.tolist(), np.asarray(motion, dtype=float).tolist(), lost)
-        if totals is None:
-            result = self.evaluate(readings)
-        else:
-            # the detail later from a copy of what it reads (the caller may change its arrays, the
-            # smoothing may change: eps as it is now)
-            kept = LegReadings(ik_feet if body_feet is None else np.array(feet, dtype=float), ik.angles,
-                               np.array(motion, dtype=float), None if modes is None else np.array(modes),
-                               {k: np.array(v) for k, v in readings.sensors.items()})
-            result = RestrictednessResult(np.array(totals), names=self.names,
-                                          detail_of=partial(self._detail, kept, self._eps))
+            f = ik_feet.tolist() if body_feet is None else np.asarray(feet, dtype=float).tolist()
+            q, m = ik.angles.tolist(), np.asarray(motion, dtype=float).tolist()
+            lost = _lost_contact_of(modes, (sensors or {}).get('contact')).tolist() if self._contact_row else None
+            totals = self._plain_totals(f, q, m, lost)
+            if totals is not None:
+                # the detail later from these rows (the caller may change its arrays) and eps as it
+                # is now (the smoothing may change)
+                result = RestrictednessResult(np.array(totals), names=self.names,
+                                              detail_of=partial(self._detail_of_rows, f, q, m, lost, self._eps))
+                result.ik, result.ik_feet = ik, ik_feet
+                return result
+        result = self.evaluate(LegReadings(feet, ik.angles, motion, modes, dict(sensors or {})))
         result.ik, result.ik_feet = ik, ik_feet
         return result
 
