@@ -136,6 +136,11 @@ def test_a_walk_on_the_kinematic_body_gives_its_metrics():
     out = run({'parameters': {**THESIS_BEST, 'rate_hz': 20.0}, 'physics': 'kinematic', 'terrain': 'flat',
                'seed': 0, 'cycles': 12})
     assert 'error' not in out, out
+    # a study's walk, whose parameters the study checked already, is the same walk
+    again = run({'parameters': {**THESIS_BEST, 'rate_hz': 20.0}, 'physics': 'kinematic', 'terrain': 'flat',
+                 'seed': 0, 'cycles': 12, 'checked': True})
+    same = lambda r: {k: v for k, v in r.items() if k not in ('wall', 'cpu', 'worker')}  # noqa: E731
+    assert same(again) == same(out)
     assert 0.0 < out['distance'] <= 12 * 0.006 + 1e-9 and out['falls'] == 0
     assert out['min_margin'] > 0.0 and out['sim_time'] == 12 / 20.0 and out['cpu'] > 0.0
 

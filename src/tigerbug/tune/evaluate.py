@@ -36,14 +36,18 @@ _ERROR_VIOLATION = 10.0
 
 def run(task: Mapping[str, Any]) -> dict[str, Any]:
     """Run one walk: ``task`` has ``parameters`` (gait_controller parameters), ``physics``,
-    ``terrain``, ``seed``, ``cycles``. Returns the walk's metrics (see ``metrics``) plus ``wall``
+    ``terrain``, ``seed``, ``cycles``, and optionally ``checked``: True where the caller has
+    already found that gait_controller accepts the parameters (``space.refusal``: a study does so
+    for every candidate, before it sends the walks), so the walk does not ask again. Returns the
+    walk's metrics (see ``metrics``) plus ``wall``
     and ``cpu`` (s of wall-clock and of this process' CPU time: on a shared machine they differ)
     and ``worker`` (host:pid); ``error`` (str) instead of metrics if it failed."""
     t0, c0 = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {'worker': f'{socket.gethostname()}:{os.getpid()}'}
     try:
         out.update(walk(task['parameters'], physics=task['physics'], terrain=task['terrain'],
-                        seed=int(task['seed']), cycles=int(task['cycles'])))
+                        seed=int(task['seed']), cycles=int(task['cycles']),
+                        checked=task.get('checked') is True))
     except Exception as exc:            # a refused point or a failed walk: infeasible, not fatal
         out['error'] = f'{type(exc).__name__}: {exc}'
     out['wall'] = time.perf_counter() - t0
@@ -51,15 +55,17 @@ def run(task: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def walk(parameters: Mapping[str, Any], *, physics: str, terrain: str, seed: int, cycles: int) -> dict:
+def walk(parameters: Mapping[str, Any], *, physics: str, terrain: str, seed: int, cycles: int,
+         checked: bool = False) -> dict:
     """The metrics of one headless walk (``tigerbug.experiment.run_walk``) with these
     gait_controller parameters: the gait they name, its parameters at their ``rate_hz`` (swing-time
     bounds in cycles as gait_controller makes them), and one differential leg motion
-    (``step_length``) forward (+x) per algorithm cycle, as in the thesis' Table 3."""
+    (``step_length``) forward (+x) per algorithm cycle, as in the thesis' Table 3. ``checked``:
+    the caller has found ``refusal(parameters)`` None already (the check is not repeated)."""
     from ..experiment import run_walk
     from ..gait.base import BodyStep
     from .space import config_with, refusal
-    reason = refusal(parameters)
+    reason = None if checked else refusal(parameters)
     if reason:
         raise ValueError(f'refused by gait_controller: {reason}')
     config = config_with(parameters)

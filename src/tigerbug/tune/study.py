@@ -417,7 +417,7 @@ class Study:
         else:
             cfg = self.config
             task = {'parameters': job.parameters, 'physics': cfg.physics, 'terrain': job.record['terrain'],
-                    'seed': job.record['seed'], 'cycles': cfg.cycles}
+                    'seed': job.record['seed'], 'cycles': cfg.cycles, 'checked': True}   # job.invalid is None
             handles[backend.submit(evaluate.run, task)] = job
 
     def _evaluate(self, jobs: list[_Job], backend, progress: Progress, what: str) -> dict[tuple, dict]:
