@@ -10,7 +10,7 @@ from hypothesis.extra.numpy import arrays
 from tigerbug.body import BodyPose, quaternion_from_rpy, rotation_rpy, rpy_from_quaternion
 from tigerbug.drift import repeat_closed_form, repeat_differential
 from tigerbug.kinematics import (KinematicsError, differential_ik, differential_ik_step, foot_positions,
-                                 inverse_kinematics, jacobian, leg_transform)
+                                 inverse_kinematics, jacobian, leg_transform, unclamped)
 from tigerbug.model import (JOINT_NAMES, STANDING_ANGLES, TIGERBUG, anterior, joint_name, posterior)
 from tigerbug.workspace import home_feet
 
@@ -106,6 +106,41 @@ def test_one_stance_ik_equals_the_batched_ik_bit_for_bit(offsets):
     np.testing.assert_array_equal(one.angles, batch.angles[0])
     np.testing.assert_array_equal(one.error, batch.error[0])
     np.testing.assert_array_equal(one.reachable, batch.reachable[0])
+
+
+@settings(max_examples=500, deadline=None)
+@given(arrays(np.float64, (6, 3), elements=st.floats(-0.15, 0.15)), st.lists(st.integers(0, 5), min_size=1, max_size=6),
+       st.sampled_from([1.0, 1e-3, 1e-9]))
+def test_unclamped_legs_are_reachable_whatever_the_others(offsets, legs, spread):
+    """``unclamped`` (the closed form of some legs alone, clamping nothing) answers True only where
+    ``inverse_kinematics`` of the whole stance reports every one of those legs reachable -- the
+    others clamped or not -- and False wherever one of them clamps (a leg a clamp kept reachable
+    included: that one the caller asks the whole IK about)."""
+    targets = foot_positions(STANDING_ANGLES) + offsets * spread
+    if spread == 1e-9:                      # at a joint limit: the clamps' edges
+        targets = foot_positions(np.clip(STANDING_ANGLES + offsets * 20.0, LO, HI)) + offsets * 1e-9
+    ik = inverse_kinematics(targets)
+    legs = sorted(set(legs))
+    got = unclamped(targets.tolist(), legs)
+    if got:
+        assert all(ik.reachable[k] for k in legs)
+    alone = [unclamped(targets.tolist(), [k]) for k in legs]
+    assert got == all(alone)
+    # a leg unclamped is reachable; one clamped is what the whole IK's clamp reports (the same
+    # angles as the exact solution only where nothing clamped)
+    for k, ok in zip(legs, alone):
+        assert not ok or ik.reachable[k]
+    if not any(unclamped(targets.tolist(), [k]) is False for k in range(6)):
+        assert ik.reachable.all()
+
+
+def test_unclamped_refuses_targets_it_cannot_solve():
+    feet = foot_positions(STANDING_ANGLES).tolist()
+    assert unclamped(feet, list(range(6)))
+    for bad in (math.nan, math.inf, 1e300):
+        rows = [list(r) for r in feet]
+        rows[2][0] = bad
+        assert not unclamped(rows, [2]) and unclamped(rows, [0, 1, 3])
 
 
 def test_strict_ik_names_the_unreachable_leg_and_nan_is_refused():

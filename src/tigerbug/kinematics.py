@@ -225,6 +225,37 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
 _ALL_REACHABLE = np.ones(LEG_COUNT, dtype=bool)
 
 
+def unclamped(rows: list, legs: list[int], model: RobotModel = TIGERBUG) -> bool:
+    """Whether the closed-form IK clamps nothing for the target feet (``rows``: six (x, y, z),
+    base_link) of ``legs``: ``_ik_one_stance``'s operations for those legs alone. True: each is
+    reachable in ``inverse_kinematics`` (its angles the exact solution: within rounding of the
+    target, whatever the other legs do); False: a clamp acted (``inverse_kinematics`` tells the
+    rest). Non-finite targets: False."""
+    hips, leg_angles, (o1, o2, o3), (lo1, lo2, lo3), (hi1, hi2, hi3) = _stance_constants(model)
+    coxa, l2, l3 = model.coxa, model.femur, model.tibia
+    l22, l33, l23 = l2 * l2, l3 * l3, 2 * l2 * l3
+    two_pi, pi = 2 * math.pi, math.pi
+    try:
+        for k in legs:
+            f, h = rows[k], hips[k]
+            rx, ry, z = f[0] - h[0], f[1] - h[1], f[2] - h[2]
+            if not math.isfinite(rx + ry + z):
+                return False
+            t1 = (math.atan2(ry, rx) - leg_angles[k] + pi) % two_pi - pi
+            r = abs(complex(rx, ry)) - coxa
+            c3 = (r * r + z * z - l22 - l33) / l23
+            if not -1.0 <= c3 <= 1.0:
+                return False
+            t3 = math.acos(c3)
+            t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
+            q1, q2, q3 = t1 - o1, t2 - o2, t3 - o3
+            if not (lo1 <= q1 <= hi1 and lo2 <= q2 <= hi2 and lo3 <= q3 <= hi3):
+                return False
+    except OverflowError:
+        return False
+    return True
+
+
 def _one_stance_error(angles: list[float], rows: list[list[float]], model: RobotModel) -> np.ndarray:
     """(6,) m: the distance from each target foot (``rows``) to the foot at the servo ``angles``
     (flat, leg by leg): ``foot_positions`` (Eq. A2) in plain floats, as ``_ik_one_stance`` needs it."""

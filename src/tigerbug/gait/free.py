@@ -84,7 +84,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from ..convergence import TRIPOD_GROUPS, ConvergenceDetector
-from ..kinematics import inverse_kinematics
+from ..kinematics import inverse_kinematics, unclamped
 from ..model import LEG_COUNT, TIGERBUG, RobotModel
 from ..restrictedness import Restrictedness, contact_parameter
 from ..support import points_margin
@@ -412,7 +412,9 @@ class FreeGait(GaitBase[FreeState]):
         # A restricted leg moved by an exception (just landed, relieved) is never carried out of
         # its reach: it is blocked instead (with hold='body' the body waits).
         excepted = [m and r >= limit for m, r in zip(move, rr)]
-        if any(excepted):
+        legs = [k for k in range(LEG_COUNT) if excepted[k]]
+        # (no posture and no clamp in their closed-form IK: each is reachable, no IK of the stance)
+        if legs and (posture is not None or not unclamped(ground, legs, self.model)):
             moved_feet = np.array(ground)
             reach = inverse_kinematics(moved_feet if posture is None else posture.feet_in_body(moved_feet),
                                        self.model).reachable.tolist()
