@@ -58,9 +58,26 @@ def largest_fraction(ok: Callable[[float], bool], iterations: int = 6) -> float:
     return lo
 
 
+#: ``check_rise_path``'s answers by (resting_height, standing_height, samples, id(model)): (model, answer)
+_RISE_PATHS: dict[tuple, tuple[RobotModel, str | None]] = {}
+
+
 def check_rise_path(resting_height: float, standing_height: float, model: RobotModel = TIGERBUG,
                     samples: int = 11) -> str | None:
-    """None if every pose from resting to standing (feet fixed at home x-y) is reachable."""
+    """None if every pose from resting to standing (feet fixed at home x-y) is reachable. (The
+    answer is kept: a tuning study asks it for every candidate, of the same two heights.)"""
+    key = (resting_height, standing_height, samples, id(model))
+    kept = _RISE_PATHS.get(key)
+    if kept is not None and kept[0] is model:
+        return kept[1]
+    if len(_RISE_PATHS) >= 256:
+        _RISE_PATHS.clear()
+    answer = _rise_path(resting_height, standing_height, model, samples)
+    _RISE_PATHS[key] = (model, answer)
+    return answer
+
+
+def _rise_path(resting_height: float, standing_height: float, model: RobotModel, samples: int) -> str | None:
     if resting_height >= standing_height:
         return (f'resting_height {resting_height:.3f} m must be below standing_height '
                 f'{standing_height:.3f} m (the body is lower when resting)')

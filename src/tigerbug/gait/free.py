@@ -118,10 +118,11 @@ class FreeState(LegsState):
     lift_unknown: np.ndarray    # (6,) bool: a swing taken over, its lift point not yet placed
     direction: np.ndarray       # (6, 3) unit direction of travel of each foot in swing
     r: np.ndarray               # (6,) total restrictedness of the current feet (Eq. 13)
-    rising: np.ndarray          # (6,) 4.5.1 verdict
-    falling: np.ndarray         # (6,) the last stance move lowered R
-    just_landed: np.ndarray     # (6,) first stance cycle after a swing
-    blocked: np.ndarray         # (6,) stance leg not allowed to move (4.5.2)
+    # (the legs' flags as tuples of six bools: a cycle reads and makes them leg by leg)
+    rising: tuple[bool, ...]        # 4.5.1 verdict
+    falling: tuple[bool, ...]       # the last stance move lowered R
+    just_landed: tuple[bool, ...]   # first stance cycle after a swing
+    blocked: tuple[bool, ...]       # stance leg not allowed to move (4.5.2)
     lru: tuple[int, ...]        # legs, least recently swung first (4.5.4)
     dragged: np.ndarray         # (6,) stance feet left behind while the body moved
     result: object              # RestrictednessResult of ``feet``
@@ -226,11 +227,10 @@ class FreeGait(GaitBase[FreeState]):
         lift[:, 2] = self.ground_z
         direction = np.tile([1.0, 0.0, 0.0], (LEG_COUNT, 1))     # until the first command
         result = self.restrictedness.of_feet(feet, None, modes)
-        false6 = np.zeros(LEG_COUNT, dtype=bool)
+        none = (False,) * LEG_COUNT
         self._s = FreeState(feet, modes, BodyStep(), False, progress, np.ones(LEG_COUNT), lift,
-                            ~stance, direction, result.total.copy(),
-                            false6.copy(), false6.copy(), false6.copy(), false6.copy(), order,
-                            false6.copy(), result)
+                            ~stance, direction, result.total.copy(), none, none, none, none, order,
+                            np.zeros(LEG_COUNT, dtype=bool), result)
         self.detector = ConvergenceDetector(repeats=convergence_repeats)
 
     @property
@@ -260,7 +260,7 @@ class FreeGait(GaitBase[FreeState]):
     @property
     def blocked(self) -> np.ndarray:
         """Stance legs over the maximum that may not move (4.5.2), as of the last cycle."""
-        return self._s.blocked.copy()
+        return np.array(self._s.blocked)
 
     @property
     def swing_progress(self) -> np.ndarray:
@@ -360,11 +360,11 @@ class FreeGait(GaitBase[FreeState]):
         # The legs' flags leg by leg, as lists of bools.
         air = [m != STANCE for m in modes.tolist()]
         rr = old_r.tolist()
-        rising, falling, just_landed = s.rising.tolist(), s.falling.tolist(), s.just_landed.tolist()
+        rising, falling, just_landed = list(s.rising), list(s.falling), list(s.just_landed)
         near = p.max_restrictedness - rules.near_band
         want = [False] * LEG_COUNT
         if not starting:
-            want = [not a and r >= near and (up or b) for a, r, up, b in zip(air, rr, rising, s.blocked.tolist())]
+            want = [not a and r >= near and (up or b) for a, r, up, b in zip(air, rr, rising, s.blocked)]
             if rules.follow_landing:
                 # a leg lifts as its neighbours come down: one of them has just landed, it has not
                 floor = rules.follow_floor
@@ -451,10 +451,8 @@ class FreeGait(GaitBase[FreeState]):
             if landed[k]:
                 rising[k] = falling[k] = False
             just_landed[k] = (just_landed[k] and not m) or landed[k]
-        s.rising = np.array(rising)
-        s.falling = np.array(falling)
-        s.just_landed = np.array(just_landed)
-        s.blocked = np.array([b and not a for b, a in zip(blocked, air)])
+        s.rising, s.falling, s.just_landed = tuple(rising), tuple(falling), tuple(just_landed)
+        s.blocked = tuple([b and not a for b, a in zip(blocked, air)])
         if unsafe or not any(move):
             s.body_moved = BodyStep()
             s.dragged = _NO_LEGS
@@ -605,11 +603,8 @@ class FreeGait(GaitBase[FreeState]):
         s.span[legs] = span
         s.lift[legs] = s.feet[legs]             # z: where the foot stood
         s.lift_unknown[legs] = False
-        # (rising, falling, just_landed are not copied for the cycle: it replaces them at its end)
-        s.rising, s.falling, s.just_landed = s.rising.copy(), s.falling.copy(), s.just_landed.copy()
-        s.rising[legs] = False
-        s.falling[legs] = False
-        s.just_landed[legs] = False
+        s.rising, s.falling, s.just_landed = (tuple(False if k in legs else v for k, v in enumerate(flags))
+                                              for flags in (s.rising, s.falling, s.just_landed))
         s.lru = tuple(k for k in s.lru if k not in legs) + tuple(legs)
 
     def _stable_without(self, feet: np.ndarray, air: list, touching: np.ndarray, k: int, posture) -> bool:
