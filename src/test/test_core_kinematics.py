@@ -235,6 +235,22 @@ def test_abs_of_a_complex_number_is_np_hypot_bit_for_bit(x, y, u, v):
     assert [abs(complex(a, b)) for a, b in zip(xs.tolist(), ys.tolist())] == np.hypot(xs, ys).tolist()
 
 
+@settings(max_examples=2000, deadline=None)
+@given(st.floats(0.0, math.pi), st.floats(allow_nan=True, allow_infinity=False), st.integers(0, 2**32 - 1))
+def test_math_sin_is_np_sin_bit_for_bit(phase, x, seed):
+    """The free gait's swing heights (Eq. 14) take math.sin leg by leg for np.sin of the six
+    phases: numpy's float64 sine is the C library's on this build (an AVX-512 build of numpy has
+    a sine of its own: there this fails, and the gait must go back to np.sin). The phases lie in
+    [0, pi]; any finite float and NaN too. An infinite one math.sin refuses (the gait: numpy)."""
+    for v in (phase, x, -phase, phase * 1e-9):
+        assert math.sin(v).hex() == float(np.sin(v)).hex()
+    rows = np.random.default_rng(seed).uniform(0.0, math.pi, (16, 6))
+    for row in rows.tolist():
+        assert [math.sin(v) for v in row] == np.sin(row).tolist()
+    with pytest.raises(ValueError):
+        math.sin(math.inf)
+
+
 @pytest.mark.parametrize('scale', [1e154, 1e200, 1e307])
 def test_one_stance_ik_of_targets_beyond_the_largest_distance_is_the_batched_ik(scale):
     """A target so far out that its horizontal distance overflows (np.hypot: inf, abs(complex)

@@ -12,6 +12,7 @@ from tigerbug.sim.mujoco_body import (
     MujocoBody,
     MujocoParams,
     PhysicsError,
+    _tilt_between,
     compile_xml,
     mjcf,
 )
@@ -217,3 +218,15 @@ def test_a_fast_tight_turn_on_its_feet_is_no_fall():
     tilt = np.abs(r.traces['pose'][:, 3:5]).max()
     assert r.falls == 0 and tilt < 0.02 and abs(np.unwrap(r.traces['pose'][:, 5])[-1]) > 3.0
     assert r.traces['contacts'].sum(axis=1).min() < 3          # the support did flicker
+
+
+def test_the_tilt_between_attitudes_in_plain_floats_is_numpys():
+    """The fall check's tilt: the dot product of the two attitudes' third columns in plain floats,
+    term by term in order, is numpy's (r0[:, 2] @ r1[:, 2]) to the bit, clipped at +-1."""
+    rng = np.random.default_rng(5)
+    rotations = [np.linalg.qr(m)[0] for m in rng.normal(size=(3000, 3, 3))]
+    scaled = [m * 1.0000001 for m in rotations[:200]]           # |dot| a little over 1: clipped
+    for r0, r1 in zip(rotations + scaled, rotations[1:] + scaled[1:] + rotations[:1]):
+        expected = math.acos(max(-1.0, min(1.0, float(r0[:, 2] @ r1[:, 2]))))
+        assert _tilt_between(r0, r1).hex() == expected.hex()
+    assert _tilt_between(rotations[0], rotations[0]) == math.acos(min(1.0, float(rotations[0][:, 2] @ rotations[0][:, 2])))

@@ -171,6 +171,16 @@ def _hypot(x: float, y: float) -> float:
         return float(np.hypot(x, y))
 
 
+def _sines(phase: list[float]) -> list[float]:
+    """``np.sin(phase).tolist()`` of a list of floats, leg by leg: numpy's float64 sine is the C
+    library's here (tested bit for bit, ``test_math_sin_is_np_sin_bit_for_bit``); where math.sin
+    raises (an infinite phase; numpy gives NaN) the list goes to numpy."""
+    try:
+        return [math.sin(x) for x in phase]
+    except ValueError:
+        return np.sin(phase).tolist()
+
+
 def _some(mask: np.ndarray) -> bool:
     """``mask.any()`` of a bool array, without the method's Python wrapper."""
     return bool(np.count_nonzero(mask))
@@ -317,8 +327,8 @@ class FreeGait(GaitBase[FreeState]):
                  posture=None, footing: Footing | None = None) -> FreeState:
         """The state after one cycle from ``s0`` under body ``posture`` (pure). The feet's
         geometry goes leg by leg in plain floats (a handful of numbers, where numpy's per-call
-        cost would dominate; +, -, *, / and comparisons give the same values), numpy's hypot and
-        sin on the legs at once."""
+        cost would dominate; +, -, *, / and comparisons give the same values; hypot and sin the C
+        library's, as numpy's)."""
         p = self.params
         rules = self.rules
         if not isinstance(body_step, BodyStep) or not body_step.is_finite():
@@ -500,7 +510,7 @@ class FreeGait(GaitBase[FreeState]):
         for i, k in enumerate(legs):
             pn = prog_new[k] = prog[k] + advance[i]
             phase[k] = omega * (0.0 if 0.0 > pn * d else d if d < pn * d else pn * d)
-        sine = np.sin(phase).tolist()
+        sine = _sines(phase)
         gz = self.ground_z
         lift = s.lift.tolist()
         for i, k in enumerate(legs):

@@ -811,5 +811,8 @@ def _index(ids) -> slice | np.ndarray:
 def _tilt_between(r0: np.ndarray, r1: np.ndarray) -> float:
     """Angle (rad) between the up axes (body z) of the attitudes ``r0`` and ``r1``: a tilt; a
     rotation about the vertical is none."""
-    return math.acos(max(-1.0, min(1.0, float(r0[:, 2] @ r1[:, 2]))))
+    (_, _, a0), (_, _, a1), (_, _, a2) = r0.tolist()
+    (_, _, b0), (_, _, b1), (_, _, b2) = r1.tolist()
+    # (the dot product of the third columns in plain floats: numpy's, term by term in order; tested)
+    return math.acos(max(-1.0, min(1.0, a0 * b0 + a1 * b1 + a2 * b2)))
 
