@@ -58,6 +58,7 @@ import copy
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields, replace
+from itertools import chain
 from operator import itemgetter
 
 import mujoco
@@ -752,10 +753,9 @@ class MujocoBody:
         return self.state
 
     def _plate_touches(self) -> bool:
-        d = self.d
-        if d.ncon == 0:
-            return False
-        return not self._belly_ids.isdisjoint(d.contact.geom.reshape(-1).tolist())
+        # (the contacts' geom pairs, none where there is no contact; two attribute reads fewer than
+        # asking ncon first and flattening them)
+        return not self._belly_ids.isdisjoint(chain.from_iterable(self.d.contact.geom.tolist()))
 
     # ---- for tests and tools ----
     def foot_sites(self, angles) -> np.ndarray:
