@@ -436,10 +436,10 @@ class MujocoBody:
         self._gyro = slice(sadr[0], sadr[0] + 3)
         self._acc = slice(sadr[1], sadr[1] + 3)
         self._touch = _index([sadr[2 + k] for k in range(LEG_COUNT)])     # a slice: a view
-        # the touch sensors' and the foot sites' rows picked from lists of all (``_watch``: one
-        # numpy call each where a view, a comparison and a copy were three)
+        # the touch sensors' values picked from a list of all (``_reading``: one numpy call where
+        # a view, a comparison and a copy were three); the foot sites' rows: a strided slice (a view)
         self._touch_of = _picker(self._touch)
-        self._feet_of = _picker(_index(self._feet))
+        self._feet_at = _index(self._feet)
         diverged = self._warnings[_DIVERGED_IDX]
         self._diverged = diverged if isinstance(_DIVERGED_IDX, slice) else None     # a view, or read each time
         self._kp, self._kv = self.params.servo_kp, self.params.servo_kv
@@ -648,7 +648,7 @@ class MujocoBody:
         """What ``_watch`` reads of the state the physics is in now: the touch sensors' forces
         and the feet (lists), the centre of mass (a list), the attitude (a copy) and whether the
         plate touches."""
-        return (self._touch_of(self._sensordata.tolist()), self._feet_of(self._site_xpos.tolist()),
+        return (self._touch_of(self._sensordata.tolist()), self._site_xpos[self._feet_at].tolist(),
                 self._base_com.tolist(), self._base_xmat.copy(), self._plate_touches())
 
     def _watch(self, reading: tuple, full: bool = True) -> tuple:
