@@ -156,9 +156,17 @@ class FreeState(LegsState):
         return new
 
 
-#: The ``FreeState`` arrays a cycle changes in place (the others it only replaces; ``_lift``,
-#: ``_touchdown`` and a landing copy those they change where they do).
-_CHANGED_IN_PLACE = ('modes', 'progress', 'lift', 'lift_unknown', 'span')
+#: The ``FreeState`` arrays a cycle changes in place (the others it replaces, or copies where it
+#: changes them: a switch, a landing, ``_lift``, ``_touchdown``; see ``_with``).
+_CHANGED_IN_PLACE = ('modes',)
+
+
+def _with(values: np.ndarray, legs, value) -> np.ndarray:
+    """A copy of ``values`` with ``value`` at ``legs`` (a state's array that may be shared with the
+    state the cycle started from is never changed in place)."""
+    out = values.copy()
+    out[legs] = value
+    return out
 
 
 def _hypot(x: float, y: float) -> float:
@@ -363,7 +371,7 @@ class FreeGait(GaitBase[FreeState]):
         if _some(s.lift_unknown):           # a swing taken over began ``progress`` behind the foot
             k = s.lift_unknown
             back = s.progress[k] * p.swing_distance * s.share[k] * s.span[k]
-            s.lift[k, :2] = feet[k, :2] - s.direction[k, :2] * back[:, None]
+            s.lift = _with(s.lift, (k, slice(0, 2)), feet[k, :2] - s.direction[k, :2] * back[:, None])
             s.lift_unknown = k & ~(np.array(speed) > _TINY)
 
         # 1. stance -> swing, in the order of ``rules.priority`` (4.4.3, 4.5.1, 4.5.4, 6.3.4).
@@ -401,9 +409,9 @@ class FreeGait(GaitBase[FreeState]):
                 switched.append(k)
             if switched:
                 modes[switched] = SWING
-                s.progress[switched] = 0.0
-                s.lift[switched] = feet[switched]          # z: where the foot stood
-                s.lift_unknown[switched] = False
+                s.progress = _with(s.progress, switched, 0.0)
+                s.lift = _with(s.lift, switched, feet[switched])        # z: where the foot stood
+                s.lift_unknown = _with(s.lift_unknown, switched, False)
                 s.lru = tuple(k for k in s.lru if k not in switched) + tuple(switched)
                 for k in switched:              # (s.rising, .falling, .just_landed: from these below)
                     rising[k] = falling[k] = just_landed[k] = False
@@ -550,7 +558,7 @@ class FreeGait(GaitBase[FreeState]):
             for k in landing:                       # back on the ground
                 new[k] = (new[k][0], new[k][1], gz)
         if landing:                                 # stance (4.4.3)
-            s.span[landing] = 1.0
+            s.span = _with(s.span, landing, 1.0)
             s.modes[landing] = STANCE
             s.tries = s.tries.copy()                # (not copied for the cycle: where it changes)
             s.tries[landing] = 0
@@ -609,10 +617,10 @@ class FreeGait(GaitBase[FreeState]):
         """Legs lift (in place): a swing of ``span`` x swing_distance from where they stand."""
         legs = list(legs)
         s.modes[legs] = SWING
-        s.progress[legs] = 0.0
-        s.span[legs] = span
-        s.lift[legs] = s.feet[legs]             # z: where the foot stood
-        s.lift_unknown[legs] = False
+        s.progress = _with(s.progress, legs, 0.0)
+        s.span = _with(s.span, legs, span)
+        s.lift = _with(s.lift, legs, s.feet[legs])      # z: where the foot stood
+        s.lift_unknown = _with(s.lift_unknown, legs, False)
         s.rising, s.falling, s.just_landed = (tuple(False if k in legs else v for k, v in enumerate(flags))
                                               for flags in (s.rising, s.falling, s.just_landed))
         s.lru = tuple(k for k in s.lru if k not in legs) + tuple(legs)
@@ -640,7 +648,8 @@ class FreeGait(GaitBase[FreeState]):
           (half the swing), ``foothold_retries`` times; then it gives up its step and stays in the
           air at the lift height (restricted), never set down without ground."""
         p = self.params
-        s.tries, s.gave_up = s.tries.copy(), s.gave_up.copy()     # (not copied for the cycle: changed here)
+        # (not copied for the cycle: changed here)
+        s.tries, s.gave_up, s.span, s.lift = s.tries.copy(), s.gave_up.copy(), s.span.copy(), s.lift.copy()
         c = np.asarray(contact, dtype=bool)
         early = swinging & c & ((prog >= 0.5) | s.searching | s.gave_up)
         new[early] = feet[early]                              # where it touched
