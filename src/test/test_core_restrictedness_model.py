@@ -215,9 +215,10 @@ def test_thesis_totals_in_plain_floats_are_evaluate_bit_for_bit(seed, spread, sm
        st.booleans(), st.sampled_from(['none', 'random', 'all', 'posture']))
 def test_of_feet_totals_in_plain_floats_are_evaluate_bit_for_bit(seed, spread, smoothing, contact, sensed):
     """``of_feet`` with a motion (the free gait's call: the thesis' table, with R(contact) or not,
-    blind or with contacts, under a posture) is ``evaluate`` of the same readings to the bit: the
-    totals computed leg by leg in plain floats, R per parameter and the scales on first use --
-    of the readings as they were, whatever the caller does to its arrays or the smoothing after."""
+    blind or with contacts, under a posture; the motion an array or rows of floats) is ``evaluate``
+    of the same readings to the bit: the totals computed leg by leg in plain floats, R per
+    parameter and the scales on first use -- of the readings as they were, whatever the caller
+    does to its arrays or the smoothing after."""
     r = Restrictedness(smoothing=smoothing)
     if contact:
         r = r.with_parameter(contact_parameter())
@@ -233,6 +234,7 @@ def test_of_feet_totals_in_plain_floats_are_evaluate_bit_for_bit(seed, spread, s
     ik = inverse_kinematics(feet if body_feet is None else body_feet)
     expected = r.evaluate(LegReadings(feet, ik.angles, motion, modes, dict(sensors or {})))
     got = r.of_feet(feet, motion, modes, sensors=sensors, body_feet=body_feet)
+    rows = r.of_feet(feet, [tuple(m) for m in motion.tolist()], modes, sensors=sensors, body_feet=body_feet)
     feet += 1.0
     motion += 1.0
     modes[:] = 1 - modes
@@ -241,7 +243,8 @@ def test_of_feet_totals_in_plain_floats_are_evaluate_bit_for_bit(seed, spread, s
     r.smoothing = 0.3
     assert got.names == expected.names
     for a, b in ((got.total, expected.total), (got.per_parameter, expected.per_parameter),
-                 (got.scales, expected.scales)):
+                 (got.scales, expected.scales), (rows.total, expected.total),
+                 (rows.per_parameter, expected.per_parameter), (rows.scales, expected.scales)):
         assert _exactly(a, b)
     assert _exactly(got.ik.angles, ik.angles)
 

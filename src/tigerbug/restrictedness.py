@@ -455,20 +455,22 @@ class Restrictedness:
                 out[i] = row
         return out
 
-    def of_feet(self, feet: np.ndarray, motion: np.ndarray | None = None,
+    def of_feet(self, feet: np.ndarray, motion: np.ndarray | Sequence[Sequence[float]] | None = None,
                 modes: np.ndarray | None = None,
                 sensors: Mapping[str, np.ndarray] | None = None,
                 body_feet: np.ndarray | None = None) -> RestrictednessResult:
         """Restrictedness of foot positions: the joint angles come from the inverse kinematics,
         of ``body_feet`` (the same feet in base_link under a body posture) when given. The
         thesis' table (with R(contact) or not) and a motion: the totals leg by leg in plain floats
-        (``_plain_totals``), R per parameter and the scales (``evaluate``'s) on first use."""
+        (``_plain_totals``), R per parameter and the scales (``evaluate``'s) on first use. ``motion``
+        (6, 3), or six rows (x, y, z) of floats (the free gait's, as it makes them)."""
         target = np.asarray(feet if body_feet is None else body_feet, dtype=float)
         ik = inverse_kinematics(target, self.model)
         ik_feet = target.copy()
         if self._thesis_table and motion is not None:
             f = ik_feet.tolist() if body_feet is None else np.asarray(feet, dtype=float).tolist()
-            q, m = ik.angles.tolist(), np.asarray(motion, dtype=float).tolist()
+            m = motion if isinstance(motion, list) else np.asarray(motion, dtype=float).tolist()
+            q = ik.angles.tolist()
             lost = _lost_contact_of(modes, (sensors or {}).get('contact')).tolist() if self._contact_row else None
             totals = self._plain_totals(f, q, m, lost)
             if totals is not None:
@@ -478,7 +480,8 @@ class Restrictedness:
                                               detail_of=partial(self._detail_of_rows, f, q, m, lost, self._eps))
                 result.ik, result.ik_feet = ik, ik_feet
                 return result
-        result = self.evaluate(LegReadings(feet, ik.angles, motion, modes, dict(sensors or {})))
+        result = self.evaluate(LegReadings(feet, ik.angles, None if motion is None else np.asarray(motion, dtype=float),
+                                           modes, dict(sensors or {})))
         result.ik, result.ik_feet = ik, ik_feet
         return result
 

@@ -458,7 +458,7 @@ class FreeGait(GaitBase[FreeState]):
         body_feet = None if posture is None else posture.feet_in_body(new_feet)
         # R(contact): a stance foot that lost its contact (its touchdown was complete) is restricted
         sensors = {'contact': touching} if sensed else None
-        result = self.restrictedness.of_feet(new_feet, np.array(motion), modes, sensors=sensors,
+        result = self.restrictedness.of_feet(new_feet, motion, modes, sensors=sensors,
                                              body_feet=body_feet)
         r = result.total
         for k, (m, now, was) in enumerate(zip(move, r.tolist(), rr)):
