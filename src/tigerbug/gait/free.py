@@ -179,6 +179,11 @@ def _hypot(x: float, y: float) -> float:
         return float(np.hypot(x, y))
 
 
+def _same(a: float, b: float) -> bool:
+    """``a`` and ``b`` are the same float to the bit (a zero's sign too; NaN never is)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
+
+
 def _sines(phase: list[float]) -> list[float]:
     """``np.sin(phase).tolist()`` of a list of floats, leg by leg: numpy's float64 sine is the C
     library's here (tested bit for bit, ``test_math_sin_is_np_sin_bit_for_bit``); where math.sin
@@ -357,11 +362,18 @@ class FreeGait(GaitBase[FreeState]):
         fastest_foot = max(speed)
         if fastest_foot > _TINY:                    # some foot moves: its direction of travel
             direction = s.direction.tolist()
+            turned = False
             for row, a, v in zip(direction, aim, speed):
                 if v > _TINY:
-                    row[0], row[1] = -a[0] / v, -a[1] / v
-            s.direction = np.array(direction)
-            s.share = np.array([v / fastest_foot for v in speed])
+                    ux, uy = -a[0] / v, -a[1] / v
+                    if not (_same(ux, row[0]) and _same(uy, row[1])):
+                        row[0], row[1] = ux, uy
+                        turned = True
+            if turned:                              # (else the arrays stay: the same numbers)
+                s.direction = np.array(direction)
+            share = [v / fastest_foot for v in speed]   # (>= +0.0 or NaN: list equality is exact)
+            if share != s.share.tolist():
+                s.share = np.array(share)
         may_lift = lift_allowed(footing)         # the lift rule (Footing, issue 18)
         # Foot contact (issue 12): ``touching`` are the feet that carry (a stance foot whose
         # touchdown is not complete yet counts as touching: it has had no chance to report).
@@ -476,8 +488,8 @@ class FreeGait(GaitBase[FreeState]):
             s.dragged = _NO_LEGS
         else:
             s.body_moved = body_step
-            s.dragged = np.array([st and not m for st, m in zip(stance, move)]) if not body_step.is_zero() \
-                else _NO_LEGS
+            dragged = [st and not m for st, m in zip(stance, move)]
+            s.dragged = np.array(dragged) if any(dragged) and not body_step.is_zero() else _NO_LEGS
         s.feet = new_feet
         s.r = r.copy()
         s.result = result
