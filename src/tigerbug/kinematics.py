@@ -180,34 +180,14 @@ def _ik_one_stance(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     # one sum is finite when every value is (else check them one by one: a huge finite sum overflows)
     if not math.isfinite(sum(map(sum, rows))) and not np.isfinite(feet).all():
         raise KinematicsError('foot target is not finite (NaN or inf)')
-    hips, leg_angles, (o1, o2, o3), lo, hi = _stance_constants(model)
-    rel = [(f[0] - h[0], f[1] - h[1], f[2] - h[2]) for f, h in zip(rows, hips)]
-    coxa, l2, l3 = model.coxa, model.femur, model.tibia
-    l22, l33, l23 = l2 * l2, l3 * l3, 2 * l2 * l3
-    two_pi, pi = 2 * math.pi, math.pi
-    (lo1, lo2, lo3), (hi1, hi2, hi3) = lo, hi
+    hips, leg_angles = _stance_constants(model)[:2]
+    leg = _leg_solver(model)
     angles: list[float] = []            # flat, leg by leg (one array of them at the end)
     clamped = False
     try:
-        for (rx, ry, z), phi in zip(rel, leg_angles):
-            t1 = (math.atan2(ry, rx) - phi + pi) % two_pi - pi
-            r = abs(complex(rx, ry)) - coxa                 # rho - L1 (rho: np.hypot's value)
-            c3 = (r * r + z * z - l22 - l33) / l23
-            # the clamps written out: x = min(max(x, lo), hi), without two builtin calls each
-            if not -1.0 <= c3 <= 1.0:
-                clamped = True
-                c3 = -1.0 if -1.0 > c3 else 1.0
-            t3 = math.acos(c3)
-            t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
-            q1, q2, q3 = t1 - o1, t2 - o2, t3 - o3
-            if not (lo1 <= q1 <= hi1 and lo2 <= q2 <= hi2 and lo3 <= q3 <= hi3):
-                clamped = True
-                q1 = lo1 if lo1 > q1 else q1
-                q1 = hi1 if hi1 < q1 else q1
-                q2 = lo2 if lo2 > q2 else q2
-                q2 = hi2 if hi2 < q2 else q2
-                q3 = lo3 if lo3 > q3 else q3
-                q3 = hi3 if hi3 < q3 else q3
+        for f, h, phi in zip(rows, hips, leg_angles):
+            q1, q2, q3, c = leg(f[0] - h[0], f[1] - h[1], f[2] - h[2], phi)
+            clamped = clamped or c
             angles += q1, q2, q3
     except OverflowError:                # a distance beyond the largest float (np.hypot: inf)
         return _ik_batch(feet, model, tol)
@@ -227,33 +207,66 @@ _ALL_REACHABLE = np.ones(LEG_COUNT, dtype=bool)
 
 def unclamped(rows: list, legs: list[int], model: RobotModel = TIGERBUG) -> bool:
     """Whether the closed-form IK clamps nothing for the target feet (``rows``: six (x, y, z),
-    base_link) of ``legs``: ``_ik_one_stance``'s operations for those legs alone. True: each is
+    base_link) of ``legs``: ``_ik_one_stance``'s closed form for those legs alone. True: each is
     reachable in ``inverse_kinematics`` (its angles the exact solution: within rounding of the
     target, whatever the other legs do); False: a clamp acted (``inverse_kinematics`` tells the
     rest). Non-finite targets: False."""
-    hips, leg_angles, (o1, o2, o3), (lo1, lo2, lo3), (hi1, hi2, hi3) = _stance_constants(model)
-    coxa, l2, l3 = model.coxa, model.femur, model.tibia
-    l22, l33, l23 = l2 * l2, l3 * l3, 2 * l2 * l3
-    two_pi, pi = 2 * math.pi, math.pi
+    hips, leg_angles = _stance_constants(model)[:2]
+    leg = _leg_solver(model)
     try:
         for k in legs:
             f, h = rows[k], hips[k]
             rx, ry, z = f[0] - h[0], f[1] - h[1], f[2] - h[2]
-            if not math.isfinite(rx + ry + z):
-                return False
-            t1 = (math.atan2(ry, rx) - leg_angles[k] + pi) % two_pi - pi
-            r = abs(complex(rx, ry)) - coxa
-            c3 = (r * r + z * z - l22 - l33) / l23
-            if not -1.0 <= c3 <= 1.0:
-                return False
-            t3 = math.acos(c3)
-            t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
-            q1, q2, q3 = t1 - o1, t2 - o2, t3 - o3
-            if not (lo1 <= q1 <= hi1 and lo2 <= q2 <= hi2 and lo3 <= q3 <= hi3):
+            if not math.isfinite(rx + ry + z) or leg(rx, ry, z, leg_angles[k])[3]:
                 return False
     except OverflowError:
         return False
     return True
+
+
+def _leg_solver(model: RobotModel) -> '_LegSolver':
+    """The closed-form IK of one leg in plain floats for ``model`` (made once per model): ``(rx,
+    ry, z, phi) -> (q1, q2, q3, clamped)``, the foot relative to its hip in base_link and the
+    leg's mounting angle in, the servo angles out (inside the Table 1 limits) and whether a clamp
+    acted (the foot out of reach, or a joint at a limit). The operations of ``_ik_batch`` in the
+    same order (so the same values to the bit), the horizontal distance np.hypot's
+    (``abs(complex(x, y))`` is the same C hypot; OverflowError beyond the largest float)."""
+    cached = _LEG_SOLVERS.get(id(model))
+    if cached is not None and cached[0] is model:
+        return cached[1]
+    (o1, o2, o3), (lo1, lo2, lo3), (hi1, hi2, hi3) = _stance_constants(model)[2:]
+    coxa, l2, l3 = model.coxa, model.femur, model.tibia
+    l22, l33, l23 = l2 * l2, l3 * l3, 2 * l2 * l3
+    two_pi, pi = 2 * math.pi, math.pi
+
+    def leg(rx: float, ry: float, z: float, phi: float) -> tuple[float, float, float, bool]:
+        t1 = (math.atan2(ry, rx) - phi + pi) % two_pi - pi
+        r = abs(complex(rx, ry)) - coxa                 # rho - L1 (rho: np.hypot's value)
+        c3 = (r * r + z * z - l22 - l33) / l23
+        clamped = False
+        # the clamps written out: x = min(max(x, lo), hi), without two builtin calls each
+        if not -1.0 <= c3 <= 1.0:
+            clamped = True
+            c3 = -1.0 if -1.0 > c3 else 1.0
+        t3 = math.acos(c3)
+        t2 = math.atan2(z, r) + math.atan2(l3 * math.sin(t3), l2 + l3 * math.cos(t3))
+        q1, q2, q3 = t1 - o1, t2 - o2, t3 - o3
+        if not (lo1 <= q1 <= hi1 and lo2 <= q2 <= hi2 and lo3 <= q3 <= hi3):
+            clamped = True
+            q1 = lo1 if lo1 > q1 else q1
+            q1 = hi1 if hi1 < q1 else q1
+            q2 = lo2 if lo2 > q2 else q2
+            q2 = hi2 if hi2 < q2 else q2
+            q3 = lo3 if lo3 > q3 else q3
+            q3 = hi3 if hi3 < q3 else q3
+        return q1, q2, q3, clamped
+
+    _LEG_SOLVERS[id(model)] = (model, leg)
+    return leg
+
+
+_LegSolver = Callable[[float, float, float, float], tuple[float, float, float, bool]]
+_LEG_SOLVERS: dict[int, tuple[RobotModel, _LegSolver]] = {}
 
 
 def _one_stance_error(angles: list[float], rows: list[list[float]], model: RobotModel) -> np.ndarray:
