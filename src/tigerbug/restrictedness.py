@@ -356,7 +356,11 @@ class Restrictedness:
         else:
             values, scales = self._rows([p.read(readings) for p in self.parameters]), \
                 self._rows([p.scale(readings) for p in self.parameters])
-        return np.exp(eps * (np.abs(values - self._mid) - self._half)), scales     # Eq. 11
+        return self._eq11(values, eps), scales
+
+    def _eq11(self, values: np.ndarray, eps: np.ndarray) -> np.ndarray:
+        """R_ik of the table's entries (Eq. 11, with Eq. 12's ``eps``), (n, 6)."""
+        return np.exp(eps * (np.abs(values - self._mid) - self._half))
 
     def thesis_totals(self, feet: np.ndarray, angles: np.ndarray, motion: np.ndarray,
                       modes: np.ndarray | None = None) -> list[float]:
@@ -411,7 +415,7 @@ class Restrictedness:
         ``_plain_totals`` read (the same numbers: the same values to the bit)."""
         motion = np.array(m)
         values, scales = self._thesis_rows(LegReadings(np.array(f), np.array(q), motion), motion, lost)
-        return np.exp(eps * (np.abs(values - self._mid) - self._half)), scales     # Eq. 11
+        return self._eq11(values, eps), scales
 
     def _thesis_rows(self, r: LegReadings, motion: np.ndarray,
                      lost: list[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -463,7 +467,8 @@ class Restrictedness:
         of ``body_feet`` (the same feet in base_link under a body posture) when given. The
         thesis' table (with R(contact) or not) and a motion: the totals leg by leg in plain floats
         (``_plain_totals``), R per parameter and the scales (``evaluate``'s) on first use. ``motion``
-        (6, 3), or six rows (x, y, z) of floats (the free gait's, as it makes them)."""
+        (6, 3), or six rows (x, y, z) of floats (the free gait's, as it makes them: such a list is
+        kept, not copied, for that later detail, so the caller must not change it afterwards)."""
         target = np.asarray(feet if body_feet is None else body_feet, dtype=float)
         ik = inverse_kinematics(target, self.model)
         ik_feet = target.copy()
