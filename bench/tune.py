@@ -58,7 +58,7 @@ def per_core(physics: str, terrain: str, cycles: int, walks: int, rate_hz: float
     cpu, wall = [], []
     for i in range(walks):
         if study_like:
-            r = run({**task, 'parameters': {**space.parameters(draw.sample().value), 'rate_hz': rate_hz}})
+            r = run({**task, 'parameters': {**space.parameters(space.point_at(draw.sample().value)), 'rate_hz': rate_hz}})
         else:
             r = run({**task, 'seed': i + 1})
         if r.get('error') and not r['error'].startswith('ValueError: refused'):
@@ -78,7 +78,7 @@ def pool(physics: str, terrain: str, cycles: int, walks: int, workers: int, rate
                                    for _ in range(workers)]))
         space = space_named('free')
         draw = space.parametrization(2)
-        points = [{**space.parameters(draw.sample().value), 'rate_hz': rate_hz} for _ in range(walks * workers)]
+        points = [{**space.parameters(space.point_at(draw.sample().value)), 'rate_hz': rate_hz} for _ in range(walks * workers)]
         t0 = time.perf_counter()
         hs = [backend.submit(run, {**task, 'parameters': p}) for p in points]     # as in a study
         list(backend.as_completed(hs))

@@ -9,6 +9,8 @@ import random
 import shutil
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tigerbug.controller import ControllerConfig
 from tigerbug.tune import report as tune_report
@@ -16,7 +18,7 @@ from tigerbug.tune.backend import SerialBackend
 from tigerbug.tune.cli import seed_list
 from tigerbug.tune.evaluate import INFEASIBLE, run, score
 from tigerbug.tune.journal import Journal
-from tigerbug.tune.space import FIXED, FREE, THESIS_BEST, config_with, refusal
+from tigerbug.tune.space import FIXED, FREE, SPACES, THESIS_BEST, config_with, refusal
 from tigerbug.tune.study import JOURNAL, STATE, Study, StudyConfig, StudyError
 
 TINY = dict(space='free', optimizer='pso', swarm=3, iterations=2, cycles=8, physics='none',
@@ -58,6 +60,56 @@ def test_space_points_map_to_the_controller_configuration_and_its_checks():
     assert config_with({'rate_hz': 20.0}).rate_hz == 20.0
     coords = FREE.unit_coordinates(p)
     assert all(0.0 <= c <= 1.0 for c in coords)
+
+
+_UNIT = st.floats(0.0, 1.0, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.sampled_from(sorted(SPACES)), st.lists(_UNIT, min_size=13, max_size=13))
+def test_unit_coordinates_give_checked_points_and_round_trip(name, unit):
+    space = SPACES[name]
+    u = unit[:len(space.dimensions)]
+    point = space.point_at(u)
+    assert space.point(point) == point                  # every dimension, in its bounds, plain values
+    back = space.unit_coordinates(point)
+    again = space.point_at(back)                        # a point's coordinates lead back to it
+    assert all(math.isclose(again[k], v, rel_tol=1e-12) if isinstance(v, float) else again[k] == v
+               for k, v in point.items())
+    for d, a, b in zip(space.dimensions, u, back):
+        if d.categorical:                               # a choice's coordinate lies in its own bin
+            n = len(d.choices)
+            assert min(int(a * n), n - 1) == min(int(b * n), n - 1)
+        else:
+            assert math.isclose(a, b, abs_tol=1e-9)
+
+
+def test_unit_coordinates_reach_every_bound_and_choice_and_bad_ones_are_refused():
+    lo = FREE.point_at([0.0] * len(FREE.dimensions))
+    hi = FREE.point_at([1.0] * len(FREE.dimensions))
+    for d in FREE.dimensions:
+        if d.categorical:
+            assert (lo[d.name], hi[d.name]) == (d.choices[0], d.choices[-1])
+            n = len(d.choices)
+            assert [d.at((i + 0.5) / n) for i in range(n)] == list(d.choices)
+        else:
+            assert (lo[d.name], hi[d.name]) == (d.lower, d.upper)
+    assert math.isclose(FREE.point_at([0.5] * len(FREE.dimensions))['smoothing'], math.sqrt(0.02 * 0.5))  # log scale
+    for bad in ([0.5] * 3, [float('nan')] * len(FREE.dimensions)):
+        with pytest.raises(ValueError, match='unit coordinates'):
+            FREE.point_at(bad)
+
+
+def test_the_optimisers_search_the_unit_box():
+    p = FREE.parametrization(3)
+    values = [p.sample().value for _ in range(200)]
+    assert all(v.shape == (len(FREE.dimensions),) and ((v >= 0) & (v <= 1)).all() for v in values)
+    again = FREE.parametrization(3)
+    assert all((again.sample().value == v).all() for v in values[:5])      # seeded
+    lows = sum(v[0] < 0.25 for v in values)
+    assert 25 < lows < 75                               # drawn over the whole range, not near the middle
+    priority = [FREE.point_at(v)['free.priority'] for v in values]
+    assert min(priority.count(c) for c in ('lru', 'fixed', 'adaptive')) > 40     # each choice a third
 
 
 def test_a_held_parameter_leaves_the_search_and_stays_in_the_walks():
@@ -291,12 +343,14 @@ def test_the_loop_keeps_a_swarm_of_walks_queued_and_its_order_of_finishing_chang
     assert all(r['gen'] == r['index'] // 4 for r in pso)
 
 
-def test_a_study_of_the_generation_at_a_time_loop_is_refused_with_the_reason(tmp_path):
+@pytest.mark.parametrize('fmt, reason', [(1, 'generation-at-a-time loop'),
+                                          (2, 'search over nevergrad scalars and choices')])
+def test_a_study_of_an_earlier_format_is_refused_with_the_reason(tmp_path, fmt, reason):
     Study.create(tmp_path / 'old', StudyConfig(**TINY)).close()
     state = json.loads((tmp_path / 'old' / STATE).read_text())
-    state['format'] = 1
+    state['format'] = fmt
     (tmp_path / 'old' / STATE).write_text(json.dumps(state))
-    with pytest.raises(StudyError, match='generation-at-a-time loop'):
+    with pytest.raises(StudyError, match=reason):
         Study.open(tmp_path / 'old')
 
 

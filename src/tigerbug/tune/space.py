@@ -1,10 +1,12 @@
 """What `tigerbug tune` searches: gait_controller parameters, their bounds, and the reference sets.
 
 A *point* is a plain dict ``{parameter name: value}`` whose names are the gait_controller's ROS
-parameters (so the best point is written to a parameter file as it is). A ``SearchSpace`` turns
-points into nevergrad parametrizations (for the optimiser), into the core's ``ControllerConfig``
-(for a run, and to validate a point exactly as the node will) and into coordinates in [0, 1]
-(for the swarm's spread).
+parameters (so the best point is written to a parameter file as it is). The optimiser searches
+the unit box, one coordinate in [0, 1] per dimension (its nevergrad parametrization); a
+``SearchSpace`` turns unit coordinates into points (``point_at``: over the bounds, on a log scale
+where searched so, a choice per equal bin) and back (``unit_coordinates``, also the swarm's
+spread), and points into the core's ``ControllerConfig`` (for a run, and to validate a point
+exactly as the node will).
 
 Spaces (thesis 5.3.2 swept the first three free-gait dimensions by hand, Table 3):
 
@@ -45,13 +47,21 @@ class Dimension:
     def categorical(self) -> bool:
         return bool(self.choices)
 
-    def parameter(self):
-        import nevergrad as ng
+    def at(self, u: float) -> Any:
+        """The value at unit coordinate ``u`` (clipped to [0, 1]): over the bounds (log scale if
+        searched so), or the choice of the ``len(choices)`` equal bins ``u`` falls in. The inverse
+        of ``unit_coordinate`` (a choice's coordinate lies in its own bin)."""
+        u = min(1.0, max(0.0, float(u)))
         if self.categorical:
-            return ng.p.Choice(list(self.choices))
+            n = len(self.choices)
+            return self.choices[min(int(u * n), n - 1)]
+        if u == 1.0:                        # the bound itself (exp(log(upper)) need not be upper)
+            return self.upper
         if self.log:
-            return ng.p.Log(lower=self.lower, upper=self.upper)
-        return ng.p.Scalar(lower=self.lower, upper=self.upper)
+            v = math.exp(math.log(self.lower) + u * (math.log(self.upper) - math.log(self.lower)))
+        else:
+            v = self.lower + u * (self.upper - self.lower)
+        return min(self.upper, max(self.lower, v))
 
     def unit_coordinate(self, value: Any) -> float:
         """``value`` mapped to [0, 1] over the bounds (log scale if searched so; a choice's index)."""
@@ -93,12 +103,27 @@ class SearchSpace:
         return tuple(d.name for d in self.dimensions)
 
     def parametrization(self, seed: int):
-        """The nevergrad parametrization of this space, its random state seeded (a study's
-        candidates are then a function of the seed and of the losses told)."""
+        """The nevergrad parametrization of this space: an array of one unit coordinate per
+        dimension, bounded to [0, 1] (``point_at`` turns it into a point), its random state
+        seeded (a study's candidates are then a function of the seed and of the losses told).
+        One flat array rather than nevergrad's dict of scalars and choices, whose ask and tell
+        cost the study's own process far more (bench/tune.py prints that process's CPU); and a
+        choice is a coordinate like the others, its bin, where nevergrad's Choice drew it at
+        random from learnt weights at every reading."""
         import nevergrad as ng
-        p = ng.p.Dict(**{d.name: d.parameter() for d in self.dimensions})
+        # as nevergrad's bounded Scalar, per coordinate: starting in the middle, a mutation's
+        # sigma a sixth of the range, bouncing on the bounds, samples drawn over the whole range
+        p = ng.p.Array(init=[0.5] * len(self.dimensions)).set_mutation(sigma=1.0 / 6)
+        p.set_bounds(0.0, 1.0, method='bouncing', full_range_sampling=True)
         p.random_state.seed(seed)
         return p
+
+    def point_at(self, unit) -> dict[str, Any]:
+        """The point at unit coordinates (a candidate's value; ``Dimension.at`` per dimension)."""
+        coords = [float(u) for u in unit]
+        if len(coords) != len(self.dimensions) or not all(math.isfinite(u) for u in coords):
+            raise ValueError(f'{len(self.dimensions)} finite unit coordinates wanted, got {unit!r}')
+        return {d.name: d.at(u) for d, u in zip(self.dimensions, coords)}
 
     def point(self, values: Mapping[str, Any]) -> dict[str, Any]:
         """A checked point: every dimension present, within its bounds, plain Python values."""

@@ -44,9 +44,13 @@ JOURNAL = 'evaluations.jsonl'
 PHYSICS = ('mujoco', 'kinematic', 'none')
 #: ``--optimizer`` shortcuts; any other name is looked up in nevergrad's registry.
 SHORTCUTS = ('pso', 'cma', 'de', 'random')
-#: 2: the steady-state loop (1, the loop that asked and told a whole iteration at a time, asks
-#: other candidates from its second iteration on: such a study resumes only with that version)
-FORMAT = 2
+#: 3: the optimisers search the unit box (``SearchSpace.parametrization``). Earlier formats ask
+#: other candidates, so such a study resumes only with the version that made it: 1, the loop that
+#: asked and told a whole iteration at a time; 2, the steady-state loop over nevergrad's dict of
+#: scalars and choices.
+FORMAT = 3
+_OLD_FORMATS = {1: 'a study of the earlier generation-at-a-time loop',
+                2: 'a study of the earlier search over nevergrad scalars and choices'}
 
 
 class StudyError(RuntimeError):
@@ -251,10 +255,10 @@ class Study:
             raise StudyError(f'no study in {directory} (no {STATE})')
         try:
             state = json.loads(path.read_text())
-            if state.get('format') == 1:
-                raise StudyError(f'{path}: a study of the earlier generation-at-a-time loop, whose '
-                                 f'candidates this version does not ask: finish it with the tigerbug '
-                                 f'that started it, or start a new study')
+            if state.get('format') in _OLD_FORMATS:
+                raise StudyError(f'{path}: {_OLD_FORMATS[state["format"]]}, whose candidates this '
+                                 f'version does not ask: finish it with the tigerbug that started '
+                                 f'it, or start a new study')
             if state.get('format') != FORMAT:
                 raise StudyError(f'{path}: unknown format {state.get("format")!r}')
             config = StudyConfig.from_dict(state['config'])
@@ -374,7 +378,7 @@ class Study:
         index = stream.asked
         stream.asked += 1
         cand = stream.optimiser.ask()
-        point = self.space.point(cand.value)
+        point = self.space.point_at(cand.value)
         jobs = self._jobs('tune', {'opt': stream.label, 'index': index, 'gen': index // cfg.swarm},
                           point, self.walk_parameters(point), cfg.seeds)
         for job in jobs:
