@@ -135,6 +135,13 @@ def inverse_kinematics(feet: np.ndarray, model: RobotModel = TIGERBUG,
 
 def _ik_batch(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     """``inverse_kinematics`` of (..., 6, 3) feet, vectorised."""
+    raw, _ = _batch_closed_form(feet, model)
+    return _batch_clamped(raw, feet, model, tol)
+
+
+def _batch_closed_form(feet: np.ndarray, model: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+    """The closed form of ``_ik_batch`` before the joint clamps: (the servo angles (..., 6, 3),
+    cos(theta3) (..., 6) before its clamp to [-1, 1]: outside it, the foot is out of reach)."""
     if not np.isfinite(feet).all():
         raise KinematicsError('foot target is not finite (NaN or inf)')
     rel = feet - model.hip_positions
@@ -150,10 +157,28 @@ def _ik_batch(feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
     raw = np.empty(feet.shape)
     raw[..., 0], raw[..., 1], raw[..., 2] = t1, t2, t3
     raw -= model.offsets
+    return raw, c3
+
+
+def _batch_clamped(raw: np.ndarray, feet: np.ndarray, model: RobotModel, tol: float) -> IKResult:
+    """The rest of ``_ik_batch``: the joint clamps, and the error of the feet at the clamped angles."""
     angles = model.clamp_joints(raw)
     d = foot_positions(angles, model) - feet
     error = np.sqrt(np.einsum('...j,...j->...', d, d))
     return IKResult(angles, error <= tol, error)
+
+
+def all_reachable(feet: np.ndarray, model: RobotModel = TIGERBUG, tol: float = 1e-6) -> bool:
+    """``inverse_kinematics(feet, model, tol=tol).reachable.all()`` for (..., 6, 3) feet (e.g.
+    every stance variant of a posture at once), the same answer: where no clamp acts (no foot out
+    of reach, no joint at a limit) the angles are the exact solution and every leg is reachable
+    (as ``unclamped`` says of one stance), so the clamped angles' feet and their errors are
+    computed only where a clamp acted. Non-finite targets raise KinematicsError."""
+    feet = np.asarray(feet, dtype=float)
+    raw, c3 = _batch_closed_form(feet, model)
+    if bool((np.abs(c3) <= 1.0).all()) and bool(((raw >= model.lower_limits) & (raw <= model.upper_limits)).all()):
+        return True
+    return bool(_batch_clamped(raw, feet, model, tol).reachable.all())
 
 
 #: Per model: the numbers ``_ik_one_stance`` reads, as plain floats (model, constants).

@@ -34,7 +34,7 @@ from .body import NEUTRAL, BodyPose
 from .control.limits import follow_pose
 from .gait.base import STANCE, Footing
 from .config import parameter
-from .kinematics import foot_positions, inverse_kinematics
+from .kinematics import all_reachable, foot_positions
 from .model import STANDING_ANGLES, TIGERBUG, RobotModel
 
 
@@ -104,7 +104,7 @@ class Reach:
         self._last = None
 
     def ok(self, pose: BodyPose) -> bool:
-        return bool(inverse_kinematics(pose.feet_in_body(self._stacked), self.model).reachable.all())
+        return all_reachable(pose.feet_in_body(self._stacked), self.model)
 
     def farthest(self, start: BodyPose, target: BodyPose, iterations: int = 10) -> tuple[BodyPose, bool]:
         """The pose nearest ``target`` on the straight line from ``start`` that the legs reach;
@@ -182,32 +182,51 @@ class PostureController:
 
     def step(self, dt: float, hold: bool = False) -> PostureOutput:
         """One control cycle. ``hold``: the legs are not carrying the body in a posture (resting,
-        rising, sitting): keep the correction, do not integrate what the legs cannot change."""
+        rising, sitting): keep the correction, do not integrate what the legs cannot change.
+        In plain floats (the operations of the vector form, component by component, in its order:
+        the same values; ``_clip`` is np.clip's)."""
         p = self.params
         self._attitude_age += dt
-        fresh = self._attitude_age <= p.imu_timeout and self._filter.value is not None
+        value = self._filter.value
+        fresh = self._attitude_age <= p.imu_timeout and value is not None
         cmd = self.command
-        c = self.correction
+        c0, c1 = self.correction.tolist()
         if p.leveling and fresh and not hold:
-            err = self._filter.value - np.array([cmd.roll, cmd.pitch])
-            c = np.clip(c - p.gain * err * dt, -p.max_tilt, p.max_tilt)
-        elif not p.leveling:
-            c = c - np.clip(c, -p.max_rate * dt, p.max_rate * dt)        # fade out
-        wanted = BodyPose(cmd.x, cmd.y, cmd.z, cmd.roll + c[0], cmd.pitch + c[1], cmd.yaw)
-        # rate limit from the last output
-        cur, tgt = self.output.as_array(), wanted.as_array()
-        d = tgt - cur
-        d[:3] = np.clip(d[:3], -p.max_linear_rate * dt, p.max_linear_rate * dt)
-        d[3:] = np.clip(d[3:], -p.max_rate * dt, p.max_rate * dt)
-        stepped = BodyPose(*(cur + d))
-        out, limited = self.reach.farthest(self.output, stepped)
+            assert value is not None
+            e0, e1 = value.tolist()
+            e0, e1 = e0 - cmd.roll, e1 - cmd.pitch
+            c0 = _clip(c0 - p.gain * e0 * dt, -p.max_tilt, p.max_tilt)
+            c1 = _clip(c1 - p.gain * e1 * dt, -p.max_tilt, p.max_tilt)
+        elif not p.leveling:                                             # fade out
+            c0 = c0 - _clip(c0, -p.max_rate * dt, p.max_rate * dt)
+            c1 = c1 - _clip(c1, -p.max_rate * dt, p.max_rate * dt)
+        wanted = BodyPose(cmd.x, cmd.y, cmd.z, cmd.roll + c0, cmd.pitch + c1, cmd.yaw)
+        out, limited = self.reach.farthest(self.output, self._rate_limited(wanted, dt))
         # the correction is what the output holds: where the rate limit or the legs stopped it,
         # it stops too (no wind-up)
-        c = np.clip(np.array([out.roll - cmd.roll, out.pitch - cmd.pitch]), -p.max_tilt, p.max_tilt)
-        self.correction = c
+        c0 = _clip(out.roll - cmd.roll, -p.max_tilt, p.max_tilt)
+        c1 = _clip(out.pitch - cmd.pitch, -p.max_tilt, p.max_tilt)
+        self.correction = np.array([c0, c1])
         self.output = out
         self.limited = limited
-        return PostureOutput(out, limited, (float(c[0]), float(c[1])), wanted, self.attitude, fresh)
+        return PostureOutput(out, limited, (float(c0), float(c1)), wanted, self.attitude, fresh)
+
+    def _rate_limited(self, wanted: BodyPose, dt: float) -> BodyPose:
+        """The pose a step from the last output towards ``wanted``: at most ``max_linear_rate`` *
+        dt in each of x, y, z and ``max_rate`` * dt in each angle."""
+        p = self.params
+        lin, ang = p.max_linear_rate * dt, p.max_rate * dt
+        cur = self.output.as_tuple()
+        limits = (lin, lin, lin, ang, ang, ang)
+        return BodyPose(*[o + _clip(w - o, -m, m) for o, w, m in zip(cur, wanted.as_tuple(), limits)])
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    """np.clip(x, lo, hi) of one float (the same value: NaN and the sign of zero as numpy has them)."""
+    if x != x:
+        return x
+    x = x if x > lo else lo
+    return x if x < hi else hi
 
 
 # ---- the body follows the ground (issue 12) ----
