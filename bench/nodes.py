@@ -12,10 +12,12 @@ average. Target: gait_controller + posture_controller + ssc32_driver at most 15 
 
     python bench/nodes.py [--seconds 20] [--repeat 1] [--gait tripod] [--physics kinematic] [--one-process]
 
-``--one-process``: the three robot-side nodes as three nodes of one process on one events executor
-(what composing them would give: one DDS participant, one interpreter), beside the virtual
-TigerBug in its own process; the process's share is printed (its threads with ``--threads``). An
-experiment for the figure only: `tigerbug up` runs each node in its own process.
+``--one-process``: the graph as `tigerbug up --sim --one-process` starts it: the three robot-side
+nodes as the nodes of one process (tigerbug_control robot_side: one interpreter, one DDS
+participant), each on a thread of its own named after it, beside the virtual TigerBug in its own
+process; each node's share is its threads' CPU time (/proc/<pid>/task/<tid>/stat: its executor
+thread and the threads it started, e.g. the driver's serial thread), and what no node's thread
+does (the process's main thread, DDS) is printed as ``shared``; the total is the process's.
 
 ``--physics`` is passed to virtual_tigerbug as its ``physics`` parameter where it has one (the
 kinematic body is the one measured here by default). Run inside the workspace environment
@@ -40,6 +42,8 @@ from tigerbug_testing import RosProbe  # noqa: E402
 
 ROBOT_SIDE = ('gait_controller', 'posture_controller', 'ssc32_driver')
 OTHERS = ('virtual_tigerbug',)
+COMPOSED = 'robot_side'                 # the process of `tigerbug up --one-process`
+SHARED = 'shared'                       # its threads that are no node's (main thread, DDS)
 TICK = os.sysconf('SC_CLK_TCK')
 
 
@@ -82,7 +86,7 @@ def node_pids(supervisor: int) -> dict[str, int]:
             cmd = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
         except OSError:
             continue
-        for name in ROBOT_SIDE + OTHERS:
+        for name in ROBOT_SIDE + OTHERS + (COMPOSED,):
             if any(Path(c.decode(errors='replace')).name == name for c in cmd[:2]):
                 found[name] = pid
     return found
@@ -91,15 +95,12 @@ def node_pids(supervisor: int) -> dict[str, int]:
 def measure(args, lease, probe, env, states: list) -> dict[str, float]:
     from geometry_msgs.msg import Twist
     tmp = tempfile.mkdtemp(prefix='tb-bench-nodes-')
-    if args.one_process:
-        procs = start_one_process(args, env, tmp)
-    else:
-        cmd = [sys.executable, '-m', 'tigerbug.cli', 'up', '--sim', '--gait', args.gait,
-               '--log', os.path.join(tmp, 'log.txt'),
-               '-p', f'gait_controller:rate_hz:={args.rate}',
-               '-p', f'virtual_tigerbug:physics:={args.physics}']
-        procs = {'tigerbug up': subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
-                                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)}
+    cmd = [sys.executable, '-m', 'tigerbug.cli', 'up', '--sim', '--gait', args.gait,
+           '--log', os.path.join(tmp, 'log.txt'),
+           '-p', f'gait_controller:rate_hz:={args.rate}',
+           '-p', f'virtual_tigerbug:physics:={args.physics}'] + (['--one-process'] if args.one_process else [])
+    procs = {'tigerbug up': subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL,
+                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)}
     del states[:]
     pub = probe.publisher(Twist, 'cmd_vel')
     cmd_vel = Twist()
@@ -120,12 +121,8 @@ def measure(args, lease, probe, env, states: list) -> dict[str, float]:
         drive(3.0)
         if states[-1].state != 'walking':
             raise SystemExit(f'not walking after 3 s of cmd_vel: {states[-1].state}')
-        if args.one_process:
-            pids = {n: p.pid for n, p in procs.items()}
-            missing = []
-        else:
-            pids = node_pids(procs['tigerbug up'].pid)
-            missing = [n for n in ROBOT_SIDE if n not in pids]
+        pids = node_pids(procs['tigerbug up'].pid)
+        missing = [n for n in ((COMPOSED,) if args.one_process else ROBOT_SIDE) if n not in pids]
         if missing:
             raise SystemExit(f'node processes not found: {missing}')
         n0 = len(states)
@@ -142,6 +139,8 @@ def measure(args, lease, probe, env, states: list) -> dict[str, float]:
             threads[n] = sorted(((k, (v - th0[n].get(k, 0.0)) / wall) for k, v in th1.items()),
                                 key=lambda kv: -kv[1])
         share['_threads'] = threads
+        if args.one_process:
+            share.update(node_shares(threads[COMPOSED]))
         walking = sum(s.state == 'walking' for s in states[n0:])
         share['_gait_state_hz'] = (len(states) - n0) / wall
         share['_walking'] = walking / max(1, len(states) - n0)
@@ -162,52 +161,15 @@ def stop(procs, timeout: float) -> None:
             p.kill()
 
 
-def robot_process(params_file: str) -> int:
-    """``--robot-process``: gait_controller, posture_controller and ssc32_driver in this process, on
-    one events executor, until SIGINT (parameters from ``params_file``)."""
-    import signal
-
-    import rclpy
-    from rclpy.experimental import EventsExecutor
-    from tigerbug_control.gait_controller import GaitController
-    from tigerbug_control.posture_controller import PostureControllerNode
-    from tigerbug_driver.ssc32_driver import Ssc32DriverNode
-    rclpy.init(args=[sys.argv[0], '--ros-args', '--params-file', params_file])
-    stop: list[int] = []
-    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
-    nodes = [Ssc32DriverNode(), PostureControllerNode(), GaitController()]
-    executor = EventsExecutor()
-    for node in nodes:
-        executor.add_node(node)
-    while not stop:
-        executor.spin_once(timeout_sec=0.1)
-    nodes[0].shutdown()
-    for node in nodes:
-        node.destroy_node()
-    rclpy.try_shutdown()
-    return 0
-
-
-def start_one_process(args, env, tmp: str) -> dict[str, subprocess.Popen]:
-    """virtual_tigerbug in its own process, the robot-side nodes together in another."""
-    link = os.path.join(tmp, 'ssc32')
-    params = os.path.join(tmp, 'params.yaml')
-    with open(params, 'w') as f:
-        f.write(f'ssc32_driver:\n  ros__parameters:\n    port: {link}\n'
-                f'gait_controller:\n  ros__parameters:\n    rate_hz: {args.rate}\n    gait: {args.gait}\n')
-    log = open(os.path.join(tmp, 'log.txt'), 'w')
-    sim = subprocess.Popen([sys.executable, '-m', 'tigerbug.cli', 'run', 'tigerbug_driver', 'virtual_tigerbug',
-                            '--ros-args', '-p', f'port_link:={link}', '-p', f'physics:={args.physics}'],
-                           env=env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
-    end = time.monotonic() + 60
-    while not os.path.exists(link):
-        if time.monotonic() > end or sim.poll() is not None:
-            sim.kill()
-            raise SystemExit(f'virtual_tigerbug did not make its port (log: {tmp}/log.txt)')
-        time.sleep(0.1)
-    robot = subprocess.Popen([sys.executable, __file__, '--robot-process', params], env=env,
-                             stdin=subprocess.DEVNULL, stdout=log, stderr=log)
-    return {'robot-side nodes (one process)': robot, 'virtual_tigerbug': sim}
+def node_shares(threads: list[tuple[str, float]]) -> dict[str, float]:
+    """The composed process's threads (('name/tid', share), ...) summed by node: a thread named
+    after a node (the first 15 characters, what /proc keeps) is that node's, the rest SHARED."""
+    out = dict.fromkeys((*ROBOT_SIDE, SHARED), 0.0)
+    for key, share in threads:
+        name = key.rsplit('/', 1)[0]
+        node = next((n for n in ROBOT_SIDE if n[:15] == name), SHARED)
+        out[node] += share
+    return out
 
 
 def main() -> int:
@@ -221,12 +183,9 @@ def main() -> int:
                     '(TIGERBUG_PROFILE: DIR/<node>.<pid>.prof at its shutdown, start-up included; '
                     'the figures then include the profiler\'s cost)')
     ap.add_argument('--threads', action='store_true', help='also print each node\'s busiest threads')
-    ap.add_argument('--one-process', action='store_true', help='the robot-side nodes in one process '
-                    '(one events executor): what composition would give')
-    ap.add_argument('--robot-process', metavar='PARAMS', help=argparse.SUPPRESS)
+    ap.add_argument('--one-process', action='store_true', help='`tigerbug up --one-process`: the robot-side '
+                    'nodes in one process, each node\'s share from its threads')
     args = ap.parse_args()
-    if args.robot_process:
-        return robot_process(args.robot_process)
     lease = DomainLease.acquire()
     env = lease.env()
     if args.profile:
@@ -241,8 +200,8 @@ def main() -> int:
     try:
         for i in range(args.repeat):
             s = measure(args, lease, probe, env, states)
-            side = ('robot-side nodes (one process)',) if args.one_process else ROBOT_SIDE
-            total = sum(s[n] for n in side)
+            side = (*ROBOT_SIDE, SHARED) if args.one_process else ROBOT_SIDE
+            total = s[COMPOSED] if args.one_process else sum(s[n] for n in side)
             totals.append(total)
             parts = '  '.join(f'{n} {100 * s[n]:5.1f} %' for n in side)
             other = '  '.join(f'{n} {100 * s[n]:5.1f} %' for n in OTHERS if n in s)
@@ -250,7 +209,7 @@ def main() -> int:
                   f'[{other}]  gait_state {s["_gait_state_hz"]:.1f}/s, walking {100 * s["_walking"]:.0f} % '
                   f'of cycles, load average {s["_load"]:.2f}')
             if args.threads:
-                for n in side:
+                for n in ((COMPOSED,) if args.one_process else side):
                     busy = ', '.join(f'{k} {100 * v:.1f} %' for k, v in s['_threads'][n][:5] if v > 0)
                     print(f'    {n} threads: {busy}')
     finally:

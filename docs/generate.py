@@ -32,6 +32,7 @@ NODES: dict[str, tuple[str, Callable]] = {
     'gait_controller': ('tigerbug_control.gait_controller',
                         lambda m: [m.PRESET_PARAM, *m.PARAMS, *m.rule_params(m.FreeRules())]),
     'posture_controller': ('tigerbug_control.posture_controller', lambda m: m.PARAMS),
+    'robot_side': ('tigerbug_control.robot_side', lambda m: []),       # its nodes' parameters only
     'ssc32_driver': ('tigerbug_driver.ssc32_driver', lambda m: m.PARAMS),
     'virtual_tigerbug': ('tigerbug_driver.virtual_tigerbug', lambda m: m.PARAMS),
     'state_publisher': ('tigerbug_driver.state_publisher', lambda m: m.PARAMS),

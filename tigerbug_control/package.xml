@@ -11,6 +11,7 @@
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>tigerbug</exec_depend>
   <exec_depend>tigerbug_msgs</exec_depend>
+  <exec_depend>tigerbug_driver</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'gait_controller = tigerbug_control.gait_controller:main',
             'posture_controller = tigerbug_control.posture_controller:main',
+            'robot_side = tigerbug_control.robot_side:main',
         ],
     },
 )

@@ -98,6 +98,46 @@ def test_dry_run_shows_ros2_run_command_lines_with_ros_args(prefix, tmp_path):
     assert 'rate_hz:=40' not in cmds['ssc32_driver']          # a per-node parameter stays on its node
 
 
+def test_one_process_gives_each_robot_side_node_its_own_command_line(prefix, tmp_path):
+    """--one-process: one robot_side process whose --node groups are exactly the arguments the
+    three separate processes get (namespace, parameter file, remaps, per-node -p), in start order."""
+    standin = prefix / 'lib' / 'tigerbug_control' / 'robot_side'
+    standin.write_text(STANDIN.format(python=sys.executable))
+    standin.chmod(0o755)
+    params = tmp_path / 'p.yaml'
+    params.write_text('/**:\n  ros__parameters: {}\n')
+    common = ('up', '--sim', '--gait', 'free', '--namespace', 'bug1', '--params', str(params), '-r', 'cmd_vel:=/nav/cmd_vel',
+              '-p', 'gait_controller:rate_hz:=40', '-p', 'use_sim_time:=false', '--dry-run')
+
+    def commands(*extra):
+        out = subprocess.run(tigerbug_cmd(*common, *extra), env=cli_env(prefix, tmp_path), capture_output=True,
+                             text=True, timeout=60)
+        assert out.returncode == 0, out.stderr
+        return {line.split(': ', 1)[0]: shlex.split(line.split(': ', 1)[1]) for line in out.stdout.splitlines()}
+    apart, together = commands(), commands('--one-process')
+    assert list(together) == ['virtual_tigerbug', 'robot_side', 'state_publisher']
+    robot = together['robot_side']
+    assert robot[0] == str(prefix / 'lib' / 'tigerbug_control' / 'robot_side')
+    starts = [i for i, a in enumerate(robot) if a == '--node'] + [len(robot)]
+    groups = {robot[i + 1]: robot[i + 2:j] for i, j in zip(starts, starts[1:])}
+    assert list(groups) == ['ssc32_driver', 'posture_controller', 'gait_controller']
+
+    def same_but_workdir(args):      # each run has its own work directory (port link, params copy)
+        return [Path(a).name if '/tigerbug-' in a else a.split('/tigerbug-')[0] for a in args]
+    for name, args in groups.items():
+        assert same_but_workdir(args) == same_but_workdir(apart[name][1:]), name
+    assert together['virtual_tigerbug'][1:] and same_but_workdir(together['virtual_tigerbug']) == \
+        same_but_workdir(apart['virtual_tigerbug'])
+    specs = tigerbug_graph(sim=True, one_process=True, teleop=True, ament_prefix_path=str(prefix),
+                           params=['ssc32_driver:on_exit:=relax'])
+    by_name = {s.name: s for s in specs}
+    assert set(by_name) == {'virtual_tigerbug', 'robot_side', 'state_publisher', 'teleop_keyboard'}
+    assert by_name['teleop_keyboard'].stage < by_name['robot_side'].stage < by_name['virtual_tigerbug'].stage
+    assert by_name['robot_side'].python_node and 'on_exit:=relax' in by_name['robot_side'].command
+    with pytest.raises(ValueError, match='unknown node'):
+        tigerbug_graph(sim=True, one_process=True, ament_prefix_path=str(prefix), params=['robot_sid:x:=1'])
+
+
 def test_port_goes_to_the_driver_and_teleop_is_in_the_foreground(prefix):
     specs = tigerbug_graph(port='/dev/ttyACM3', teleop=True, on_exit='relax', ament_prefix_path=str(prefix))
     by_name = {s.name: s for s in specs}

@@ -31,6 +31,18 @@ def test_executable_is_where_ros2_run_finds_it(package, executable):
     assert os.access(path, os.X_OK)
 
 
+def test_robot_side_is_where_ros2_run_finds_it_and_refuses_a_bad_command_line():
+    """robot_side (`tigerbug up --one-process`) takes ``--node NAME [ARGS]`` groups only."""
+    path = find_executable('tigerbug_control', 'robot_side')
+    assert path == package_prefix('tigerbug_control') / 'lib' / 'tigerbug_control' / 'robot_side'
+    for argv, why in [([], 'no --node given'), (['--node', 'teleop_joy'], "unknown node 'teleop_joy'"),
+                      (['--ros-args', '-p', 'x:=1'], 'expected --node NAME'),
+                      (['--node', 'gait_controller', '--node', 'gait_controller'], 'given twice')]:
+        out = subprocess.run([str(path), *argv], capture_output=True, text=True, timeout=60)
+        assert out.returncode == 2 and why in out.stderr and 'usage: robot_side' in out.stderr, out.stderr
+        assert 'Traceback' not in out.stderr
+
+
 def test_unknown_executable_is_a_clear_error():
     with pytest.raises(ExecutableNotFound, match='gait_controller'):
         find_executable('tigerbug_control', 'no_such_node')

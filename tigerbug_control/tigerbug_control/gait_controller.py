@@ -138,8 +138,9 @@ class RivalController(RuntimeError):
 
 
 class GaitController(Node):
-    def __init__(self):
-        super().__init__('gait_controller')
+    def __init__(self, **options):
+        # options: rclpy's Node options (a composed process gives each node its own cli_args)
+        super().__init__('gait_controller', **options)
         self._refuse_if_rival()
         # free_rules first: its preset gives the free.* rules their defaults, so that a rule given
         # with -p on top of free_rules:=thesis still wins
@@ -162,6 +163,7 @@ class GaitController(Node):
         self.pub_joints = self.create_publisher(JointState, 'joint_targets', 10)
         self._js = JointState(name=list(JOINT_NAMES))
         self._gs = GaitState()
+        self._gs.header.frame_id = self._base_frame
         self.pub_state = self.create_publisher(GaitState, 'gait_state', 10)
         self.pub_odom = self.create_publisher(Odometry, 'odom', 10)
         self.pub_tf = self.create_publisher(TFMessage, '/tf', 100) if self.params.publish_tf else None
@@ -486,7 +488,6 @@ class GaitController(Node):
         self.pub_joints.publish(js)
         gs = self._gs
         gs.header.stamp = stamp
-        gs.header.frame_id = self._base_frame
         gs.gait = out.gait
         gs.leg_mode = out.modes
         gs.restrictedness = out.restrictedness

@@ -75,8 +75,9 @@ def _params_from(values: dict) -> PostureParams:
 
 
 class PostureControllerNode(Node):
-    def __init__(self):
-        super().__init__('posture_controller')
+    def __init__(self, **options):
+        # options: rclpy's Node options (a composed process gives each node its own cli_args)
+        super().__init__('posture_controller', **options)
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
         self.core = PostureController(_params_from(self.params.as_dict()))
         self._pub = self.create_publisher(PoseStamped, 'body_pose', 10)

@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 
 from tigerbug.config import from_values, parameter
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
-from tigerbug.ros.main import run_node
+from tigerbug.ros.main import Refusal, run_node
 from tigerbug.ros.subscriptions import subscribe_with_info
 from tigerbug.ros.params import ParameterError, ParameterSet, params_of
 from tigerbug.ssc32.calibration import CalibrationError
@@ -72,8 +72,9 @@ PARAMS = [
 
 
 class Ssc32DriverNode(Node):
-    def __init__(self):
-        super().__init__('ssc32_driver')
+    def __init__(self, **options):
+        # options: rclpy's Node options (a composed process gives each node its own cli_args)
+        super().__init__('ssc32_driver', **options)
         # strict: a value the driver was given but cannot use stops it (exit 1), no fallback to a
         # default port or calibration that would drive some other servos
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params, strict=True)
@@ -243,10 +244,14 @@ class Ssc32DriverNode(Node):
         print(f'ssc32_driver: stopped (on_exit={action})', file=sys.stderr, flush=True)
 
 
+#: what the node refuses to start with (run_node's ``refused``): a line on stderr and exit status 1
+REFUSALS: list[Refusal] = [(CalibrationError, 'calibration refused'),
+                           (ParameterError, 'parameter refused, nothing sent')]
+
+
 def main(args=None) -> int:
     return run_node(Ssc32DriverNode, args=args, on_shutdown=lambda node: node.shutdown(),
-                    refused=[(CalibrationError, 'calibration refused'),
-                             (ParameterError, 'parameter refused, nothing sent')], program='ssc32_driver')
+                    refused=REFUSALS, program='ssc32_driver')
 
 
 if __name__ == '__main__':

@@ -3,7 +3,7 @@
     tigerbug up [--sim [--physics mujoco|kinematic] [--terrain PRESET|FILE] | --port /dev/ttyUSB0]
                 [--gait tripod|ripple|wave|free] [--teleop]
                 [--params FILE] [--namespace NS] [--record DIR] [-p [NODE:]NAME:=VALUE ...]
-                [--localhost | --peers HOST,...]
+                [--localhost | --peers HOST,...] [--one-process]
     tigerbug run PKG EXE [args ...]
     tigerbug record DIR [topics ...] [--storage mcap|sqlite3]
     tigerbug report BAG [-o DIR]
@@ -69,6 +69,10 @@ def _parser() -> argparse.ArgumentParser:
     who.add_argument('--peers', metavar='HOST,...',
                      help='discover only this host and these hosts (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, '
                           'ROS_STATIC_PEERS); default: the ROS environment\'s settings, printed at start')
+    up.add_argument('--one-process', action='store_true',
+                    help='run ssc32_driver, posture_controller and gait_controller as the nodes of one process '
+                         '(tigerbug_control robot_side: less CPU on a small robot computer; a fault in one '
+                         'restarts all three)')
     up.add_argument('--dry-run', action='store_true', help='print the commands instead of running them')
 
     run = sub.add_parser('run', help='run one executable the way `ros2 run PKG EXE` does')
@@ -156,7 +160,8 @@ EXAMPLES = {
   tigerbug up --port /dev/ttyUSB0 --gait free        the real robot on its SSC-32
   tigerbug up --sim --namespace bug1 --params tigerbug_control/config/params.yaml
   tigerbug up --sim -r cmd_vel:=/nav/cmd_vel -p gait_controller:rate_hz:=40
-  tigerbug up --sim --record walk_bag --dry-run      print the node commands only''',
+  tigerbug up --sim --record walk_bag --dry-run      print the node commands only
+  tigerbug up --port /dev/ttyUSB0 --one-process      the robot-side nodes in one process (a small computer)''',
     'run': '''examples:
   tigerbug run tigerbug_control gait_controller --ros-args -p gait:=wave
   tigerbug run tigerbug_teleop teleop_joy --ros-args -p mapping:=ps4''',
@@ -303,7 +308,7 @@ def cmd_up(args) -> int:
                                    params_file=args.params, namespace=args.namespace, record=args.record,
                                    params=args.param, record_storage=args.storage, workdir=workdir,
                                    on_exit=args.on_exit, remaps=args.remap, physics=args.physics,
-                                   terrain=args.terrain)
+                                   terrain=args.terrain, one_process=args.one_process)
         except (ExecutableNotFound, ValueError) as exc:
             return refuse(str(exc))
         # (with --dry-run on stderr: stdout stays the command lines)

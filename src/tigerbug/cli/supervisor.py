@@ -556,6 +556,21 @@ def namespaced_params_file(path: str, namespace: str | None, nodes: Sequence[str
     return out, warnings
 
 
+#: the process of `tigerbug up --one-process`: (package, executable) of tigerbug_control.robot_side
+ROBOT_SIDE = ('tigerbug_control', 'robot_side')
+
+
+def composed(specs: Sequence[NodeSpec], ament_prefix_path: str | None = None) -> NodeSpec:
+    """One process running the nodes of ``specs`` (ROBOT_SIDE: ``--node NAME ARGS...`` for each,
+    its arguments those of its own command line), stopped at the stage of the last of them to stop
+    (the driver's: after the controllers, it stops them first itself)."""
+    path = find_executable(*ROBOT_SIDE, ament_prefix_path)
+    command = [str(path)]
+    for spec in specs:
+        command += ['--node', spec.name, *spec.command[1:]]
+    return NodeSpec(name=ROBOT_SIDE[1], command=command, stage=max(s.stage for s in specs), python_node=True)
+
+
 def state_publisher_spec(node, ament_prefix_path: str | None, workdir: Path, prefix: str) -> NodeSpec:
     """robot_state_publisher where it is installed (a full Jazzy), fed the installed URDF; else
     the project's state_publisher, which publishes the same topics."""
@@ -579,7 +594,7 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
                    record_storage: str = 'mcap', ament_prefix_path: str | None = None,
                    on_exit: str | None = None, remaps: Sequence[str] = (),
                    warn=None, physics: str | None = None,
-                   terrain: str | None = None) -> list[NodeSpec]:
+                   terrain: str | None = None, one_process: bool = False) -> list[NodeSpec]:
     """The NodeSpecs of `tigerbug up`, in start order. Raises ExecutableNotFound / ValueError.
 
     With ``sim`` the virtual TigerBug creates its SSC-32 pseudo-terminal at ``<workdir>/ssc32``
@@ -588,7 +603,9 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
     nodes get ``frame_prefix`` NS/ (unless given), and ``params_file`` is passed as a copy in
     ``workdir`` whose plain node-name keys name the nodes in that namespace. ``warn(text)`` is
     told what the parameter file sets for no node.
-    ``physics`` and ``terrain`` (with ``sim``) are virtual_tigerbug's parameters of those names."""
+    ``physics`` and ``terrain`` (with ``sim``) are virtual_tigerbug's parameters of those names.
+    ``one_process``: ssc32_driver, posture_controller and gait_controller as the nodes of one
+    process (``robot_side``, ROBOT_SIDE), each given the arguments its own process would get."""
     if sim and port:
         raise ValueError('--sim and --port exclude each other: the simulated robot has its own port')
     if (physics or terrain) and not sim:
@@ -645,13 +662,18 @@ def tigerbug_graph(*, sim: bool = False, port: str | None = None, gait: str | No
         if normalize_namespace(namespace):
             command += ['--namespace', normalize_namespace(namespace)]
         specs.append(NodeSpec('recorder', command, stage=4, restart=False, python_node=True))
-    specs.append(node('tigerbug_driver', 'ssc32_driver', driver_params, stage=2))
-    specs.append(state_publisher_spec(node, ament_prefix_path, Path(workdir), prefix))
-    specs.append(node('tigerbug_control', 'posture_controller', {}, stage=1))
-    specs.append(node('tigerbug_control', 'gait_controller', {'gait': gait} if gait else {}, stage=1))
+    robot_side = [node('tigerbug_driver', 'ssc32_driver', driver_params, stage=2),
+                  node('tigerbug_control', 'posture_controller', {}, stage=1),
+                  node('tigerbug_control', 'gait_controller', {'gait': gait} if gait else {}, stage=1)]
+    if one_process:
+        specs.append(composed(robot_side, ament_prefix_path))
+        specs.append(state_publisher_spec(node, ament_prefix_path, Path(workdir), prefix))
+    else:
+        specs += [robot_side[0], state_publisher_spec(node, ament_prefix_path, Path(workdir), prefix),
+                  *robot_side[1:]]
     if teleop:
         specs.append(node('tigerbug_teleop', 'teleop_keyboard', {}, stage=0, foreground=True, restart=False))
-    known = {s.name for s in specs}
+    known = {s.name for s in specs} | ({s.name for s in robot_side} if one_process else set())
     unknown = sorted(set(per_node) - {None} - known)
     if unknown:
         raise ValueError(f"--param for unknown node(s) {', '.join(unknown)} (nodes: {', '.join(sorted(known))})")

@@ -1,4 +1,5 @@
-"""The main() every TigerBug node shares: init, spin, and a clean exit (status 0) on SIGINT/SIGTERM."""
+"""The main() every TigerBug node shares: init, spin, and a clean exit (status 0) on SIGINT/SIGTERM;
+``run_nodes``: several nodes in one process, each on a thread of its own."""
 from __future__ import annotations
 
 import os
@@ -6,6 +7,7 @@ import signal
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import rclpy
@@ -194,3 +196,138 @@ def _run_node(make_node: Callable[[], object], args, multithreaded: bool,
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
     return 0
+
+
+# ---- several nodes in one process (`tigerbug up --one-process`) ----
+@dataclass(frozen=True)
+class Part:
+    """One node of a composed process (``run_nodes``): ``make(**options)`` builds it with the
+    rclpy Node options ``cli_args`` (its own ``--ros-args ...``, as its own process would get
+    them) and ``use_global_arguments=False``; ``on_shutdown`` and ``refused`` as run_node's, a
+    refusal ending the process with ``refused_status``."""
+    name: str
+    make: Callable[..., object]
+    cli_args: Sequence[str] = ()
+    on_shutdown: Callable[[object], None] | None = None
+    refused: Sequence[Refusal] = ()
+    refused_status: int = 1
+
+
+#: PR_SET_NAME: the calling thread's name in /proc/<pid>/task/<tid>/comm (15 characters)
+_PR_SET_NAME = 15
+
+
+def _name_thread(name: str) -> None:
+    """Name the calling OS thread (Python 3.11's threading names only its own objects; the name
+    in /proc is what a bench reads each node's CPU time by). Threads it starts inherit the name."""
+    try:
+        import ctypes
+        ctypes.CDLL(None).prctl(_PR_SET_NAME, ctypes.c_char_p(name.encode()[:15]), 0, 0, 0)
+    except Exception:   # noqa: BLE001 - not Linux: the threads keep the process' name
+        pass
+
+
+class _NodeThread:
+    """A node of a composed process on a thread of its own (named after it): built there (so
+    its own threads, e.g. the driver's serial thread, carry its name), then spun on its own
+    events executor until ``stop``."""
+
+    def __init__(self, part: Part, stop: _Stop):
+        self.part = part
+        self.node: object | None = None
+        self.error: BaseException | None = None
+        self.made = threading.Event()
+        self._stop = stop
+        self.thread = threading.Thread(target=self._run, name=part.name, daemon=True)
+
+    def _run(self) -> None:
+        _name_thread(self.part.name)
+        try:
+            self.node = self.part.make(cli_args=list(self.part.cli_args), use_global_arguments=False)
+        except BaseException as exc:  # noqa: BLE001 - told to the main thread
+            self.error = exc
+            return
+        finally:
+            self.made.set()
+        from rclpy.experimental import EventsExecutor
+        try:
+            _spin_until_stopped(EventsExecutor(context=self.node.context), self.node,  # type: ignore[attr-defined]
+                                self._stop)
+        except ExternalShutdownException:
+            pass
+        except BaseException as exc:  # noqa: BLE001 - told to the main thread
+            if not self._stop.event.is_set():
+                self.error = exc
+        self._stop.event.set()          # one node stopped: the process stops
+
+
+def run_nodes(parts: Sequence[Part], program: str, args: Sequence[str] | None = None) -> int:
+    """``run_node`` for several nodes in one process: one rclpy context (one DDS participant),
+    each node built and spun on a thread of its own (``_NodeThread``), built in the order given;
+    until Ctrl-C / SIGTERM, rclpy shutdown, the supervisor's end or one node's end. Stopped in
+    the reverse order (each ``on_shutdown`` just before its node is destroyed: the driver, given
+    first, last). A node that cannot be made stops the others: a refusal is one line on stderr
+    and its ``refused_status``, any other exception propagates (its traceback, status 1), as
+    from the node's own process."""
+    stop = _Stop()
+    rclpy.init(args=[program] if args is None else list(args),
+               signal_handler_options=SignalHandlerOptions.NO)
+    running: list[_NodeThread] = []
+    failed: _NodeThread | None = None
+    prof = _profiler()
+    try:
+        for part in parts:
+            if stop.event.is_set():
+                break
+            runner = _NodeThread(part, stop)
+            running.append(runner)
+            runner.thread.start()
+            while not runner.made.wait(0.1) and not stop.event.is_set():
+                pass
+            if runner.error is not None:
+                failed = runner
+                break
+        while failed is None and not stop.event.wait(0.1) and rclpy.ok():
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        stop.event.set()
+        for runner in running:
+            runner.thread.join(5.0)
+        for runner in reversed(running):
+            _finish(runner)
+        if prof is not None:
+            _dump_profile(prof, program)
+        rclpy.try_shutdown()
+        stop.finished.set()
+        stop.exit_soon()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+    failed = failed or next((r for r in running if r.error is not None), None)
+    if failed is None:
+        return 0
+    exc = failed.error
+    assert exc is not None
+    refusals = [(w, failed.part.refused_status) for ks, w in failed.part.refused if isinstance(exc, ks)]
+    if not refusals:
+        raise exc
+    what, status = refusals[0]
+    print(f'{failed.part.name}: {what + ": " if what else ""}{exc}', file=sys.stderr, flush=True)
+    return status
+
+
+def _finish(runner: _NodeThread) -> None:
+    """A composed node's shutdown hook, then its destruction (whatever fails, the rest goes on)."""
+    node = runner.node
+    if node is None:
+        return
+    if runner.part.on_shutdown is not None:
+        try:
+            runner.part.on_shutdown(node)
+        except Exception as exc:  # noqa: BLE001 - shutdown must finish
+            print(f'{runner.part.name}: shutdown hook failed: {exc}', file=sys.stderr)
+    try:
+        node.destroy_node()  # type: ignore[attr-defined]
+    except Exception as exc:  # noqa: BLE001 - shutdown must finish
+        print(f'{runner.part.name}: destroy failed: {exc}', file=sys.stderr)
