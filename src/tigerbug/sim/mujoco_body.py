@@ -21,7 +21,9 @@ that servo limp: no torque, only gear friction. Gear play (2.3) is an optional f
 Contacts: the feet are spheres of ``foot_radius`` whose lowest point is the foot tip when the foot
 link is vertical (the standing pose); the femur, foot link and body plate collide with a plane or
 box ground too (on a height field the feet and seven belly spheres under the plate do, see
-``_terrain_xml``); the legs do not collide with each other. Coulomb friction ``friction`` (carpet by default).
+``_terrain_xml``); the legs do not collide with each other. Every contact is an explicit MuJoCo
+contact pair of a robot geom and a ground geom (``_contact_pairs``), in the order MuJoCo's broad
+phase would find them, so the broad phase has nothing to sweep. Coulomb friction ``friction`` (carpet by default).
 Each foot has a touch sensor: the normal force (N) on it; it is in contact above
 ``contact_threshold`` N.
 
@@ -56,7 +58,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields, replace
 from itertools import chain
 from operator import itemgetter
@@ -203,21 +205,25 @@ def _frame(m: np.ndarray) -> str:
     return f'pos="{_vec(m[:3, 3])}" quat="{_vec(_quat(m[:3, :3]))}"'
 
 
-def _terrain_xml(t: Terrain, friction: float) -> tuple[str, str, np.ndarray | None]:
-    """(asset XML, worldbody XML, height-field data or None) for the terrain."""
+#: a geom's collision bits: none (every contact is an explicit pair, ``_contact_pairs``)
+_NO_BITS = 'contype="0" conaffinity="0"'
+
+
+def _terrain_xml(t: Terrain, friction: float) -> tuple[str, str, np.ndarray | None, list[tuple[str, int]]]:
+    """(asset XML, worldbody XML, height-field data or None, the ground geoms and the collision
+    bits each meets) for the terrain."""
     # collision bits: 1 = leg links, feet and body plate; 2 = feet and the belly points. Planes and
     # boxes meet bit 1; a height field bit 2 (a capsule or the plate against a fine height field
     # costs a convex prism per cell under it, several times the whole step: on a height field the
     # body rests on seven belly spheres under the plate instead, as the kinematic body on its
-    # belly points, and the leg links pass through it)
-    g = f'contype="0" conaffinity="1" condim="3" friction="{_n(friction)} 0.005 0.0001" rgba="0.55 0.5 0.4 1"'
-    g_hfield = g.replace('conaffinity="1"', 'conaffinity="2"')
+    # belly points, and the leg links pass through it). The bits decide the contact pairs (mjcf)
+    g = f'{_NO_BITS} condim="3" friction="{_n(friction)} 0.005 0.0001" rgba="0.55 0.5 0.4 1"'
     half_y = t.breadth / 2
     tilt = rotation_rpy(t.roll, t.pitch, 0.0)
     head = f'<body name="terrain" quat="{_vec(_quat(tilt))}">\n'
     floor = (f'<geom name="catch_floor" type="plane" size="0 0 0.05" pos="0 0 {_n(-FLOOR_DEPTH)}" {g}/>\n')
     if t.planar:
-        return '', head + f'<geom name="ground" type="plane" size="0 0 0.05" {g}/>\n</body>\n', None
+        return '', head + f'<geom name="ground" type="plane" size="0 0 0.05" {g}/>\n</body>\n', None, [('ground', 1)]
     if t.kind in ('steps', 'gap'):
         # boxes from the top surface down to the catch floor, one per constant-height piece
         if t.kind == 'steps':
@@ -226,6 +232,7 @@ def _terrain_xml(t: Terrain, friction: float) -> tuple[str, str, np.ndarray | No
             edges = [t.x_min, t.start, t.start + t.width, t.x_max]
         edges = sorted(e for e in set(min(max(e, t.x_min), t.x_max) for e in edges))
         boxes = []
+        grounds = []
         for i, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
             if b - a < 1e-9:
                 continue
@@ -235,7 +242,8 @@ def _terrain_xml(t: Terrain, friction: float) -> tuple[str, str, np.ndarray | No
                 continue
             boxes.append(f'<geom name="ground{i}" type="box" size="{_n((b - a) / 2)} {_n(half_y)} '
                          f'{_n(half_z)}" pos="{_n((a + b) / 2)} 0 {_n(top - half_z)}" {g}/>\n')
-        return '', head + ''.join(boxes) + floor + '</body>\n', None
+            grounds.append((f'ground{i}', 1))
+        return '', head + ''.join(boxes) + floor + '</body>\n', None, grounds + [('catch_floor', 1)]
     # height field: rubble, ramp
     hm = t.heightmap()
     lo, hi = float(hm.min()), float(hm.max())
@@ -247,10 +255,27 @@ def _terrain_xml(t: Terrain, friction: float) -> tuple[str, str, np.ndarray | No
              f'size="{_n((t.x_max - t.x_min) / 2)} {_n(half_y)} {_n(span)} {_n(lo + FLOOR_DEPTH + 0.01)}"/>\n')
     # the catch floor under a height field meets what the height field meets (feet and belly
     # points; the leg links pass through both): 13 capsule/cylinder-plane tests per step fewer
-    floor = floor.replace(g, g_hfield)
-    body = head + (f'<geom name="ground" type="hfield" hfield="terrain" pos="{_n(cx)} 0 {_n(lo)}" {g_hfield}/>\n'
+    body = head + (f'<geom name="ground" type="hfield" hfield="terrain" pos="{_n(cx)} 0 {_n(lo)}" {g}/>\n'
                    + floor + '</body>\n')
-    return asset, body, data
+    return asset, body, data, [('ground', 2), ('catch_floor', 2)]
+
+
+def _contact_pairs(colliders: Sequence[tuple[str, str, int]], grounds: Sequence[tuple[str, int]],
+                   friction: float) -> str:
+    """The ``<contact>`` section: a pair of every robot geom (body, geom, bits) with every ground
+    geom (geom, bits) their bits let meet, in the order MuJoCo's broad phase would find them
+    (robot body by body, and within one: ground geom by ground geom, each over the body's
+    geoms), with the friction MuJoCo would mix from the two geoms' (the element-wise larger:
+    both are ``friction`` 0.005 0.0001). No geom has collision bits itself, so MuJoCo's broad and
+    mid phase have nothing to sweep: the same contacts, in the same order, bit for bit."""
+    bodies: dict[str, list[tuple[str, int]]] = {}
+    for body, geom, bits in colliders:
+        bodies.setdefault(body, []).append((geom, bits))
+    fr = f'friction="{_n(friction)} {_n(friction)} 0.005 0.0001 0.0001"'
+    rows = [f'<pair geom1="{ground}" geom2="{geom}" condim="3" {fr}/>\n'
+            for geoms in bodies.values() for ground, affinity in grounds
+            for geom, bits in geoms if bits & affinity]
+    return '<contact>\n' + ''.join(rows) + '</contact>\n'
 
 
 def mjcf(params: MujocoParams = MujocoParams(), terrain: Terrain = Terrain(),
@@ -266,13 +291,13 @@ def mjcf(params: MujocoParams = MujocoParams(), terrain: Terrain = Terrain(),
     r = model.body_radius
     plate_half = 0.01
     plate_z = -p.belly_height + plate_half
-    asset, ground, data = _terrain_xml(terrain, p.friction)
-    # leg links and plate: bit 1 (see _terrain_xml's bits). A height field and its catch floor meet
-    # bit 2 only, so there they can meet nothing: no collision bits at all, and the femurs' bodies
-    # drop out of the broad phase (its pairs and sweep; the contacts the same, bit for bit)
-    robot = 'contype="1" conaffinity="0" condim="3"' if data is None else 'contype="0" conaffinity="0" condim="3"'
-    foot = 'contype="3" conaffinity="0" condim="3"'           # feet: every ground
-    fr = f'friction="{_n(p.friction)} 0.005 0.0001"'
+    asset, ground, data, grounds = _terrain_xml(terrain, p.friction)
+    # collision bits (see _terrain_xml's): leg links and plate 1, the belly points 2, the feet both
+    # (every ground). They only decide the contact pairs (_contact_pairs): every geom is written
+    # without bits of its own
+    colliders: list[tuple[str, str, int]] = []          # (body, geom, bits)
+    link_bits, belly_bits, foot_bits = 1, 2, 3
+    fr = f'{_NO_BITS} condim="3" friction="{_n(p.friction)} 0.005 0.0001"'
     # body: plate + electronics (a uniform cylinder about ``com``) and the six hip servos (point
     # masses at the hips): one inertial, since MuJoCo ignores geom masses beside an inertial
     m_p, m_s = p.body_mass, p.servo_mass
@@ -299,15 +324,17 @@ def mjcf(params: MujocoParams = MujocoParams(), terrain: Terrain = Terrain(),
     out.append('<body name="base_link" pos="0 0 0.2">\n<freejoint name="base"/>\n')
     out.append(f'<inertial pos="{_vec(com)}" mass="{_n(m_b)}" diaginertia="{_n(ixx)} {_n(ixx)} {_n(izz)}"/>\n')
     out.append(f'<geom name="plate" type="cylinder" size="{_n(r)} {_n(plate_half)}" pos="0 0 {_n(plate_z)}" '
-               f'{robot} {fr} rgba="0.9 0.55 0.1 1"/>\n')
+               f'{fr} rgba="0.9 0.55 0.1 1"/>\n')
+    colliders.append(('base_link', 'plate', link_bits))
     belly = [(0.0, 0.0)] + [(0.75 * h[0], 0.75 * h[1]) for h in model.hip_positions]
     for i, (bx, by) in enumerate(belly):
         out.append(f'<geom name="belly{i}" type="sphere" size="0.01" pos="{_n(bx)} {_n(by)} {_n(-p.belly_height + 0.01)}" '
-                   f'mass="0" contype="2" conaffinity="0" condim="3" {fr} rgba="0 0 0 0"/>\n')
+                   f'mass="0" {fr} rgba="0 0 0 0"/>\n')
+        colliders.append(('base_link', f'belly{i}', belly_bits))
     out.append('<site name="imu" pos="0 0 0" size="0.005"/>\n')
     for k, hip in enumerate(model.hip_positions):
         out.append(f'<geom name="leg{k + 1}_hip_servo" type="sphere" size="0.012" pos="{_vec(hip)}" '
-                   f'mass="0" contype="0" conaffinity="0" rgba="0.2 0.2 0.2 1"/>\n')
+                   f'mass="0" {_NO_BITS} rgba="0.2 0.2 0.2 1"/>\n')
     m_link = (p.servo_mass + p.link_mass, p.servo_mass + p.link_mass, p.link_mass)
     com_x = (lengths[0] * 0.8, lengths[1] * 0.85, lengths[2] * 0.5)   # the next servo sits near the link's end
     for leg in LEGS:
@@ -333,19 +360,23 @@ def mjcf(params: MujocoParams = MujocoParams(), terrain: Terrain = Terrain(),
             inertia = max(mass * L * L / 12, 1e-7)
             out.append(f'<inertial pos="{_n(com_x[i])} 0 0" mass="{_n(mass)}" '
                        f'diaginertia="{_n(1e-6)} {_n(inertia)} {_n(inertia)}"/>\n')
-            collide = f'{robot} {fr}' if i > 0 else 'contype="0" conaffinity="0"'
             end = L - p.foot_radius if i == 2 else L
             out.append(f'<geom name="leg{leg}_{link}" type="capsule" fromto="0 0 0 {_n(end)} 0 0" size="{_n(rad * 0.75)}" '
-                       f'mass="0" {collide} rgba="0.25 0.25 0.25 1"/>\n')
+                       f'mass="0" {fr if i > 0 else _NO_BITS} rgba="0.25 0.25 0.25 1"/>\n')
+            if i > 0:                                   # the coxa link never meets the ground
+                colliders.append((f'leg{leg}_{link}', f'leg{leg}_{link}', link_bits))
             close.append('</body>\n')
         fr_foot = p.foot_radius
         out.append(f'<geom name="leg{leg}_foot" type="sphere" size="{_n(fr_foot)}" pos="{_n(lengths[2] - fr_foot)} 0 0" '
-                   f'mass="0" {foot} {fr} rgba="0.8 0.1 0.1 1"/>\n')
+                   f'mass="0" {fr} rgba="0.8 0.1 0.1 1"/>\n')
+        colliders.append((f'leg{leg}_tibia', f'leg{leg}_foot', foot_bits))
         out.append(f'<site name="leg{leg}_foot" pos="{_n(lengths[2])} 0 0" size="0.003"/>\n')
         out.append(f'<site name="leg{leg}_touch" type="sphere" pos="{_n(lengths[2] - fr_foot)} 0 0" '
                    f'size="{_n(fr_foot * 1.6)}" rgba="0 0 0 0"/>\n')
         out.extend(close)
-    out.append('</body>\n</worldbody>\n<actuator>\n')
+    out.append('</body>\n</worldbody>\n')
+    out.append(_contact_pairs(colliders, grounds, p.friction))
+    out.append('<actuator>\n')
     for name in JOINT_NAMES:
         out.append(f'<position name="{name}" joint="{name}" kp="{_n(p.servo_kp)}" kv="{_n(p.servo_kv)}" '
                    f'forcerange="{_n(-p.stall_torque)} {_n(p.stall_torque)}"/>\n')
