@@ -33,30 +33,26 @@ def swing_arch_points(stroke: float, foot_height: float, ground_z: float, direct
                       samples: int = 9, model: RobotModel = TIGERBUG) -> np.ndarray:
     """Foot positions (n, 6, 3) of a stance stroke of length ``stroke`` centred on home and the
     Eq. 14 swing arch back over it, in ``directions`` evenly spread directions (every leg moving
-    the same way) -- the envelope a fixed gait uses at that stride. (Each direction's strokes and
-    arches in one batch: the same values as point by point.)"""
+    the same way) -- the envelope a fixed gait uses at that stride -- then turning on the spot
+    both ways (every foot along its own tangent, the arch first). (Every stroke and arch in one
+    batch: the same values as direction by direction.)"""
     home = home_feet(model, ground_z)
     us = np.linspace(0.0, 1.0, samples)
-    u_col = us[:, None, None]                                               # (samples, 1, 1)
-    progress = np.repeat(us[:, None], LEG_COUNT, axis=1)                    # (samples, 6)
-    blocks = []
-
-    def arch(start: np.ndarray, target: np.ndarray) -> np.ndarray:
-        shape = (samples, LEG_COUNT, 3)
-        return swing_point(np.broadcast_to(start, shape), np.broadcast_to(target, shape), progress,
-                           foot_height, ground_z)
-
+    half = []                                                               # each block's d
     for i in range(directions):
         a = 2 * math.pi * i / directions
-        d = np.array([math.cos(a), math.sin(a), 0.0]) * stroke / 2
-        stance = home - d + 2 * d * u_col                                   # stance stroke
-        blocks.append(np.stack([stance, arch(home + d, home - d)], axis=1))
-    # turning on the spot: every foot along its own tangent
+        half.append(np.broadcast_to(np.array([math.cos(a), math.sin(a), 0.0]) * stroke / 2, (LEG_COUNT, 3)))
     tangent = np.stack([-np.sin(model.leg_angles), np.cos(model.leg_angles), np.zeros(LEG_COUNT)], axis=1)
-    for sign in (-1.0, 1.0):
-        d = sign * tangent * stroke / 2
-        blocks.append(np.stack([arch(home + d, home - d), home - d + 2 * d * u_col], axis=1))
-    return np.concatenate(blocks).reshape(-1, LEG_COUNT, 3)
+    half += [sign * tangent * stroke / 2 for sign in (-1.0, 1.0)]
+    d = np.stack(half)[:, None]                                             # (blocks, 1, 6, 3)
+    shape = (len(half), samples, LEG_COUNT, 3)
+    stance = home - d + 2 * d * us[None, :, None, None]                     # stance strokes
+    progress = np.broadcast_to(us[None, :, None], shape[:3])
+    arch = swing_point(np.broadcast_to(home + d, shape), np.broadcast_to(home - d, shape), progress,
+                       foot_height, ground_z)                               # Eq. 14 back over them
+    pairs = np.stack([stance, arch], axis=2)                                # (blocks, samples, 2, 6, 3)
+    pairs[directions:] = pairs[directions:, :, ::-1].copy()                 # turning: arch, then stance
+    return pairs.reshape(-1, LEG_COUNT, 3)
 
 
 def check_gait_envelope(stride_length: float, foot_height: float, standing_height: float,
