@@ -38,7 +38,8 @@ def test_parameter_fields_describe_themselves_and_round_trip():
         assert all(getattr(built, n) == getattr(cls(), n) for n in others)     # the rest: defaults
     assert {f.name for f in parameter_fields(GaitParams)} == {'step_length', 'stride_length', 'swing_distance',
                                                               'foot_height', 'max_restrictedness', 'smoothing',
-                                                              'search_depth', 'foothold_retries', 'search_wait'}
+                                                              'search_depth', 'foothold_retries', 'search_wait',
+                                                              'contact_overshoot'}
 
 
 def test_a_parameter_may_have_another_name_and_a_validator():

@@ -119,11 +119,22 @@ class ControllerConfig:
     # the lift rule (issue 18 point 4): a leg lifts only once its neighbours' touchdown is complete
     # Off by default: over DDS a contact arrives cycles late and the lift rule waits for it (the
     # demo on the MuJoCo robot: 1.43 m and no periodic pattern with contacts, 1.82 m and a tripod
-    # blind, same course); the blind bound alone gave 0 falls in bench/hostile.py
+    # blind, same course); matched by stamp, 1.72-1.82 m, 0 falls, a tripod in 2 of 3 runs, against
+    # 1.39-1.81 m and a tripod in 2 of 2 blind: not clearly as good; the blind bound alone gave 0
+    # falls in bench/hostile.py
     use_foot_contacts: bool = parameter(False, 'use foot_contacts (when they arrive) for touchdowns and in the free '
                                         'gait (off: blind, the lift rule bounds the servos\' lag)')
     foot_contacts_timeout: float = parameter(0.2, 's: foot contacts older than this are stale: blind until new ones',
                                              min=0.01, max=10.0)
+    # stamped foot contacts (their header stamp: the time of the physics state they describe)
+    # are matched to the command the state can already reflect (tigerbug.control.touchdown). Over
+    # DDS on the virtual robot (tigerbug demo, 50 Hz) 0.02 s walked 1.72-1.82 m with 0 falls in 3
+    # runs, 0.04 s (the serial line and the whole 20 ms board move) 0.57 and 0.89 m (docs/free_gait.md)
+    foot_contacts_latency: float = parameter(0.02, 's: stamped foot_contacts are of the newest joint targets '
+                                             'stamped at least this long before them (the targets\' way to the '
+                                             'servos and their move)', min=0.0, max=1.0)
+    foot_contacts_max_age: float = parameter(0.3, 's: stamped foot_contacts that describe a state older than '
+                                             'this before the last joint targets are ignored', min=0.01, max=10.0)
     touchdown_margin: float = parameter(0.02, 's: blind, a touchdown is complete this long after the servos reach '
                                         'it at max_joint_speed (their settling)', min=0.0, max=1.0)
     gait_params: GaitParams = field(default_factory=GaitParams)
@@ -265,13 +276,17 @@ class Controller:
         self._cmd_time = now
         return None
 
-    def set_foot_contacts(self, contact, force=None) -> None:
+    def set_foot_contacts(self, contact, force=None, stamp: float | None = None) -> None:
         """The latest foot contacts (``contact``: 6 bools, leg 1 first; ``force``: 6 normal forces
         in N, or None), applied at the next tick: a stance leg's touchdown is complete while its
         foot touches (the lift rule, ``tigerbug.control.touchdown``), and the free gait uses them.
         Until the first arrive, and once they are older than ``foot_contacts_timeout``, the
-        controller is blind (the servo lag bound). ValueError if malformed (nothing changes)."""
-        self._touchdown.set_contacts(contact, force)
+        controller is blind (the servo lag bound). ``stamp`` (s, the clock of ``tick``'s stamps):
+        the time of the physics state they describe; they are then of the newest cycle whose
+        targets were stamped ``foot_contacts_latency`` s before it or earlier (``Footing.lag``),
+        and ignored when older than the one held or ``foot_contacts_max_age`` s before the last
+        targets. Unstamped: of the last cycle. ValueError if malformed (nothing changes)."""
+        self._touchdown.set_contacts(contact, force, stamp)
 
     @property
     def footing(self) -> Footing | None:
@@ -399,9 +414,11 @@ class Controller:
         return 'resting: moving from the last pose to the resting pose'
 
     # ---- one cycle ----
-    def tick(self, now: float) -> ControlOutput:
+    def tick(self, now: float, stamp: float | None = None) -> ControlOutput:
+        """One cycle at ``now`` (s, monotonic). ``stamp`` (s): the time its joint targets are
+        stamped with, in the clock of the foot contacts' stamps (``set_foot_contacts``)."""
         out = self._tick(now)
-        self._touchdown.observe(out.angles, out.modes)
+        self._touchdown.observe(out.angles, out.modes, stamp)
         return out
 
     def _tick(self, now: float) -> ControlOutput:
@@ -603,7 +620,8 @@ class Controller:
     # ---- helpers ----
     @staticmethod
     def _make_touchdown(cfg: ControllerConfig) -> Touchdown:
-        return Touchdown(cfg.rate_hz, cfg.max_joint_speed, cfg.touchdown_margin, cfg.foot_contacts_timeout)
+        return Touchdown(cfg.rate_hz, cfg.max_joint_speed, cfg.touchdown_margin, cfg.foot_contacts_timeout,
+                         cfg.foot_contacts_latency, cfg.foot_contacts_max_age)
 
     def _acceptable(self, ik) -> bool:
         return self._joints.acceptable(ik, self._angles)

@@ -3,7 +3,9 @@ virtual_tigerbug publishes it) and hands it to the core: over real rclpy topics,
 gait_state.stability_margin counts only the stance feet that touch; contacts that stop arriving go
 stale (blind again); use_foot_contacts:=true uses them, the default (false) ignores them and does not
 even subscribe (a 50 Hz topic nobody reads costs CPU), switching it at run time subscribes or
-unsubscribes; a message with a NaN force is refused (logged) and changes nothing."""
+unsubscribes; a message with a NaN force is refused (logged) and changes nothing; a stamped message
+(the time of the state it describes) is matched to the joint targets that state can reflect, and
+one describing a state older than foot_contacts_max_age is ignored."""
 import time
 
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -14,12 +16,17 @@ from rclpy.qos import qos_profile_sensor_data
 from tigerbug_msgs.msg import FootContacts
 
 
-def _publish_for(node, pub, contact, seconds, bad=False):
+def _publish_for(node, pub, contact, seconds, bad=False, age=None):
     """Publish ``contact`` at 20 Hz for ``seconds``; with ``bad`` each message is followed by one
-    saying every foot touches but with a NaN force (to be refused)."""
+    saying every foot touches but with a NaN force (to be refused); with ``age`` (s) stamped that
+    long before now (the state it describes), else unstamped."""
     end = time.monotonic() + seconds
     while time.monotonic() < end:
-        pub.publish(FootContacts(contact=list(contact), force=[5.0] * 6))
+        msg = FootContacts(contact=list(contact), force=[5.0] * 6)
+        if age is not None:
+            stamp = node.probe.node.get_clock().now().nanoseconds * 1e-9 - age
+            msg.header.stamp.sec, msg.header.stamp.nanosec = int(stamp), int((stamp % 1.0) * 1e9)
+        pub.publish(msg)
         if bad:
             pub.publish(FootContacts(contact=[True] * 6, force=[5.0] * 5 + [float('nan')]))
         node.probe.spin_for(0.05)
@@ -85,3 +92,16 @@ def test_foot_contacts_are_subscribed_only_while_used_and_switch_at_run_time(gai
     assert not _subscribed(node)
     _publish_for(node, pub, half, 1.0)
     assert _margin(node) > 0.05                           # blind again
+
+
+def test_late_stamped_contacts_are_matched_and_too_old_ones_ignored(gait_controller):
+    """Stamped 80 ms before they are sent (four cycles at 50 Hz: later than the targets' latency,
+    foot_contacts_latency) the contacts are used; stamped 0.5 s before (older than foot_contacts_max_age,
+    0.3 s, before the last targets) they are ignored: blind."""
+    node = gait_controller('use_foot_contacts:=true')
+    pub = node.probe.publisher(FootContacts, 'foot_contacts', qos_profile_sensor_data)
+    half = [True, True, True, False, False, False]
+    _publish_for(node, pub, half, 1.0, age=0.5)
+    assert _margin(node) > 0.05                             # too old: ignored
+    _publish_for(node, pub, half, 1.0, age=0.08)
+    assert _margin(node) < 0.0, node.states[-1]             # late, matched and used

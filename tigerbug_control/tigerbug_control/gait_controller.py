@@ -272,8 +272,10 @@ class GaitController(Node):
         self.get_logger().info(f'servo power: {msg.data}' + (f'; {what}' if what else ''))
 
     def _on_foot_contacts(self, msg: FootContacts) -> None:
-        try:
-            self.ctl.set_foot_contacts(list(msg.contact), list(msg.force))
+        stamp = msg.header.stamp
+        try:            # the time of the state they describe (a zero stamp: unstamped, of the last cycle)
+            self.ctl.set_foot_contacts(list(msg.contact), list(msg.force),
+                                       stamp.sec + 1e-9 * stamp.nanosec if stamp.sec or stamp.nanosec else None)
         except ValueError as exc:
             self.get_logger().warn(f'foot_contacts ignored: {exc}', throttle_duration_sec=2.0)
 
@@ -471,8 +473,9 @@ class GaitController(Node):
             self._resume_sub = None
         if self._auto_stand and self._ticks > 0:
             self._maybe_stand(now)
+        clock = self.get_clock().now()              # the joint targets' stamp
         try:
-            out = self.ctl.tick(now)
+            out = self.ctl.tick(now, clock.nanoseconds * 1e-9)
         except Exception as exc:  # noqa: BLE001 - a bug in the core must not kill the node
             self._errors += 1
             self.get_logger().error(f'control cycle failed: {exc!r}; joint targets held',
@@ -481,7 +484,7 @@ class GaitController(Node):
         self._ticks += 1
         self._held += out.held
         self._scaled += out.scale < 1.0
-        stamp = self.get_clock().now().to_msg()
+        stamp = clock.to_msg()
         js = self._js                                # one message object, refilled each cycle
         js.header.stamp = stamp
         js.position = joint_positions(out.angles)

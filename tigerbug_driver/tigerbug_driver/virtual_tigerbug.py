@@ -270,6 +270,10 @@ class VirtualTigerBug(Node):
     # ---- simulation ----
     def _step(self) -> None:
         now = time.monotonic()
+        # the stamp of what this step publishes: the time of the state it computes, which takes
+        # the pulse widths the board outputs now (not the time the step ends: a MuJoCo step takes
+        # milliseconds, and the gait controller matches foot_contacts to its joint targets by it)
+        stamp = self.get_clock().now().to_msg()
         dt, self._last_t = now - self._last_t, now
         try:
             angles = self.calibration.angles_from_widths(self.emulator.pulse_widths())
@@ -297,7 +301,6 @@ class VirtualTigerBug(Node):
                     f'{[int(k) + 1 for k in np.flatnonzero(~state.contacts)]} off the ground; the body tipped over')
             self._last_fall = (state.time, state.margin)
         self.state = state
-        stamp = self.get_clock().now().to_msg()
         self._publish_odom(state, stamp)
         self._publish_contacts(state, stamp)
         self._publish_joints(state, stamp)

@@ -199,8 +199,11 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
                     free gait with contact, its feet landing where they touch, walked rubble
                     pitched up to 0.26 rad
     contact_delay   with ``contacts``: the contacts reach the gait this many cycles late (as over
-                    DDS: the command's path to the servos and the contact's way back); 0: those of
-                    the body after the last cycle's command
+                    DDS: the command's path to the servos and the contact's way back), stamped with
+                    the time of the body's state they are of (``SimState.time``; the commands with
+                    the time of the state they are given to), so the gait matches them to the
+                    cycle they are of (``Footing.lag``); 0: those of the body after the last
+                    cycle's command
     contacts        feed the body's foot contacts of the last step (``SimState.contacts`` and
                     ``.forces``) to the gait every cycle as its ``Footing``, as the gait controller
                     does with `foot_contacts`: a stance leg's touchdown is complete while its foot
@@ -278,9 +281,11 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     follower = GroundFollower(attitude=follow_attitude) if follow_ground else None
     touchdown = None
     if contacts:                        # the gait controller's touchdown tracking, its defaults
+        # (stamped as the body's clock: a command at the time of the state it is given to, a
+        # reading at the time of the state it is of, which reflects the command a step before)
         touchdown = Touchdown(rate_hz, _CONTROLLER.max_joint_speed, _CONTROLLER.touchdown_margin,
-                              _CONTROLLER.foot_contacts_timeout)
-        touchdown.observe(q, g.modes)
+                              _CONTROLLER.foot_contacts_timeout, 0.5 * dt, _CONTROLLER.foot_contacts_max_age)
+        touchdown.observe(q, g.modes, state.time - dt)
         late: collections.deque = collections.deque(maxlen=contact_delay + 1)
     walk_pose = pose
     leveller = None
@@ -290,8 +295,8 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
     for i in range(n):
         footing = None
         if touchdown is not None:
-            late.append((state.contacts, state.forces))
-            touchdown.set_contacts(*late[0])    # contact_delay cycles old (the oldest kept)
+            late.append((state.contacts, state.forces, state.time))
+            touchdown.set_contacts(*late[0])    # contact_delay cycles old (the oldest kept), its stamp
             footing = touchdown.footing(i * dt)
         base_pose = pose
         if leveller is not None:
@@ -312,7 +317,7 @@ def run_walk(gait: str = 'free', params: GaitParams | None = None,
             q = known.angles if known is not None else walk_ik(fb, ik, q, body_feet_prev, i, rehome_every).angles
         body_feet_prev = fb
         if touchdown is not None:
-            touchdown.observe(q, out.modes)
+            touchdown.observe(q, out.modes, state.time)     # (the state the command is given to)
         moved = g.body_moved
         if isinstance(body, _NoBody):
             body.advance(moved)

@@ -94,6 +94,9 @@ class GaitParams:
     search_wait: int = parameter(6, 'free gait with contact: algorithm cycles a swing waits at the nominal ground '
                                  'for its contact (the servos\' lag and the sensor\'s latency: over DDS a contact '
                                  'arrives a cycle or more late) before it searches deeper', min=0, max=50)
+    contact_overshoot: float = parameter(0.009, 'm: free gait with late foot contacts: a descending swing foot is '
+                                         'sent at most this far (or one step, if more) below where a contact last '
+                                         'saw it free', min=0.0, max=0.05)
     # Fixed gaits: bounds of a swing's duration in algorithm cycles (the gait controller sets them
     # from its min/max_swing_time and rate_hz). Shorter would be a snap; longer, a crawl in the air.
     min_swing_cycles: float = 8.0
@@ -128,10 +131,15 @@ class Footing:
 
     ``contact`` / ``force``: the measured foot contact (bool) and normal force (N) of this cycle,
     None when the controller is blind (no contacts, or they went stale). The fixed gaits ignore
-    them (the thesis' control group); the free gait uses them (``tigerbug.gait.free``)."""
+    them (the thesis' control group); the free gait uses them (``tigerbug.gait.free``).
+
+    ``lag``: the contacts describe the state the command of ``lag`` cycles before the last one
+    could reflect (0: the last command's; over DDS a reading arrives cycles late, and the
+    controller attributes it by its stamp, ``tigerbug.control.touchdown``)."""
     down: np.ndarray                        # (6,) bool
     contact: np.ndarray | None = None       # (6,) bool, None: blind
     force: np.ndarray | None = None         # (6,) N, None: not measured
+    lag: int = 0                            # cycles (>= 0)
 
     @property
     def blind(self) -> bool:

@@ -68,7 +68,12 @@ nominal end; a hole is retried nearer home ``foothold_retries`` times, then the 
 (the leg held up, never put in stance without ground); a stance foot that lost contact gets
 R(contact) (``tigerbug.restrictedness.contact_parameter``, 6.2.2 #3); a leg lifts only if the
 other stance feet that touch hold the body (4.2.2). Blind (no contact): none of it, the thesis'.
-Every leg lifts only once its neighbours' touchdown is complete (``Footing.may_lift``).
+Every leg lifts only once its neighbours' touchdown is complete (``Footing.may_lift``). Late
+contacts (``Footing.lag``: of the command that many cycles before the last, matched by stamp) are
+judged against the legs as they were commanded then: a contact measured before a swing's
+descending half is no touchdown, a swing lands at the height it touched at, a descending foot goes
+no more than ``contact_overshoot`` below where a contact last saw it free, and a leg that landed
+on a contact counts as down until a contact of its stance arrives.
 
 Omnidirectional: the stance motion is the ``BodyStep`` (x, y, yaw and any mix), restrictedness
 sees joint angles and foot distances whatever the direction, and the swing aims along each foot's
@@ -78,7 +83,7 @@ own direction of travel. Convergence (5.4.1): a ``ConvergenceDetector`` watches 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -106,6 +111,8 @@ _NO_LEGS = np.zeros(LEG_COUNT, dtype=bool)
 _NO_LEGS.flags.writeable = False
 _STILL = (0.0, 0.0, 0.0)           # the motion of a foot that stays where it is
 _LANDING_BISECTIONS = 6         # a landing pulled back into reach: to 1/64 of its offset from home
+_NEVER = 2 ** 62                # ``FreeState.armed`` of a leg whose contact is no touchdown yet
+_HEIGHTS = 32                   # cycles of the feet's z kept (``FreeState.heights``)
 
 
 @dataclass
@@ -137,6 +144,16 @@ class FreeState(LegsState):
     gave_up: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=bool))  # no foothold: in the air
     waited: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # cycles at the nominal end
     held: np.ndarray = field(default_factory=lambda: np.zeros(LEG_COUNT, dtype=int))  # cycles held up, given up
+    # Late contacts (``Footing.lag``): a reading of ``lag`` cycles before the last is judged against
+    # the legs as they were commanded then. ``count``: the cycles advanced (this state's feet are
+    # those commanded in cycle ``count``); ``armed``: the cycle from which a contact is this swing's
+    # touchdown (its descending half, searching or held up; ``_NEVER``: not yet); ``landed``: the
+    # cycle it landed on a contact (-1: not); ``heights``: the feet's z of the last ``_HEIGHTS``
+    # cycles, the newest last
+    count: int = 0
+    armed: tuple[int, ...] = (0,) * LEG_COUNT
+    landed: tuple[int, ...] = (-1,) * LEG_COUNT     # the cycle each leg landed on a contact (-1: not)
+    heights: tuple[tuple[float, ...], ...] = ()
 
     def copy(self) -> FreeState:
         """``LegsState.copy`` (the arrays copied, the rest shared) without ``dataclasses.replace``
@@ -254,6 +271,9 @@ class FreeGait(GaitBase[FreeState]):
         self._s = FreeState(feet, modes, BodyStep(), False, progress, np.ones(LEG_COUNT), lift,
                             ~stance, direction, result.total.copy(), none, none, none, none, order,
                             np.zeros(LEG_COUNT, dtype=bool), result)
+        self._s.armed = tuple(0 if m == SWING and pr >= 0.5 else _NEVER
+                              for m, pr in zip(modes.tolist(), progress.tolist()))
+        self._s.heights = (tuple(feet[:, 2].tolist()),)
         self.detector = ConvergenceDetector(repeats=convergence_repeats)
 
     @property
@@ -374,10 +394,12 @@ class FreeGait(GaitBase[FreeState]):
             share = [v / fastest_foot for v in speed]   # (>= +0.0 or NaN: list equality is exact)
             if share != s.share.tolist():
                 s.share = np.array(share)
-        may_lift = lift_allowed(footing)         # the lift rule (Footing, issue 18)
         # Foot contact (issue 12): ``touching`` are the feet that carry (a stance foot whose
         # touchdown is not complete yet counts as touching: it has had no chance to report).
         sensed = footing is not None and not footing.blind
+        if sensed and footing is not None and footing.lag:
+            footing = self._landed_down(s, footing)
+        may_lift = lift_allowed(footing)         # the lift rule (Footing, issue 18)
         touching = footing.touching() if footing is not None and sensed else _ALL_LEGS
         starting = rules.start_in_step and self._start_in_step(s, old_r, may_lift)
         if _some(s.lift_unknown):           # a swing taken over began ``progress`` behind the foot
@@ -493,7 +515,47 @@ class FreeGait(GaitBase[FreeState]):
         s.feet = new_feet
         s.r = r.copy()
         s.result = result
+        self._count(s, s0)
         return s
+
+    def _unseen_descent(self, s: FreeState, legs: list, rows: list, new: list, lag: int) -> list[int]:
+        """Late contacts (of ``lag`` cycles before the last): the ``legs`` in the descending half
+        of their swing, already below the height the newest contact saw them free at (``rows``:
+        where they are), whose move to ``new`` would take them more than ``contact_overshoot``
+        below it. Each waits where it is until a contact has seen more. A foot seen where it is
+        always takes its next step, as with contacts on time; so a foot that touched is pushed on
+        into the ground no further than one step or ``contact_overshoot`` (blind for ``lag``
+        cycles the arc would push it up to ``lag`` steps deeper: at 20 Hz a step near its end
+        is a third of ``foot_height``)."""
+        seen = s.heights[-1 - lag] if lag < len(s.heights) else s.heights[0]
+        bound = self.params.contact_overshoot + 1e-12
+        return [k for k in legs if s.armed[k] <= s.count and seen[k] - rows[k][2] > 1e-12
+                and seen[k] - new[k][2] > bound]
+
+    @staticmethod
+    def _landed_down(s: FreeState, footing: Footing) -> Footing:
+        """Late contacts (``footing.lag`` > 0): a stance leg that landed on a contact has its
+        touchdown complete until a contact of its stance arrives (the one it landed on was measured
+        where it stands: the controller, which counts only contacts of a leg's stance, sees none
+        yet)."""
+        of = s.count - footing.lag
+        stance = (s.modes == STANCE).tolist()
+        down = footing.down.tolist()
+        extra = [st and not d and at > of for st, d, at in zip(stance, down, s.landed)]
+        if not any(extra):
+            return footing
+        return replace(footing, down=np.array([d or e for d, e in zip(down, extra)]))
+
+    @staticmethod
+    def _count(s: FreeState, s0: FreeState) -> None:
+        """The bookkeeping of late contacts (in place): ``count``, ``armed``, ``heights``."""
+        s.count = n = s0.count + 1
+        z = s.feet[:, 2].tolist()
+        swing = [m == SWING for m in s.modes.tolist()]
+        armed = [(a if a < n else n) if sw and (pr >= 0.5 or se or g) else _NEVER for a, sw, pr, se, g in
+                 zip(s0.armed, swing, s.progress.tolist(), s.searching.tolist(), s.gave_up.tolist())]
+        s.armed = tuple(armed)
+        s.heights = s0.heights[-(_HEIGHTS - 1):] + (tuple(z),)
 
     def _swing(self, s: FreeState, legs: list, rows: list, new: list, motion: list, fastest_foot: float,
                rules: FreeRules, posture, sensed: bool, footing: Footing | None) -> list[bool]:
@@ -546,13 +608,17 @@ class FreeGait(GaitBase[FreeState]):
             lz = lift[k][2]
             new[k] = (x, y, lz + (gz - lz) * (0.0 if 0.0 > pn else 1.0 if 1.0 < pn else pn) + height)
             motion[k] = (x - fx, y - fy, 0.0)
+        lag = footing.lag if sensed and footing is not None else 0
+        if lag:     # late contacts: a descending foot goes no deeper than a contact has seen it free
+            for k in self._unseen_descent(s, legs, rows, new, lag):
+                new[k], motion[k], prog_new[k] = rows[k], _STILL, prog[k]
         if sensed:
             assert footing is not None and footing.contact is not None
             swinging = np.zeros(LEG_COUNT, dtype=bool)
             swinging[legs] = True
             feet_new = np.array(new)
             progress = np.array(prog_new)
-            touched = self._touchdown(s, s.feet, feet_new, s.progress, progress, swinging, footing.contact)
+            touched = self._touchdown(s, s.feet, feet_new, progress, swinging, footing.contact, footing.lag)
             new[:] = feet_new.tolist()
             s.progress = np.where(swinging & ~touched, np.minimum(progress, 1.0), 0.0)
             landed = touched.tolist()
@@ -570,6 +636,9 @@ class FreeGait(GaitBase[FreeState]):
             for k in landing:                       # back on the ground
                 new[k] = (new[k][0], new[k][1], gz)
         if landing:                                 # stance (4.4.3)
+            if sensed:
+                n = s.count + 1
+                s.landed = tuple(n if k in landing else v for k, v in enumerate(s.landed))
             s.span = _with(s.span, landing, 1.0)
             s.modes[landing] = STANCE
             s.tries = s.tries.copy()                # (not copied for the cycle: where it changes)
@@ -647,15 +716,20 @@ class FreeGait(GaitBase[FreeState]):
         com = (0.0, 0.0) if posture is None else (posture.x, posture.y)
         return points_margin(feet[legs, :2].tolist(), com) > 0.0
 
-    def _touchdown(self, s: FreeState, feet: np.ndarray, new: np.ndarray, prog: np.ndarray,
-                   prog_new: np.ndarray, swinging: np.ndarray, contact) -> np.ndarray:
+    def _touchdown(self, s: FreeState, feet: np.ndarray, new: np.ndarray, prog_new: np.ndarray,
+                   swinging: np.ndarray, contact, lag: int = 0) -> np.ndarray:
         """A swing's end with foot contact (issue 12); in place on ``s`` and ``new``; returns the
-        legs that touch down this cycle.
+        legs that touch down this cycle. The contacts are of the feet as commanded ``lag``
+        cycles before the last (``Footing.lag``; 0: the last cycle's).
 
         * A foot that touches in the descending half of its swing (an obstacle) or while searching
-          lands where it is (the contact is of the position commanded last cycle).
+          lands where it is: at the height it was commanded to in the cycle the contact is of
+          (a contact measured before that, of the stance it lifted from or of its ascent, is
+          no touchdown).
         * A swing at its nominal end without contact keeps descending below the ground, by
-          foot_height per min_swing_cycles, up to ``search_depth``.
+          foot_height per min_swing_cycles, up to ``search_depth``; with late contacts a step
+          deeper only from where a contact has seen it free or while it takes the foot no more
+          than ``contact_overshoot`` below that (``_unseen_descent``).
         * Deeper without ground (a hole): the leg lifts again and tries a foothold nearer home
           (half the swing), ``foothold_retries`` times; then it gives up its step and stays in the
           air at the lift height (restricted), never set down without ground."""
@@ -663,8 +737,13 @@ class FreeGait(GaitBase[FreeState]):
         # (not copied for the cycle: changed here)
         s.tries, s.gave_up, s.span, s.lift = s.tries.copy(), s.gave_up.copy(), s.span.copy(), s.lift.copy()
         c = np.asarray(contact, dtype=bool)
-        early = swinging & c & ((prog >= 0.5) | s.searching | s.gave_up)
+        of = s.count - lag                                    # the cycle the contacts are of
+        armed = np.array([of >= a for a in s.armed])
+        early = swinging & c & armed
         new[early] = feet[early]                              # where it touched
+        if lag and early.any():                               # ... as commanded then
+            past = s.heights[-1 - lag] if lag < len(s.heights) else s.heights[0]
+            new[early, 2] = np.array(past)[early]
         held = swinging & s.gave_up & ~early                  # no foothold found: stays up
         new[held] = feet[held]
         # A given-up step is tried again once the leg has been held ``search_wait`` cycles (the
@@ -686,7 +765,13 @@ class FreeGait(GaitBase[FreeState]):
         # by a cycle's search for every cycle of latency), then searches down past it.
         s.waited = np.where(ended, s.waited + 1, 0)
         deeper = ended & s.searching & (s.waited > p.search_wait)
-        new[deeper, 2] = feet[deeper, 2] - p.foot_height / max(p.min_swing_cycles, 1.0)
+        step = p.foot_height / max(p.min_swing_cycles, 1.0)
+        if lag:             # no deeper than a contact has seen it free (``_unseen_descent``)
+            seen = np.array(s.heights[-1 - lag] if lag < len(s.heights) else s.heights[0])
+            unseen = deeper & (seen - feet[:, 2] > 1e-12) & (seen - (feet[:, 2] - step) > p.contact_overshoot + 1e-12)
+            new[unseen, 2] = feet[unseen, 2]
+            deeper &= ~unseen
+        new[deeper, 2] = feet[deeper, 2] - step
         hole = deeper & (new[:, 2] < self.ground_z - p.search_depth - 1e-12)
         s.searching = (s.searching | ended) & ~early & ~hole
         retry = hole & (s.tries < p.foothold_retries)
