@@ -47,6 +47,7 @@ from tigerbug.ros.convert import body_pose_of, joint_positions
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.ros.stamps import stamp_problem
+from tigerbug.ros.wire import Prefilled
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet, params_of
 from tigerbug_msgs.msg import FootContacts, GaitState
@@ -133,6 +134,51 @@ _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+_STAMP_FIELDS = [('header.stamp.sec', 'i'), ('header.stamp.nanosec', 'I')]
+
+
+class JointTargetsWire:
+    """joint_targets of a cycle as serialized bytes: sensor_msgs/JointState, the 18 names of
+    JOINT_NAMES, the stamp and the positions (rad) of ControlOutput.angles."""
+
+    def __init__(self):
+        self._wire = Prefilled(JointState(name=list(JOINT_NAMES), position=[0.0] * len(JOINT_NAMES)),
+                               [*_STAMP_FIELDS, ('position', f'{len(JOINT_NAMES)}d')])
+
+    def serialized(self, out, stamp) -> bytes:
+        return self._wire.serialized([stamp.sec, stamp.nanosec, joint_positions(out.angles)])
+
+
+class GaitStateWire:
+    """gait_state of a cycle as serialized bytes: tigerbug_msgs/GaitState of a ControlOutput,
+    header.frame_id ``frame_id``; one template per (gait, pattern, state), which change seldom."""
+
+    FIELDS = [*_STAMP_FIELDS, ('leg_mode', '6B'), ('restrictedness', '6d'), ('cycle', 'Q'), ('stability_margin', 'd'),
+              ('vx', 'd'), ('vy', 'd'), ('wz', 'd'), ('phase', '6d'), ('converged_cycle', 'Q')]
+    #: templates kept (a few gaits x patterns x states; past it, they are made again)
+    KEPT = 64
+
+    def __init__(self, frame_id: str):
+        self.frame_id = frame_id
+        self._templates: dict[tuple[str, str, str], Prefilled] = {}
+
+    def serialized(self, out, stamp) -> bytes:
+        key = (out.gait, out.pattern, out.state)
+        wire = self._templates.get(key)
+        if wire is None:
+            if len(self._templates) >= self.KEPT:
+                self._templates.clear()
+            msg = GaitState(gait=out.gait, pattern=out.pattern, state=out.state)
+            msg.header.frame_id = self.frame_id
+            wire = self._templates[key] = Prefilled(msg, self.FIELDS)
+        vx, vy, wz = out.velocity
+        # the conversions the message's own field setters make
+        return wire.serialized([stamp.sec, stamp.nanosec, np.array(out.modes, dtype=np.uint8).tobytes(),
+                                np.array(out.restrictedness, dtype=np.float64).tobytes(), int(out.cycle),
+                                float(out.stability_margin), vx, vy, wz,
+                                np.array(out.phase, dtype=np.float64).tobytes(), int(out.converged_cycle)])
+
+
 class RivalController(RuntimeError):
     """Another gait controller (or another joint_targets publisher) is running."""
 
@@ -161,9 +207,8 @@ class GaitController(Node):
         self._base_frame = frame(prefix, self.params.base_frame)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.pub_joints = self.create_publisher(JointState, 'joint_targets', 10)
-        self._js = JointState(name=list(JOINT_NAMES))
-        self._gs = GaitState()
-        self._gs.header.frame_id = self._base_frame
+        self._joint_wire = JointTargetsWire()
+        self._state_wire = GaitStateWire(self._base_frame)
         self.pub_state = self.create_publisher(GaitState, 'gait_state', 10)
         self.pub_odom = self.create_publisher(Odometry, 'odom', 10)
         self.pub_tf = self.create_publisher(TFMessage, '/tf', 100) if self.params.publish_tf else None
@@ -485,23 +530,9 @@ class GaitController(Node):
         self._held += out.held
         self._scaled += out.scale < 1.0
         stamp = clock.to_msg()
-        js = self._js                                # one message object, refilled each cycle
-        js.header.stamp = stamp
-        js.position = joint_positions(out.angles)
-        self.pub_joints.publish(js)
-        gs = self._gs
-        gs.header.stamp = stamp
-        gs.gait = out.gait
-        gs.leg_mode = out.modes
-        gs.restrictedness = out.restrictedness
-        gs.cycle = int(out.cycle)
-        gs.pattern = out.pattern
-        gs.stability_margin = float(out.stability_margin)
-        gs.state = out.state
-        gs.vx, gs.vy, gs.wz = out.velocity
-        gs.phase = out.phase
-        gs.converged_cycle = int(out.converged_cycle)
-        self.pub_state.publish(gs)
+        # serialized bytes, prefilled (tigerbug.ros.wire): no message object converted per cycle
+        self.pub_joints.publish(self._joint_wire.serialized(out, stamp))
+        self.pub_state.publish(self._state_wire.serialized(out, stamp))
         self._publish_odom(out, stamp)
         self._last_out = out
 

@@ -34,16 +34,17 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from tigerbug_msgs.msg import GaitState
 
-from tigerbug.body import rotation_rpy
+from tigerbug.body import BodyPose, quaternion_from_rpy, rotation_rpy
 from tigerbug.config import from_values, parameter
 from tigerbug.imu_mount import body_attitude
 from tigerbug.posture import PostureController, PostureParams
-from tigerbug.ros.convert import body_pose_of, rpy_of, set_pose
+from tigerbug.ros.convert import body_pose_of, rpy_of
 from tigerbug.ros.diagnostics import OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.tf_tree import MOVING, KinematicTree
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import ParameterSet, params_of
+from tigerbug.ros.wire import Prefilled
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,23 @@ def _params_from(values: dict) -> PostureParams:
     return from_values(PostureParams, values)
 
 
+class BodyPoseWire:
+    """body_pose as serialized bytes: geometry_msgs/PoseStamped of a BodyPose (set_pose's
+    values), header.frame_id ``frame_id``."""
+
+    FIELDS = [('header.stamp.sec', 'i'), ('header.stamp.nanosec', 'I'),
+              *((f'pose.position.{a}', 'd') for a in 'xyz'), *((f'pose.orientation.{a}', 'd') for a in 'xyzw')]
+
+    def __init__(self, frame_id: str):
+        msg = PoseStamped()
+        msg.header.frame_id = frame_id
+        self._wire = Prefilled(msg, self.FIELDS)
+
+    def serialized(self, pose: BodyPose, stamp) -> bytes:
+        return self._wire.serialized([stamp.sec, stamp.nanosec, float(pose.x), float(pose.y), float(pose.z),
+                                      *quaternion_from_rpy(pose.roll, pose.pitch, pose.yaw)])
+
+
 class PostureControllerNode(Node):
     def __init__(self, **options):
         # options: rclpy's Node options (a composed process gives each node its own cli_args)
@@ -81,8 +99,7 @@ class PostureControllerNode(Node):
         self.params = ParameterSet(self, PARAMS, on_change=self._on_params)
         self.core = PostureController(_params_from(self.params.as_dict()))
         self._pub = self.create_publisher(PoseStamped, 'body_pose', 10)
-        self._msg = PoseStamped()
-        self._msg.header.frame_id = frame(self.params.frame_prefix, self.params.frame_id)
+        self._wire = BodyPoseWire(frame(self.params.frame_prefix, self.params.frame_id))
         self.create_subscription(Imu, 'imu', self._on_imu, qos_profile_sensor_data)
         self._tree: KinematicTree | None = None
         self._mounts: dict[str, tuple[object, str]] = {}        # frame -> (R base<-imu, source)
@@ -214,10 +231,8 @@ class PostureControllerNode(Node):
         out = self.core.step(min(max(dt, 0.0), 0.5), hold=self._holding(now))
         self._held = self._holding(now)
         self.out = out
-        msg = self._msg                              # one message object, refilled each tick
-        msg.header.stamp = self.get_clock().now().to_msg()
-        set_pose(msg.pose, out.pose)
-        self._pub.publish(msg)
+        # serialized bytes, prefilled (tigerbug.ros.wire): no message object converted per tick
+        self._pub.publish(self._wire.serialized(out.pose, self.get_clock().now().to_msg()))
 
     def _report(self):
         out = self.out

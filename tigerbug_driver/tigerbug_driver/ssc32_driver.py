@@ -44,6 +44,7 @@ from tigerbug.config import from_values, parameter
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import Refusal, run_node
 from tigerbug.ros.subscriptions import subscribe_with_info
+from tigerbug.ros.wire import Prefilled
 from tigerbug.ros.params import ParameterError, ParameterSet, params_of
 from tigerbug.ssc32.calibration import CalibrationError
 from tigerbug.ssc32.driver import EXIT_ACTIONS, DriverConfig, SourceMonitor, Ssc32Driver
@@ -71,6 +72,25 @@ PARAMS = [
 
 
 
+class JointStateWire:
+    """sensor_msgs/JointState of servo names and angles (rad) as serialized bytes
+    (tigerbug.ros.wire): the template made again only when the names change."""
+
+    def __init__(self):
+        self._names: list[str] | None = None
+        self._wire: Prefilled | None = None
+
+    def serialized(self, stamp, names, angles) -> bytes:
+        if self._wire is None or names != self._names:
+            self._names = list(names)
+            fields = [('header.stamp.sec', 'i'), ('header.stamp.nanosec', 'I')]
+            if names:
+                fields.append(('position', f'{len(names)}d'))
+            self._wire = Prefilled(JointState(name=list(names), position=[0.0] * len(names)), fields)
+        values = [stamp.sec, stamp.nanosec] + ([array.array('d', angles)] if names else [])
+        return self._wire.serialized(values)
+
+
 class Ssc32DriverNode(Node):
     def __init__(self, **options):
         # options: rclpy's Node options (a composed process gives each node its own cli_args)
@@ -84,7 +104,7 @@ class Ssc32DriverNode(Node):
         self._states = self.create_publisher(JointState, 'joint_states', QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self._readback = self.create_publisher(JointState, 'joint_states_readback', 10)
-        self._command_msg, self._readback_msg = JointState(), JointState()
+        self._command_wire, self._readback_wire = JointStateWire(), JointStateWire()
         config = from_values(DriverConfig, prm.as_dict())
         self.driver = Ssc32Driver(self.calibration, config, on_command=self._publish_command,
                                   on_readback=self._publish_readback, on_event=self._log_event)
@@ -174,25 +194,16 @@ class Ssc32DriverNode(Node):
                 self._power_sent = state
                 self.get_logger().info(f'servo power: {state}')
 
-    # ---- driver -> ROS (called from the serial thread; publish is thread-safe)
-    @staticmethod
-    def _fill(msg: JointState, stamp, names, angles) -> JointState:
-        """Refill one of the node's JointState objects (each is used by one thread only); the
-        names are set only when they change."""
-        msg.header.stamp = stamp
-        if msg.name != names:
-            msg.name = list(names)
-        msg.position = array.array('d', angles)
-        return msg
-
+    # ---- driver -> ROS (called from the serial thread; publish is thread-safe; each wire is
+    # used by one thread only)
     def _publish_command(self, names, angles) -> None:
         if self._alive:
-            self._states.publish(self._fill(self._command_msg, self.get_clock().now().to_msg(), names, angles))
+            self._states.publish(self._command_wire.serialized(self.get_clock().now().to_msg(), names, angles))
 
     def _publish_readback(self, names, angles) -> None:
         if self._alive:
-            self._readback.publish(self._fill(self._readback_msg, self.get_clock().now().to_msg(), names,
-                                              angles))
+            self._readback.publish(self._readback_wire.serialized(self.get_clock().now().to_msg(), names,
+                                                                  angles))
 
     def _log_event(self, level: str, message: str) -> None:
         # one call site per severity: rclpy refuses a call site that changes its severity
