@@ -149,7 +149,7 @@ class FreeState(LegsState):
     # those commanded in cycle ``count``); ``armed``: the cycle from which a contact is this swing's
     # touchdown (its descending half, searching or held up; ``_NEVER``: not yet); ``landed``: the
     # cycle it landed on a contact (-1: not); ``heights``: the feet's z of the last ``_HEIGHTS``
-    # cycles, the newest last
+    # cycles, the newest last (``armed`` and ``heights`` are kept only while the gait has contact)
     count: int = 0
     armed: tuple[int, ...] = (0,) * LEG_COUNT
     landed: tuple[int, ...] = (-1,) * LEG_COUNT     # the cycle each leg landed on a contact (-1: not)
@@ -184,6 +184,23 @@ def _with(values: np.ndarray, legs, value) -> np.ndarray:
     out = values.copy()
     out[legs] = value
     return out
+
+
+def _armed(s: FreeState) -> tuple[int, ...]:
+    """``s.armed``; where it was not kept (blind before): the legs' as they are, armed now."""
+    if s.armed:
+        return s.armed
+    return tuple(s.count if m == SWING and (pr >= 0.5 or se or g) else _NEVER for m, pr, se, g in
+                 zip(s.modes.tolist(), s.progress.tolist(), s.searching.tolist(), s.gave_up.tolist()))
+
+
+def _seen_heights(s: FreeState, lag: int) -> tuple[float, ...]:
+    """The feet's z as commanded ``lag`` cycles before ``s`` (the oldest kept, or where they are
+    if none are kept)."""
+    h = s.heights
+    if not h:
+        return tuple(s.feet[:, 2].tolist())
+    return h[-1 - lag] if lag < len(h) else h[0]
 
 
 def _hypot(x: float, y: float) -> float:
@@ -515,7 +532,7 @@ class FreeGait(GaitBase[FreeState]):
         s.feet = new_feet
         s.r = r.copy()
         s.result = result
-        self._count(s, s0)
+        self._count(s, s0, sensed)
         return s
 
     def _unseen_descent(self, s: FreeState, legs: list, rows: list, new: list, lag: int) -> list[int]:
@@ -527,9 +544,10 @@ class FreeGait(GaitBase[FreeState]):
         into the ground no further than one step or ``contact_overshoot`` (blind for ``lag``
         cycles the arc would push it up to ``lag`` steps deeper: at 20 Hz a step near its end
         is a third of ``foot_height``)."""
-        seen = s.heights[-1 - lag] if lag < len(s.heights) else s.heights[0]
+        seen = _seen_heights(s, lag)
+        armed = _armed(s)
         bound = self.params.contact_overshoot + 1e-12
-        return [k for k in legs if s.armed[k] <= s.count and seen[k] - rows[k][2] > 1e-12
+        return [k for k in legs if armed[k] <= s.count and seen[k] - rows[k][2] > 1e-12
                 and seen[k] - new[k][2] > bound]
 
     @staticmethod
@@ -547,13 +565,19 @@ class FreeGait(GaitBase[FreeState]):
         return replace(footing, down=np.array([d or e for d, e in zip(down, extra)]))
 
     @staticmethod
-    def _count(s: FreeState, s0: FreeState) -> None:
-        """The bookkeeping of late contacts (in place): ``count``, ``armed``, ``heights``."""
+    def _count(s: FreeState, s0: FreeState, sensed: bool) -> None:
+        """The bookkeeping of late contacts (in place): ``count``, and with contact ``armed`` and
+        ``heights`` (blind, not kept: () -- a blind gait pays nothing for them; the first cycles
+        with contact then judge from the legs as they are)."""
         s.count = n = s0.count + 1
+        if not sensed:
+            s.armed = s.heights = ()
+            return
         z = s.feet[:, 2].tolist()
         swing = [m == SWING for m in s.modes.tolist()]
         armed = [(a if a < n else n) if sw and (pr >= 0.5 or se or g) else _NEVER for a, sw, pr, se, g in
-                 zip(s0.armed, swing, s.progress.tolist(), s.searching.tolist(), s.gave_up.tolist())]
+                 zip(s0.armed or (n,) * LEG_COUNT, swing, s.progress.tolist(), s.searching.tolist(),
+                     s.gave_up.tolist())]
         s.armed = tuple(armed)
         s.heights = s0.heights[-(_HEIGHTS - 1):] + (tuple(z),)
 
@@ -738,12 +762,11 @@ class FreeGait(GaitBase[FreeState]):
         s.tries, s.gave_up, s.span, s.lift = s.tries.copy(), s.gave_up.copy(), s.span.copy(), s.lift.copy()
         c = np.asarray(contact, dtype=bool)
         of = s.count - lag                                    # the cycle the contacts are of
-        armed = np.array([of >= a for a in s.armed])
+        armed = np.array([of >= a for a in _armed(s)])
         early = swinging & c & armed
         new[early] = feet[early]                              # where it touched
         if lag and early.any():                               # ... as commanded then
-            past = s.heights[-1 - lag] if lag < len(s.heights) else s.heights[0]
-            new[early, 2] = np.array(past)[early]
+            new[early, 2] = np.array(_seen_heights(s, lag))[early]
         held = swinging & s.gave_up & ~early                  # no foothold found: stays up
         new[held] = feet[held]
         # A given-up step is tried again once the leg has been held ``search_wait`` cycles (the
@@ -767,7 +790,7 @@ class FreeGait(GaitBase[FreeState]):
         deeper = ended & s.searching & (s.waited > p.search_wait)
         step = p.foot_height / max(p.min_swing_cycles, 1.0)
         if lag:             # no deeper than a contact has seen it free (``_unseen_descent``)
-            seen = np.array(s.heights[-1 - lag] if lag < len(s.heights) else s.heights[0])
+            seen = np.array(_seen_heights(s, lag))
             unseen = deeper & (seen - feet[:, 2] > 1e-12) & (seen - (feet[:, 2] - step) > p.contact_overshoot + 1e-12)
             new[unseen, 2] = feet[unseen, 2]
             deeper &= ~unseen
