@@ -119,17 +119,16 @@ class ControllerConfig:
     # the lift rule (issue 18 point 4): a leg lifts only once its neighbours' touchdown is complete
     # Off by default: over DDS a contact arrives cycles late and the lift rule waits for it (the
     # demo on the MuJoCo robot: 1.43 m and no periodic pattern with contacts, 1.82 m and a tripod
-    # blind, same course); matched by stamp, 1.72-1.82 m, 0 falls, a tripod in 2 of 3 runs, against
-    # 1.39-1.81 m and a tripod in 2 of 2 blind: not clearly as good; the blind bound alone gave 0
-    # falls in bench/hostile.py
+    # blind, same course); matched by stamp, 0.66-1.82 m, 0 falls, a tripod in 2 of 5 runs, against
+    # 1.37-1.94 m and a tripod in 4 of 4 blind; the blind bound alone gave 0 falls in bench/hostile.py
     use_foot_contacts: bool = parameter(False, 'use foot_contacts (when they arrive) for touchdowns and in the free '
                                         'gait (off: blind, the lift rule bounds the servos\' lag)')
     foot_contacts_timeout: float = parameter(0.2, 's: foot contacts older than this are stale: blind until new ones',
                                              min=0.01, max=10.0)
     # stamped foot contacts (their header stamp: the time of the physics state they describe)
     # are matched to the command the state can already reflect (tigerbug.control.touchdown). Over
-    # DDS on the virtual robot (tigerbug demo, 50 Hz) 0.02 s walked 1.72-1.82 m with 0 falls in 3
-    # runs, 0.04 s (the serial line and the whole 20 ms board move) 0.57 and 0.89 m (docs/free_gait.md)
+    # DDS on the virtual robot (tigerbug demo, 50 Hz) 0.02 s walked 0.66-1.82 m in 5 runs, 0.04 s
+    # (the serial line and the whole 20 ms board move) 0.57 and 0.89 m (docs/free_gait.md)
     foot_contacts_latency: float = parameter(0.02, 's: stamped foot_contacts are of the newest joint targets '
                                              'stamped at least this long before them (the targets\' way to the '
                                              'servos and their move)', min=0.0, max=1.0)
