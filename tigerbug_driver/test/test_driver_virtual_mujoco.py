@@ -97,7 +97,15 @@ def test_contacts_forces_truth_relax_and_a_fall_on_the_physics_model(robot):
     feet = foot_positions(STANDING_ANGLES)
     feet[2:, 2] += 0.04
     publish_for(probe, pub, inverse_kinematics(feet).angles, 1.5)
-    vt.wait_for_output(rf'FALL #{falls0 + 1}: stability margin (-\d|none)', 10)
+    try:
+        vt.wait_for_output(rf'FALL #{falls0 + 1}: stability margin (-\d|none)', 10)
+    except AssertionError as exc:       # (it failed a few times in full runs only: say what the body did)
+        raise AssertionError(
+            f'{exc}\nbody status: {values(body_status(diag)) if body_status(diag) else None}'
+            f'\nlast odom z: {odom[-1].pose.pose.position.z if odom else None}'
+            f'\nlast contacts: {list(contacts[-1].contact) if contacts else None}'
+            f'\nlast true joints: {np.round(truth[-1].position, 3).tolist() if truth else None}'
+            f'\nssc32_driver output:\n{drv.output}') from None
     diag.clear()
     assert probe.wait_for(lambda: body_status(diag) is not None, 10)
     assert int(values(body_status(diag))['falls']) >= falls0 + 1
