@@ -54,6 +54,19 @@ def _dump_profile(prof, name: str, with_pid: bool = True) -> None:
     prof.dump_stats(os.path.join(directory, f'{name}.{os.getpid()}.prof' if with_pid else f'{name}.prof'))
 
 
+def _stopped(stop: '_Stop', prof, name: str) -> None:
+    """The end of a process's nodes, once they are destroyed: the profile saved (if one ran),
+    rclpy shut down, the stop marked finished (and a hard exit armed, ``_Stop.exit_soon``), and a supervisor's
+    repeated SIGINT or SIGTERM ignored so that it cannot kill the interpreter while it exits."""
+    if prof is not None:
+        _dump_profile(prof, name)
+    rclpy.try_shutdown()
+    stop.finished.set()
+    stop.exit_soon()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+
+
 class _Stop:
     """SIGINT/SIGTERM: a flag the spin loop checks (so a signal never interrupts rclpy's start-up,
     a callback half way, e.g. a serial write, nor the shutdown hook), and a KeyboardInterrupt only
@@ -187,14 +200,7 @@ def _run_node(make_node: Callable[[], object], args, multithreaded: bool,
                     print(f'{getattr(node, "get_name", lambda: "node")()}: shutdown hook failed: {exc}',
                           file=sys.stderr)
             node.destroy_node()
-        if prof is not None:
-            _dump_profile(prof, name)
-        rclpy.try_shutdown()
-        stop.finished.set()
-        stop.exit_soon()
-        # stopped: a supervisor's repeated SIGINT must not kill the interpreter while it exits
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.SIG_IGN)
+        _stopped(stop, prof, name)
     return 0
 
 
@@ -297,13 +303,7 @@ def run_nodes(parts: Sequence[Part], program: str, args: Sequence[str] | None = 
             runner.thread.join(5.0)
         for runner in reversed(running):
             _finish(runner)
-        if prof is not None:
-            _dump_profile(prof, program)
-        rclpy.try_shutdown()
-        stop.finished.set()
-        stop.exit_soon()
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.SIG_IGN)
+        _stopped(stop, prof, program)
     failed = failed or next((r for r in running if r.error is not None), None)
     if failed is None:
         return 0
