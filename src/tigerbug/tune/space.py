@@ -109,7 +109,7 @@ class SearchSpace:
         One flat array rather than nevergrad's dict of scalars and choices, whose ask and tell
         cost the study's own process far more (bench/tune.py prints that process's CPU); and a
         choice is a coordinate like the others, its bin, where nevergrad's Choice drew it at
-        random from learnt weights at every reading."""
+        random from the softmax of learnt weights."""
         import nevergrad as ng
         # as nevergrad's bounded Scalar, per coordinate: starting in the middle, a mutation's
         # sigma a sixth of the range, bouncing on the bounds, samples drawn over the whole range
