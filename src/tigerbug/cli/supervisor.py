@@ -139,6 +139,7 @@ class _Child:
         self.stop_signal_sent: str | None = None
         self.stop_sent_at: float | None = None
         self.exited_at: float | None = None
+        self.taking_terminal = False         # a foreground node between its announcement and its start
 
     @property
     def alive(self) -> bool:
@@ -201,7 +202,8 @@ class Supervisor:
 
     def emit(self, name: str, line: str) -> None:
         with self._lock:
-            quiet = self.log is not None and any(c.spec.foreground and c.alive for c in self.children)
+            quiet = self.log is not None and any(c.spec.foreground and (c.alive or c.taking_terminal)
+                                                 for c in self.children)
             for stream, coloured in ((self.log, False), (None if quiet else self.out, self.colour)):
                 if stream is None:
                     continue
@@ -235,7 +237,13 @@ class Supervisor:
                 import termios
                 self._tty_state = termios.tcgetattr(sys.stdin.fileno())
             # Same process group as the supervisor: it owns the terminal (reads keys, gets Ctrl-C).
-            child.proc = subprocess.Popen(spec.command, env=env, preexec_fn=self._preexec(spec))
+            # From the announcement on, the others' output goes to the log only: the fork and exec
+            # of Popen take a while, and lines in between would reach the terminal after it
+            child.taking_terminal = True
+            try:
+                child.proc = subprocess.Popen(spec.command, env=env, preexec_fn=self._preexec(spec))
+            finally:
+                child.taking_terminal = False
         else:
             # Own session: the terminal's Ctrl-C reaches only the supervisor, which forwards it once.
             child.proc = subprocess.Popen(spec.command, env=env, stdin=subprocess.DEVNULL,
