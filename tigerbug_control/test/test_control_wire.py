@@ -19,8 +19,8 @@ from tigerbug.controller import Controller, ControllerConfig
 from tigerbug.model import JOINT_NAMES
 from tigerbug.posture import PostureController
 from tigerbug.ros.convert import joint_positions, set_pose
-from tigerbug.ros.wire import Prefilled
-from tigerbug_control.gait_controller import GaitStateWire, JointTargetsWire
+from tigerbug.ros.wire import JointStateWire, Prefilled
+from tigerbug_control.gait_controller import GaitStateWire
 from tigerbug_control.posture_controller import BodyPoseWire
 from tigerbug_msgs.msg import GaitState
 
@@ -93,14 +93,15 @@ def outputs(gait):
 
 @pytest.mark.parametrize('gait', ['tripod', 'ripple', 'wave', 'free'])
 def test_joint_targets_and_gait_state_bytes_are_the_refilled_messages(gait):
-    joints, states = JointTargetsWire(), GaitStateWire('bug1/base_link')
+    joints, states = JointStateWire(), GaitStateWire('bug1/base_link')
     seen = set()
     n = 0
     for out, stamp in outputs(gait):
         js = JointState(name=list(JOINT_NAMES))
         js.header.stamp = stamp
         js.position = joint_positions(out.angles)
-        raw_js, raw_gs = joints.serialized(out, stamp), states.serialized(out, stamp)
+        raw_js = joints.serialized(stamp, list(JOINT_NAMES), joint_positions(out.angles))
+        raw_gs = states.serialized(out, stamp)
         assert same(deserialize_message(raw_js, JointState), js)
         if n % 50 == 0 or out.state != 'walking':
             strict(raw_js, 'sensor_msgs/msg/JointState')

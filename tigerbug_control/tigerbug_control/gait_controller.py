@@ -47,7 +47,7 @@ from tigerbug.ros.convert import body_pose_of, joint_positions
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.ros.stamps import stamp_problem
-from tigerbug.ros.wire import Prefilled
+from tigerbug.ros.wire import STAMP_FIELDS, JointStateWire, Prefilled
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import Param, ParameterSet, params_of
 from tigerbug_msgs.msg import FootContacts, GaitState
@@ -134,26 +134,15 @@ _LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-_STAMP_FIELDS = [('header.stamp.sec', 'i'), ('header.stamp.nanosec', 'I')]
-
-
-class JointTargetsWire:
-    """joint_targets of a cycle as serialized bytes: sensor_msgs/JointState, the 18 names of
-    JOINT_NAMES, the stamp and the positions (rad) of ControlOutput.angles."""
-
-    def __init__(self):
-        self._wire = Prefilled(JointState(name=list(JOINT_NAMES), position=[0.0] * len(JOINT_NAMES)),
-                               [*_STAMP_FIELDS, ('position', f'{len(JOINT_NAMES)}d')])
-
-    def serialized(self, out, stamp) -> bytes:
-        return self._wire.serialized([stamp.sec, stamp.nanosec, joint_positions(out.angles)])
+#: joint_targets' names, as JointStateWire compares them each cycle
+_JOINT_NAMES = list(JOINT_NAMES)
 
 
 class GaitStateWire:
     """gait_state of a cycle as serialized bytes: tigerbug_msgs/GaitState of a ControlOutput,
     header.frame_id ``frame_id``; one template per (gait, pattern, state), which change seldom."""
 
-    FIELDS = [*_STAMP_FIELDS, ('leg_mode', '6B'), ('restrictedness', '6d'), ('cycle', 'Q'), ('stability_margin', 'd'),
+    FIELDS = [*STAMP_FIELDS, ('leg_mode', '6B'), ('restrictedness', '6d'), ('cycle', 'Q'), ('stability_margin', 'd'),
               ('vx', 'd'), ('vy', 'd'), ('wz', 'd'), ('phase', '6d'), ('converged_cycle', 'Q')]
     #: templates kept (a few gaits x patterns x states; past it, they are made again)
     KEPT = 64
@@ -207,7 +196,7 @@ class GaitController(Node):
         self._base_frame = frame(prefix, self.params.base_frame)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.pub_joints = self.create_publisher(JointState, 'joint_targets', 10)
-        self._joint_wire = JointTargetsWire()
+        self._joint_wire = JointStateWire()
         self._state_wire = GaitStateWire(self._base_frame)
         self.pub_state = self.create_publisher(GaitState, 'gait_state', 10)
         self.pub_odom = self.create_publisher(Odometry, 'odom', 10)
@@ -531,7 +520,7 @@ class GaitController(Node):
         self._scaled += out.scale < 1.0
         stamp = clock.to_msg()
         # serialized bytes, prefilled (tigerbug.ros.wire): no message object converted per cycle
-        self.pub_joints.publish(self._joint_wire.serialized(out, stamp))
+        self.pub_joints.publish(self._joint_wire.serialized(stamp, _JOINT_NAMES, joint_positions(out.angles)))
         self.pub_state.publish(self._state_wire.serialized(out, stamp))
         self._publish_odom(out, stamp)
         self._last_out = out

@@ -44,7 +44,7 @@ from tigerbug.ros.frames import FRAME_PREFIX, frame, unprefixed
 from tigerbug.tf_tree import MOVING, KinematicTree
 from tigerbug.ros.main import run_node
 from tigerbug.ros.params import ParameterSet, params_of
-from tigerbug.ros.wire import Prefilled
+from tigerbug.ros.wire import STAMP_FIELDS, Prefilled
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ class BodyPoseWire:
     """body_pose as serialized bytes: geometry_msgs/PoseStamped of a BodyPose (set_pose's
     values), header.frame_id ``frame_id``."""
 
-    FIELDS = [('header.stamp.sec', 'i'), ('header.stamp.nanosec', 'I'),
+    FIELDS = [*STAMP_FIELDS,
               *((f'pose.position.{a}', 'd') for a in 'xyz'), *((f'pose.orientation.{a}', 'd') for a in 'xyzw')]
 
     def __init__(self, frame_id: str):

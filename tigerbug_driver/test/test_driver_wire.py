@@ -9,7 +9,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from tigerbug.model import JOINT_NAMES
-from tigerbug_driver.ssc32_driver import JointStateWire
+from tigerbug.ros.wire import JointStateWire
 
 
 def refilled(msg, stamp, names, angles):

@@ -26,7 +26,6 @@ tigerbug.ssc32.driver, in one thread; this node only wires it to ROS.
 """
 from __future__ import annotations
 
-import array
 import math
 import sys
 import threading
@@ -44,7 +43,7 @@ from tigerbug.config import from_values, parameter
 from tigerbug.ros.diagnostics import ERROR, OK, WARN, Diagnostics, status
 from tigerbug.ros.main import Refusal, run_node
 from tigerbug.ros.subscriptions import subscribe_with_info
-from tigerbug.ros.wire import Prefilled
+from tigerbug.ros.wire import JointStateWire
 from tigerbug.ros.params import ParameterError, ParameterSet, params_of
 from tigerbug.ssc32.calibration import CalibrationError
 from tigerbug.ssc32.driver import EXIT_ACTIONS, DriverConfig, SourceMonitor, Ssc32Driver
@@ -70,25 +69,6 @@ PARAMS = [
     *params_of(Ssc32DriverNodeParams),
 ]
 
-
-
-class JointStateWire:
-    """sensor_msgs/JointState of servo names and angles (rad) as serialized bytes
-    (tigerbug.ros.wire): the template made again only when the names change."""
-
-    def __init__(self):
-        self._names: list[str] | None = None
-        self._wire: Prefilled | None = None
-
-    def serialized(self, stamp, names, angles) -> bytes:
-        if self._wire is None or names != self._names:
-            self._names = list(names)
-            fields = [('header.stamp.sec', 'i'), ('header.stamp.nanosec', 'I')]
-            if names:
-                fields.append(('position', f'{len(names)}d'))
-            self._wire = Prefilled(JointState(name=list(names), position=[0.0] * len(names)), fields)
-        values = [stamp.sec, stamp.nanosec] + ([array.array('d', angles)] if names else [])
-        return self._wire.serialized(values)
 
 
 class Ssc32DriverNode(Node):

@@ -6,8 +6,9 @@ serialized bytes of a message as well as the message object).
                      [('header.stamp.sec', 'i'), ('header.stamp.nanosec', 'I'), ('position', '18d')])
     pub.publish(wire.serialized([stamp.sec, stamp.nanosec, angles_bytes]))
 
-The bytes are those of the message with the new values (src/test/test_core_ros_wire.py
-deserializes them and compares them with the message refilled the usual way). What it saves is
+The bytes are those of the message with the new values (tigerbug_control/test/test_control_wire.py
+and tigerbug_driver/test/test_driver_wire.py deserialize them and compare them with the message
+refilled the usual way). What it saves is
 the message object: each publish of one converts it field by field into its C form and
 serializes that, code that runs cold in a node that sleeps between its cycles.
 
@@ -27,8 +28,12 @@ import sys
 from typing import Sequence
 
 from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
 from rosidl_parser.definition import (AbstractSequence, AbstractString, AbstractWString, Array, BasicType,
                                       NamespacedType)
+
+#: a header's stamp, the first fields of every stamped message's template
+STAMP_FIELDS = [('header.stamp.sec', 'i'), ('header.stamp.nanosec', 'I')]
 
 #: the CDR encapsulation of a little-endian stream (the first two bytes of the serialized message)
 _LITTLE_ENDIAN_CDR = b'\x00\x01'
@@ -88,6 +93,27 @@ class Prefilled:
             else:
                 s.pack_into(buf, offset, *value)
         return bytes(buf)
+
+
+class JointStateWire:
+    """sensor_msgs/JointState of joint names and positions (rad) as serialized bytes, for one
+    publisher (one thread): the template is made again only when the names change."""
+
+    def __init__(self):
+        self._names: list[str] | None = None
+        self._wire: Prefilled | None = None
+
+    def serialized(self, stamp, names: Sequence[str], positions) -> bytes:
+        """``positions``: floats, or an array('d') of them (``tigerbug.ros.convert.joint_positions``)."""
+        if self._wire is None or names != self._names:
+            self._names = list(names)
+            fields = STAMP_FIELDS + ([('position', f'{len(names)}d')] if names else [])
+            self._wire = Prefilled(JointState(name=list(names), position=[0.0] * len(names)), fields)
+        if not names:
+            return self._wire.serialized([stamp.sec, stamp.nanosec])
+        if not isinstance(positions, array.array):
+            positions = array.array('d', positions)
+        return self._wire.serialized([stamp.sec, stamp.nanosec, positions])
 
 
 #: bytes of each primitive type in CDR (each aligned to its own size, 8 at most)
@@ -156,4 +182,4 @@ def _set(message, path: str, value) -> None:
     setattr(message, name, value)
 
 
-__all__ = ['Prefilled', 'cdr_size']
+__all__ = ['JointStateWire', 'Prefilled', 'STAMP_FIELDS', 'cdr_size']
